@@ -1,0 +1,114 @@
+"""Outcome metrics of one landing (SPEC.md 12), computed from the logged signals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+CONVERGED_RADIUS_M = 0.05
+
+
+def _rmse_after(estimate: np.ndarray, truth: np.ndarray, time: np.ndarray, after_s: float):
+    mask = time >= after_s
+    if not mask.any():
+        return None
+    err = estimate[mask] - truth[mask]
+    return [float(v) for v in np.sqrt(np.mean(err**2, axis=0))]
+
+
+def _value_at(signal: np.ndarray, time: np.ndarray, at_s: float):
+    if time.size == 0 or time[-1] < at_s - 1e-12:
+        return None
+    return np.array([np.interp(at_s, time, signal[:, i]) for i in range(signal.shape[1])])
+
+
+def contact_record(time, gear_height, position, velocity, ship_position, ship_velocity,
+                   ship_euler, quaternion_r3, desired_depth_m) -> dict | None:
+    """First touchdown: the landing gear (``z*`` below the camera along the body axis) meets the
+    deck plane. Linear interpolation between the two logged steps that bracket it.
+
+    Returns ``None`` without contact, else time (s), position error from the deck centre in the
+    deck plane (m), relative speed of the gear to the deck centre along the deck normal and across
+    it (m/s), and the deck roll and pitch (deg).
+    """
+    crossing = np.nonzero((gear_height[1:] <= 0.0) & (gear_height[:-1] > 0.0))[0]
+    if crossing.size == 0:
+        return None
+    k = int(crossing[0])
+    g0, g1 = gear_height[k], gear_height[k + 1]
+    frac = g0 / (g0 - g1) if g0 != g1 else 1.0
+
+    def at(a):
+        return a[k] + frac * (a[k + 1] - a[k])
+
+    roll, pitch, yaw = at(ship_euler)
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    normal = np.array([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr])  # R_ship e3
+    gear = at(position) + desired_depth_m * at(quaternion_r3)
+    offset = gear - at(ship_position)
+    in_plane = offset - (offset @ normal) * normal
+    rel_v = at(velocity) - at(ship_velocity)
+    v_normal = float(rel_v @ normal)
+    v_tangent = rel_v - v_normal * normal
+    return {
+        "time_s": float(at(time)),
+        "position_error_m": float(np.linalg.norm(in_plane)),
+        "vertical_speed_mps": v_normal,
+        "horizontal_speed_mps": float(np.linalg.norm(v_tangent)),
+        "deck_roll_deg": math.degrees(roll),
+        "deck_pitch_deg": math.degrees(pitch),
+    }
+
+
+def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
+                    desired_depth_m: float) -> dict:
+    """Metrics of SPEC.md 12 from the logged signals of one run.
+
+    Parameters
+    ----------
+    signals : dict
+        Logged arrays by name (``sim.layout.SIGNAL_FIELDS``), first axis time.
+    dt_s : float
+        Step (s); times spent in a condition are counted in steps.
+    fov_radius_m : float
+        ``iota`` (m).
+    desired_depth_m : float
+        ``z*`` (m).
+    """
+    time = signals["time"]
+    err = signals["feature_error"]
+    err_norm = np.linalg.norm(err, axis=1)
+    inside = np.nonzero(err_norm < CONVERGED_RADIUS_M)[0]
+    at10 = _value_at(err, time, 10.0)
+    after10 = time >= 10.0
+    h = signals["h"]
+    min_h = float(h.min())
+    q = signals["quaternion"]
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    body_z = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z],
+                      axis=1)
+    contact = contact_record(time, signals["gear_height"], signals["position"],
+                             signals["velocity"], signals["ship_position"],
+                             signals["ship_velocity"], signals["ship_euler"], body_z,
+                             desired_depth_m)
+    return {
+        "time_to_5cm_s": float(time[inside[0]]) if inside.size else None,
+        "error_at_10s_m": float(np.linalg.norm(at10)) if at10 is not None else None,
+        "landing_point_10s_m": [float(-v) for v in at10] if at10 is not None else None,
+        "max_error_after_10s_m": float(err_norm[after10].max()) if after10.any() else None,
+        "final_error_m": float(err_norm[-1]),
+        "contact": contact,
+        "min_h_m2": min_h,
+        "worst_image_radius_m": float(math.sqrt(max(fov_radius_m**2 - min_h, 0.0))),
+        "time_h_negative_s": float(np.count_nonzero(h < 0.0) * dt_s),
+        "peak_thrust_demand_n": float(signals["thrust_demand"].max()),
+        "peak_torque_demand_nm": float(np.abs(signals["torque_demand"]).max()),
+        "time_saturated_s": float(np.count_nonzero(signals["saturated"] > 0) * dt_s),
+        "time_qp_active_s": float(np.count_nonzero(signals["qp_active"] > 0) * dt_s),
+        "d_hat_rmse_after_3s": _rmse_after(signals["d_hat"], signals["d_true"], time, 3.0),
+        "d_rms_after_3s": _rmse_after(np.zeros_like(signals["d_true"]), signals["d_true"], time,
+                                      3.0),
+        "v_hat_rmse_after_1s": _rmse_after(signals["v_a_hat"], signals["v_a"], time, 1.0),
+    }

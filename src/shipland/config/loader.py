@@ -1,0 +1,133 @@
+"""Load a scenario from a built-in name or a TOML file, apply ``--set`` overrides, validate.
+
+Errors are :class:`ConfigError` with one line that names the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+from pydantic import ValidationError
+
+from shipland.config.schema import ScenarioConfig
+
+BUILTIN_SCENARIOS = ("A", "B")
+
+
+class ConfigError(ValueError):
+    """A scenario configuration that cannot be used; the message is one line."""
+
+
+def _format_validation_error(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(part) for part in first["loc"])
+    msg = first["msg"]
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    given = first.get("input")
+    text = f"{loc}: {msg}" if loc else msg
+    if first["type"] != "extra_forbidden" and not isinstance(given, dict):
+        text += f" (got {given!r})"
+    more = len(err.errors()) - 1
+    if more:
+        text += f" [+{more} more error{'s' if more > 1 else ''}]"
+    return text
+
+
+def builtin_scenario_text(name: str) -> str:
+    """The TOML text of a built-in scenario (``"A"`` or ``"B"``)."""
+    return resources.files("shipland.config").joinpath(f"scenarios/{name}.toml").read_text()
+
+
+def read_scenario_dict(scenario: str | Path) -> dict[str, Any]:
+    """Raw dictionary of a built-in scenario name or a TOML file path."""
+    if isinstance(scenario, str) and scenario.upper() in BUILTIN_SCENARIOS:
+        return tomllib.loads(builtin_scenario_text(scenario.upper()))
+    path = Path(scenario)
+    if not path.is_file():
+        raise ConfigError(
+            f"scenario: no such file {str(path)!r} (give A, B or the path of a TOML file)"
+        )
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``KEY=VALUE``; VALUE is read as a TOML value (number, bool, list, "string")."""
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected KEY=VALUE, e.g. helicopter.mass_kg=8.0")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    raw = raw.strip()
+    if not key:
+        raise ConfigError(f"--set {text!r}: empty key")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # bare word: take it as a string (e.g. noise=none)
+    return key, value
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """Return a copy of ``data`` with dotted keys (``controller.safety.k1``) set."""
+    out = copy.deepcopy(data)
+    for dotted, value in overrides.items():
+        parts = dotted.split(".")
+        node = out
+        for part in parts[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise ConfigError(f"{dotted}: {part!r} is a value, not a section")
+            node = child
+        node[parts[-1]] = value
+    return out
+
+
+def validate_scenario(data: dict[str, Any]) -> ScenarioConfig:
+    """Validate a raw dictionary against :class:`ScenarioConfig`."""
+    try:
+        return ScenarioConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(_format_validation_error(exc)) from None
+
+
+def load_scenario(
+    scenario: str | Path | ScenarioConfig, overrides: dict[str, Any] | None = None
+) -> ScenarioConfig:
+    """Load and validate a scenario.
+
+    Parameters
+    ----------
+    scenario : str, Path or ScenarioConfig
+        ``"A"``, ``"B"``, the path of a TOML file, or an already validated configuration.
+    overrides : dict, optional
+        Dotted field names to values, applied before validation.
+
+    Returns
+    -------
+    ScenarioConfig
+
+    Raises
+    ------
+    ConfigError
+        One line naming the field and what is allowed.
+    """
+    if isinstance(scenario, ScenarioConfig):
+        data = scenario.model_dump()
+    else:
+        data = read_scenario_dict(scenario)
+    if overrides:
+        data = apply_overrides(data, overrides)
+    return validate_scenario(data)
+
+
+def dump_scenario(config: ScenarioConfig) -> str:
+    """TOML text of a resolved configuration (``None`` fields left out)."""
+    return tomli_w.dumps(config.model_dump(exclude_none=True))

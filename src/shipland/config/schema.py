@@ -1,0 +1,238 @@
+"""Typed scenario schema (pydantic, ``extra="forbid"``): the one source of every parameter.
+
+Every field name carries its unit (``mass_kg``, ``dt_s``). Gains of the paper's Section V keep the
+paper's symbols in their names (``k_gamma``, ``chi``). A scenario file (TOML) fills this schema; the
+built-in Scenarios A and B live in ``shipland/config/scenarios/``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+PositiveFloat = Annotated[float, Field(gt=0)]
+NonNegativeFloat = Annotated[float, Field(ge=0)]
+
+NoiseMode = Literal["paper", "centered", "none"]
+Profile = Literal["paper", "improved"]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class SimulationConfig(_Model):
+    """Time grid, seed, profile and switches of one landing run."""
+
+    dt_s: Annotated[float, Field(gt=0, le=0.05)] = 1e-3
+    duration_s: Annotated[float, Field(gt=0, le=3600)] = 20.0
+    t0_s: Annotated[float | None, Field(ge=0)] = Field(
+        default=None,
+        description="switching time of the landing phase; null: taken from the ship-motion predictor",
+    )
+    seed: Annotated[int, Field(ge=0)] = 0
+    profile: Profile = "paper"
+    noise: NoiseMode = "paper"
+    divergence_distance_m: PositiveFloat = 100.0
+    divergence_rate_radps: PositiveFloat = 200.0
+
+
+class HelicopterConfig(_Model):
+    """Rigid-body model (11) and actuator limits (Section V)."""
+
+    mass_kg: PositiveFloat = 7.4
+    inertia_kgm2: Annotated[Vec3, Field(description="diagonal of J")] = [0.16, 0.3, 0.31]
+    gravity_mps2: PositiveFloat = 9.81
+    thrust_max_n: PositiveFloat = 85.0
+    torque_max_nm: PositiveFloat = 20.0
+    initial_position_m: Vec3 = [-3.0, 3.0, -4.0]
+    initial_velocity_mps: Vec3 = [0.0, 0.0, 0.0]
+    initial_euler_zyx_deg: Annotated[
+        Vec3, Field(description="[yaw, pitch, roll] of angle2quat in MATLAB's default ZYX order")
+    ] = [10.0, -10.0, 0.0]
+    initial_angular_velocity_radps: Vec3 = [0.0, 0.0, 0.0]
+
+    @model_validator(mode="after")
+    def _positive_inertia(self) -> HelicopterConfig:
+        if min(self.inertia_kgm2) <= 0:
+            raise ValueError("inertia_kgm2: every entry must be > 0")
+        return self
+
+
+class CameraConfig(_Model):
+    """Pinhole camera on the virtual image plane (Section III.C) and its field of view (60)."""
+
+    focal_length_m: PositiveFloat = 3.2e-3
+    fov_radius_m: Annotated[PositiveFloat, Field(description="iota, visible radius (60)")] = 7e-3
+    desired_depth_m: Annotated[
+        PositiveFloat, Field(description="z*: camera to landing-gear height (Remark 1)")
+    ] = 0.1
+    stop_when_target_lost: bool = Field(
+        default=False,
+        description="end the run as target_lost as soon as a point leaves the field of view",
+    )
+
+
+class TargetConfig(_Model):
+    """Visual target: corners of a square on the deck, centred on the landing point."""
+
+    half_side_m: PositiveFloat = 0.1
+
+
+class SinusoidSum(_Model):
+    """``sum_k amplitude_k sin(frequency_k t + phase_k)``; lists of equal length."""
+
+    amplitudes: list[float] = []
+    frequencies_radps: list[Annotated[float, Field(ge=0)]] = []
+    phases_rad: list[float] | None = None
+
+    @model_validator(mode="after")
+    def _same_length(self) -> SinusoidSum:
+        n = len(self.amplitudes)
+        if len(self.frequencies_radps) != n:
+            raise ValueError("frequencies_radps: must have as many entries as amplitudes")
+        if self.phases_rad is not None and len(self.phases_rad) != n:
+            raise ValueError("phases_rad: must have as many entries as amplitudes")
+        return self
+
+
+class ShipConfig(_Model):
+    """Ship motion of Section V: drift plus sums of sines; roll and pitch in absolute time."""
+
+    drift_mps: Vec3 = [0.5, 0.0, 0.0]
+    surge_m: SinusoidSum = SinusoidSum()
+    sway_m: SinusoidSum = SinusoidSum(amplitudes=[0.2, 0.6], frequencies_radps=[0.6, 0.4])
+    heave_m: SinusoidSum = SinusoidSum(amplitudes=[0.12, 0.2], frequencies_radps=[0.8, 0.7])
+    roll_rad: SinusoidSum = SinusoidSum(
+        amplitudes=[0.021, 0.043, 0.029, 0.022], frequencies_radps=[0.46, 0.54, 0.62, 0.7]
+    )
+    pitch_rad: SinusoidSum = SinusoidSum(
+        amplitudes=[0.0005, 0.00964, 0.00725, 0.00845], frequencies_radps=[0.46, 0.54, 0.7, 0.82]
+    )
+    yaw: Literal["bearing", "zero"] = Field(
+        default="bearing", description="bearing: psi_s = atan2(y_s, x_s) as printed"
+    )
+
+
+class DisturbanceConfig(_Model):
+    """External disturbances ``d_t``, ``d_tau`` of Section V: bias + a sin(w t) + b cos(w' t)."""
+
+    force_units: Literal["acceleration", "newton"] = Field(
+        default="acceleration",
+        description="acceleration: d_t is added to V_dot as m/s^2 (SPEC 2); newton: divided by m",
+    )
+    force_sin_amplitude: Vec3 = [-0.44, 0.45, -0.23]
+    force_sin_frequency_radps: Vec3 = [0.5, 0.5, 0.5]
+    force_cos_amplitude: Vec3 = [0.45, -0.44, 0.23]
+    force_cos_frequency_radps: Vec3 = [0.5, 0.5, 0.5]
+    torque_bias_nm: Vec3 = [0.3, 0.3, 0.3]
+    torque_sin_amplitude_nm: Vec3 = [-0.04, 0.05, -0.03]
+    torque_sin_frequency_radps: Vec3 = [0.5, 0.5, 0.5]
+    torque_cos_amplitude_nm: Vec3 = [0.05, -0.04, 0.03]
+    torque_cos_frequency_radps: Vec3 = [0.5, 0.5, 0.5]
+    scale: NonNegativeFloat = Field(
+        default=1.0, description="multiplies every amplitude and the bias (Scenario B: 1.5)"
+    )
+
+
+class NoiseConfig(_Model):
+    """Measurement noise of Section V; its distribution is ``simulation.noise``."""
+
+    feature_amplitude_m: NonNegativeFloat = 0.01
+    attitude_amplitude_rad: NonNegativeFloat = 0.01
+
+
+class TranslationalConfig(_Model):
+    """Auxiliary systems (23)-(24) and control (28)."""
+
+    alpha: PositiveFloat = 4.5
+    k_alpha: PositiveFloat = 1.5
+    k_beta: PositiveFloat = 2.0
+    k_m: PositiveFloat = 1.0
+    k_n: PositiveFloat = 1.0
+    k_gamma: PositiveFloat = 95.0
+    l1: PositiveFloat = 10.0
+    l2: PositiveFloat = 22.0
+
+
+class EstimatorConfig(_Model):
+    """Chebyshev neural network (29)-(33) and its update law (30)."""
+
+    chi: PositiveFloat = 100.0
+    sigma: NonNegativeFloat = 0.028
+    theta_d: Vec3 = [1.2, 1.2, 1.2]
+    freeze_rule: bool = Field(
+        default=False, description="literal freeze branch of (30) (SPEC 6 [finding])"
+    )
+
+    @model_validator(mode="after")
+    def _positive_bound(self) -> EstimatorConfig:
+        if min(self.theta_d) <= 0:
+            raise ValueError("theta_d: every entry must be > 0")
+        return self
+
+
+class AttitudeConfig(_Model):
+    """Command filter (49), attitude control (52) and adaptive law (53)."""
+
+    filter_damping: PositiveFloat = Field(default=25.0, description="lambda_n of (49)")
+    filter_frequency_radps: PositiveFloat = Field(default=1.5, description="omega_n of (49)")
+    beta: PositiveFloat = 0.3
+    gamma: PositiveFloat = 1.5
+    k_s: PositiveFloat = 25.0
+    k_d: PositiveFloat = 0.85
+    varpi: PositiveFloat = 0.01
+
+
+class ObserverConfig(_Model):
+    """Velocity observer (65)."""
+
+    lambda1: PositiveFloat = 15.0
+    lambda2: PositiveFloat = 15.0
+
+
+class SafetyConfig(_Model):
+    """Visibility safety filter (60)-(66)."""
+
+    enabled: bool = True
+    k1: PositiveFloat = 10.0
+    k2: PositiveFloat = 10.0
+
+
+class ControllerConfig(_Model):
+    translational: TranslationalConfig = TranslationalConfig()
+    estimator: EstimatorConfig = EstimatorConfig()
+    attitude: AttitudeConfig = AttitudeConfig()
+    observer: ObserverConfig = ObserverConfig()
+    safety: SafetyConfig = SafetyConfig()
+
+
+class PredictionConfig(_Model):
+    """Ship-motion predictor and landing-window rule (16)-(21), SPEC 5."""
+
+    sample_period_s: PositiveFloat = 0.1
+    first_prediction_s: NonNegativeFloat = 80.0
+    prediction_interval_s: PositiveFloat = 5.0
+    horizon_s: PositiveFloat = 10.0
+    roll_threshold_deg: PositiveFloat = 1.0
+    pitch_threshold_deg: PositiveFloat = 1.0
+    search_limit_s: PositiveFloat = 300.0
+    criterion: Literal["aic", "paper"] = "aic"
+
+
+class ScenarioConfig(_Model):
+    """A whole landing scenario."""
+
+    name: str = "custom"
+    description: str = ""
+    simulation: SimulationConfig = SimulationConfig()
+    helicopter: HelicopterConfig = HelicopterConfig()
+    camera: CameraConfig = CameraConfig()
+    target: TargetConfig = TargetConfig()
+    ship: ShipConfig = ShipConfig()
+    disturbance: DisturbanceConfig = DisturbanceConfig()
+    noise: NoiseConfig = NoiseConfig()
+    controller: ControllerConfig = ControllerConfig()
+    prediction: PredictionConfig = PredictionConfig()

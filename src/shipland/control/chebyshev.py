@@ -1,0 +1,83 @@
+"""Chebyshev neural-network estimator of ``D``: basis (32), its rate (33), output (29) and the
+velocity-free realisation of the update law (30) (SPEC.md 6 [fix]).
+
+The basis has 19 terms: ``[1, T1(zeta1), T2(zeta1), T3(zeta1), T1(zeta2), T2(zeta2), T3(zeta2)]``
+with ``T1(x) = x``, ``T2(x) = 2x^2 - 1``, ``T3(x) = 4x^3 - 3x`` per component.
+
+Update law. The paper's (30) integrates ``W_hat_dot = chi s1 Phi^T - sigma chi W_hat`` by parts; its
+left side is ``W_hat`` itself. Without velocity it is realised by two matrix states ``M`` and ``N``::
+
+    W_hat = (chi / k_gamma) (M + zeta2_dot Phi^T) - sigma chi N
+    M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T
+    N_dot = W_hat,          M(0) = N(0) = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+N_BASIS = 19
+
+
+@njit(cache=True)
+def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
+    """Basis vector ``Phi(zeta1, zeta2)`` of (32), shape (19,)."""
+    phi = np.empty(N_BASIS)
+    phi[0] = 1.0
+    for i in range(3):
+        x = zeta1[i]
+        phi[1 + i] = x
+        phi[4 + i] = 2.0 * x * x - 1.0
+        phi[7 + i] = 4.0 * x * x * x - 3.0 * x
+        y = zeta2[i]
+        phi[10 + i] = y
+        phi[13 + i] = 2.0 * y * y - 1.0
+        phi[16 + i] = 4.0 * y * y * y - 3.0 * y
+    return phi
+
+
+@njit(cache=True)
+def chebyshev_basis_rate(zeta1, zeta1_dot, zeta2, zeta2_dot) -> np.ndarray:
+    """Time derivative ``Phi_dot`` of the basis, (33), shape (19,), 1/s."""
+    dphi = np.empty(N_BASIS)
+    dphi[0] = 0.0
+    for i in range(3):
+        x, dx = zeta1[i], zeta1_dot[i]
+        dphi[1 + i] = dx
+        dphi[4 + i] = 4.0 * x * dx
+        dphi[7 + i] = 12.0 * x * x * dx - 3.0 * dx
+        y, dy = zeta2[i], zeta2_dot[i]
+        dphi[10 + i] = dy
+        dphi[13 + i] = 4.0 * y * dy
+        dphi[16 + i] = 12.0 * y * y * dy - 3.0 * dy
+    return dphi
+
+
+@njit(cache=True)
+def weight_estimate(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma) -> np.ndarray:
+    """``W_hat = (chi/k_gamma)(M + zeta2_dot Phi^T) - sigma chi N``, shape (3, 19)."""
+    w = np.empty((3, N_BASIS))
+    c = chi / k_gamma
+    for r in range(3):
+        for j in range(N_BASIS):
+            w[r, j] = c * (m_int[r, j] + zeta2_dot[r] * phi[j]) - sigma * chi * n_int[r, j]
+    return w
+
+
+@njit(cache=True)
+def weight_integral_rate(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2) -> np.ndarray:
+    """``M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T``."""
+    out = np.empty((3, N_BASIS))
+    for r in range(3):
+        g = l1 * zeta2[r] + l2 * zeta2_dot[r] + alpha * alpha * delta1[r]
+        for j in range(N_BASIS):
+            out[r, j] = g * phi[j] - zeta2_dot[r] * dphi[j]
+    return out
+
+
+@njit(cache=True)
+def disturbance_estimate(w_hat: np.ndarray, phi: np.ndarray, theta_d: np.ndarray) -> np.ndarray:
+    """Output (29): ``D_hat = Sat_Theta(W_hat Phi)``, m/s^2, and the unsaturated ``W_hat Phi``."""
+    raw = w_hat @ phi
+    return np.minimum(np.maximum(raw, -theta_d), theta_d), raw

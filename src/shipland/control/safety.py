@@ -1,0 +1,83 @@
+"""Visibility safety filter: barrier (60)-(62), its derivatives (63)-(64) [fix] and the QP (66).
+
+``h = iota^2 - u^2 - n^2`` for the point with the largest ``u^2 + n^2`` (Remark 5), depth
+``z = q_z``. With ``L = 2 [lambda u/z, lambda n/z, -(u^2+n^2)/z]``: ``h_dot = L V_a`` (63) and
+``h_ddot = L_dot V_a + L V_a_dot`` (64); ``V_a_dot = -U + g e3 - D`` (15) with ``R = R_c``. The
+condition (62) ``h_ddot + (k1+k2) h_dot + k1 k2 h >= 0`` becomes the half-space ``L U <= E``,
+``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)``. The QP (66) with this one row is the
+projection ``U_con = U - max(0, L U - E) L^T / ||L||^2``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from shipland.vision.camera import image_point_velocity
+
+
+@njit(cache=True)
+def worst_point(u: np.ndarray, n: np.ndarray) -> int:
+    """Index of the point with the largest ``u^2 + n^2`` (Remark 5)."""
+    best = 0
+    best_r2 = -1.0
+    for i in range(u.shape[0]):
+        r2 = u[i] * u[i] + n[i] * n[i]
+        if r2 > best_r2:
+            best_r2 = r2
+            best = i
+    return best
+
+
+@njit(cache=True)
+def barrier_value(u: float, n: float, fov_radius_m: float) -> float:
+    """``h = iota^2 - u^2 - n^2`` (61), m^2."""
+    return fov_radius_m * fov_radius_m - u * u - n * n
+
+
+@njit(cache=True)
+def barrier_gradient(u: float, n: float, z: float, focal_length_m: float) -> np.ndarray:
+    """Row ``L = 2 [lambda u/z, lambda n/z, -(u^2+n^2)/z]`` with ``h_dot = L V_a`` (63), m s."""
+    out = np.empty(3)
+    out[0] = 2.0 * focal_length_m * u / z
+    out[1] = 2.0 * focal_length_m * n / z
+    out[2] = -2.0 * (u * u + n * n) / z
+    return out
+
+
+@njit(cache=True)
+def barrier_gradient_rate(u: float, n: float, z: float, v_a: np.ndarray,
+                          focal_length_m: float) -> np.ndarray:
+    """``L_dot`` of (64) [fix] along the relative velocity ``v_a`` (m/s).
+
+    ``u_dot, n_dot`` from (12), ``z_dot = -V_az``; the third entry is
+    ``-2 (2 (u u_dot + n n_dot) z - (u^2 + n^2) z_dot) / z^2`` (the paper prints ``+``).
+    """
+    lam = focal_length_m
+    u_dot, n_dot = image_point_velocity(u, n, z, v_a, lam)
+    z_dot = -v_a[2]
+    out = np.empty(3)
+    out[0] = 2.0 * lam * (u_dot * z - u * z_dot) / (z * z)
+    out[1] = 2.0 * lam * (n_dot * z - n * z_dot) / (z * z)
+    out[2] = -2.0 * (2.0 * (u * u_dot + n * n_dot) * z - (u * u + n * n) * z_dot) / (z * z)
+    return out
+
+
+@njit(cache=True)
+def barrier_bound(h, l_row, l_dot_row, v_a_hat, d_hat, gravity, k1, k2) -> float:
+    """``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)`` of (66) [fix]."""
+    e = (l_dot_row @ v_a_hat) + (k1 + k2) * (l_row @ v_a_hat) + k1 * k2 * h
+    e += -(l_row @ d_hat) + l_row[2] * gravity
+    return e
+
+
+@njit(cache=True)
+def project_halfspace(u_nominal: np.ndarray, l_row: np.ndarray, bound: float):
+    """Solution of the QP (66) with one row: ``argmin ||U_con - U||^2 s.t. L U_con <= E``.
+
+    Returns the filtered input (m/s^2) and whether the constraint was active.
+    """
+    excess = l_row @ u_nominal - bound
+    if excess <= 0.0:
+        return u_nominal.copy(), False
+    return u_nominal - (excess / (l_row @ l_row)) * l_row, True

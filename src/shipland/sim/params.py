@@ -1,0 +1,147 @@
+"""Flat, typed parameters of the compiled closed loop, built once from a validated scenario."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from shipland.config.schema import ScenarioConfig
+from shipland.ship.motion import sinusoid_tables, square_corners
+from shipland.vision.camera import desired_area
+
+
+class LoopParams(NamedTuple):
+    """Every number the closed loop uses, with units in the names where they have one."""
+
+    t0_s: float
+    mass_kg: float
+    inertia: np.ndarray  # (3,) kg m^2
+    gravity: float
+    thrust_max_n: float
+    torque_max_nm: float
+    focal_length_m: float
+    fov_radius_m: float
+    desired_depth_m: float
+    desired_area_m2: float
+    q_d: np.ndarray  # (3,) m
+    corners_ship_m: np.ndarray  # (4, 3) m
+    ship_drift_mps: np.ndarray  # (3,)
+    ship_amps: np.ndarray  # (5, K)
+    ship_freqs: np.ndarray  # (5, K)
+    ship_phases: np.ndarray  # (5, K)
+    ship_yaw_bearing: bool
+    force_scale: float  # 1 (acceleration) or 1/m (newton), times disturbance.scale
+    force_sin_amp: np.ndarray
+    force_sin_freq: np.ndarray
+    force_cos_amp: np.ndarray
+    force_cos_freq: np.ndarray
+    torque_bias_nm: np.ndarray
+    torque_sin_amp: np.ndarray
+    torque_sin_freq: np.ndarray
+    torque_cos_amp: np.ndarray
+    torque_cos_freq: np.ndarray
+    torque_scale: float
+    alpha: float
+    k_alpha: float
+    k_beta: float
+    k_m: float
+    k_n: float
+    k_gamma: float
+    l1: float
+    l2: float
+    chi: float
+    sigma: float
+    theta_d: np.ndarray  # (3,) m/s^2
+    freeze_rule: bool
+    filter_damping: float
+    filter_frequency_radps: float
+    beta: float
+    gamma: float
+    k_s: float
+    k_d: float
+    varpi: float
+    lambda1: float
+    lambda2: float
+    safety_enabled: bool
+    k1: float
+    k2: float
+    stop_when_target_lost: bool
+    divergence_distance_m: float
+    divergence_rate_radps: float
+
+
+def _vec(values) -> np.ndarray:
+    return np.asarray(values, dtype=np.float64).copy()
+
+
+def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
+    """Flatten a validated :class:`ScenarioConfig` for the compiled loop.
+
+    Parameters
+    ----------
+    cfg : ScenarioConfig
+    t0_s : float
+        Switching time of the landing phase (s): roll and pitch use ``t0 + tau``.
+    """
+    heli, cam, dist, ctl = cfg.helicopter, cfg.camera, cfg.disturbance, cfg.controller
+    amps, freqs, phases = sinusoid_tables(cfg.ship)
+    force_scale = dist.scale * (1.0 / heli.mass_kg if dist.force_units == "newton" else 1.0)
+    return LoopParams(
+        t0_s=float(t0_s),
+        mass_kg=heli.mass_kg,
+        inertia=_vec(heli.inertia_kgm2),
+        gravity=heli.gravity_mps2,
+        thrust_max_n=heli.thrust_max_n,
+        torque_max_nm=heli.torque_max_nm,
+        focal_length_m=cam.focal_length_m,
+        fov_radius_m=cam.fov_radius_m,
+        desired_depth_m=cam.desired_depth_m,
+        desired_area_m2=desired_area(cfg.target.half_side_m, cam.focal_length_m,
+                                     cam.desired_depth_m),
+        q_d=np.array([0.0, 0.0, cam.desired_depth_m]),
+        corners_ship_m=square_corners(cfg.target.half_side_m),
+        ship_drift_mps=_vec(cfg.ship.drift_mps),
+        ship_amps=amps,
+        ship_freqs=freqs,
+        ship_phases=phases,
+        ship_yaw_bearing=cfg.ship.yaw == "bearing",
+        force_scale=force_scale,
+        force_sin_amp=_vec(dist.force_sin_amplitude),
+        force_sin_freq=_vec(dist.force_sin_frequency_radps),
+        force_cos_amp=_vec(dist.force_cos_amplitude),
+        force_cos_freq=_vec(dist.force_cos_frequency_radps),
+        torque_bias_nm=_vec(dist.torque_bias_nm),
+        torque_sin_amp=_vec(dist.torque_sin_amplitude_nm),
+        torque_sin_freq=_vec(dist.torque_sin_frequency_radps),
+        torque_cos_amp=_vec(dist.torque_cos_amplitude_nm),
+        torque_cos_freq=_vec(dist.torque_cos_frequency_radps),
+        torque_scale=dist.scale,
+        alpha=ctl.translational.alpha,
+        k_alpha=ctl.translational.k_alpha,
+        k_beta=ctl.translational.k_beta,
+        k_m=ctl.translational.k_m,
+        k_n=ctl.translational.k_n,
+        k_gamma=ctl.translational.k_gamma,
+        l1=ctl.translational.l1,
+        l2=ctl.translational.l2,
+        chi=ctl.estimator.chi,
+        sigma=ctl.estimator.sigma,
+        theta_d=_vec(ctl.estimator.theta_d),
+        freeze_rule=ctl.estimator.freeze_rule,
+        filter_damping=ctl.attitude.filter_damping,
+        filter_frequency_radps=ctl.attitude.filter_frequency_radps,
+        beta=ctl.attitude.beta,
+        gamma=ctl.attitude.gamma,
+        k_s=ctl.attitude.k_s,
+        k_d=ctl.attitude.k_d,
+        varpi=ctl.attitude.varpi,
+        lambda1=ctl.observer.lambda1,
+        lambda2=ctl.observer.lambda2,
+        safety_enabled=ctl.safety.enabled,
+        k1=ctl.safety.k1,
+        k2=ctl.safety.k2,
+        stop_when_target_lost=cam.stop_when_target_lost,
+        divergence_distance_m=cfg.simulation.divergence_distance_m,
+        divergence_rate_radps=cfg.simulation.divergence_rate_radps,
+    )

@@ -1,0 +1,180 @@
+"""``simulate``: one landing from a scenario, the Python face of ``shipland run``."""
+
+from __future__ import annotations
+
+import time as _time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shipland.config.loader import ConfigError, load_scenario
+from shipland.config.schema import ScenarioConfig
+from shipland.frames.quaternion import quat_from_euler_zyx
+from shipland.sim.closed_loop import (
+    RUN_DIVERGED,
+    RUN_LANDED,
+    RUN_TARGET_LOST,
+    closed_loop_rates,
+    integrate,
+)
+from shipland.sim.layout import (
+    SIGNAL_FIELDS,
+    SIGNAL_SIZE,
+    SIGNAL_SLICES,
+    STATE_SIZE,
+    STATE_SLICES,
+)
+from shipland.sim.noise import step_noise
+from shipland.sim.params import LoopParams, build_params
+from shipland.sim.result import RunStatus, SimResult
+
+_CODE_MESSAGES = {
+    RUN_DIVERGED: (RunStatus.DIVERGED, "the state became non-finite or ran away"),
+    RUN_TARGET_LOST: (RunStatus.TARGET_LOST, "a target point left the camera's view"),
+}
+
+
+def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarray) -> np.ndarray:
+    """Packed initial state of SPEC.md 3 and 6-8.
+
+    Helicopter from the scenario; ``zeta1(0) = q(0) - q_d`` (measured), ``zeta1_dot = zeta2 =
+    rho = 0``, ``M = N = 0``; command filter ``X1(0) = Q_c(0)``, ``X2(0) = 0``;
+    ``d_tau_hat(0) = 0``; observer ``q_hat(0) = q(0)``, ``v_o(0) = 0``.
+    """
+    heli = cfg.helicopter
+    x = np.zeros(STATE_SIZE)
+    x[STATE_SLICES["position"]] = heli.initial_position_m
+    x[STATE_SLICES["velocity"]] = heli.initial_velocity_mps
+    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
+    x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
+    x[STATE_SLICES["omega"]] = heli.initial_angular_velocity_radps
+    x[STATE_SLICES["filter_x1"]] = [1.0, 0.0, 0.0, 0.0]
+    y = _evaluate(x, first_noise, params)
+    q0 = y[SIGNAL_SLICES["feature_measured"]]
+    x[STATE_SLICES["zeta1"]] = q0 - params.q_d
+    x[STATE_SLICES["q_hat"]] = q0
+    y = _evaluate(x, first_noise, params)
+    x[STATE_SLICES["filter_x1"]] = y[SIGNAL_SLICES["quaternion_cmd"]]
+    return x
+
+
+def _evaluate(x: np.ndarray, held: np.ndarray, params: LoopParams) -> np.ndarray:
+    y = np.empty(SIGNAL_SIZE)
+    closed_loop_rates(0.0, x, held, np.zeros(3), np.zeros((3, 19)), np.zeros((3, 19)), params,
+                      np.empty(STATE_SIZE), y, np.empty((3, 19)))
+    return y
+
+
+def resolve_t0(cfg: ScenarioConfig):
+    """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
+    predictor (``predicted``). Returns ``(t0_s or None, source, prediction or None)``."""
+    if cfg.simulation.t0_s is not None:
+        return cfg.simulation.t0_s, "fixed", None
+    from shipland.prediction.schedule import predict_landing_window
+
+    prediction = predict_landing_window(cfg)
+    return prediction.t0_s, "predicted", prediction
+
+
+def simulate(
+    scenario: str | Path | ScenarioConfig = "A",
+    *,
+    overrides: dict[str, Any] | None = None,
+    stop_at_contact: bool | None = None,
+) -> SimResult:
+    """Simulate one landing phase of a scenario.
+
+    Parameters
+    ----------
+    scenario : str, Path or ScenarioConfig
+        ``"A"``, ``"B"``, a TOML file, or a validated configuration.
+    overrides : dict, optional
+        Dotted field names to values (as ``--set``), e.g. ``{"simulation.t0_s": 95.0}``.
+    stop_at_contact : bool, optional
+        End the run when the gear meets the deck. Default: the profile's rule (``paper``
+        regulates for the whole duration and records the first contact, SPEC.md 12).
+
+    Returns
+    -------
+    SimResult
+    """
+    wall_start = _time.perf_counter()
+    cfg = load_scenario(scenario, overrides)
+    sim = cfg.simulation
+    if sim.profile != "paper":
+        raise ConfigError(
+            f"simulation.profile: {sim.profile!r} is not available in this version (allowed: paper)"
+        )
+    t0_s, t0_source, prediction = resolve_t0(cfg)
+    if t0_s is None:
+        return _no_window_result(cfg, prediction, wall_start)
+    cfg = cfg.model_copy(update={"simulation": sim.model_copy(update={"t0_s": float(t0_s)})})
+    params = build_params(cfg, t0_s)
+    n_steps = int(round(sim.duration_s / sim.dt_s))
+    noise = step_noise(sim.seed, sim.noise, n_steps + 1, cfg.noise.feature_amplitude_m,
+                       cfg.noise.attitude_amplitude_rad)
+    x0 = initial_state(cfg, params, noise[0])
+    log = np.full((n_steps + 1, SIGNAL_SIZE), np.nan)
+    if stop_at_contact is None:
+        stop_at_contact = False
+    n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact, log)
+    log = log[:n_logged]
+    signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
+                        else log[:, SIGNAL_SLICES[f.name].start]).copy()
+               for f in SIGNAL_FIELDS}
+    from shipland.analysis.metrics import CONVERGED_RADIUS_M, landing_metrics
+
+    metrics = landing_metrics(signals, sim.dt_s, cfg.camera.fov_radius_m,
+                              cfg.camera.desired_depth_m)
+    if code in _CODE_MESSAGES:
+        status, message = _CODE_MESSAGES[code]
+        message = f"{message} at tau = {signals['time'][-1]:.3f} s"
+    elif code == RUN_LANDED or metrics["contact"] is not None:
+        status = RunStatus.LANDED
+        c = metrics["contact"]
+        message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
+                   f"{100 * c['position_error_m']:.1f} cm from the centre")
+    elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
+        status = RunStatus.CONVERGED
+        message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
+    else:
+        status = RunStatus.TIMEOUT
+        message = f"{metrics['final_error_m']:.3f} m from q_d when the time ran out"
+    metrics = {
+        "status": str(status),
+        "message": message,
+        "scenario": cfg.name,
+        "t0_s": float(t0_s),
+        "t0_source": t0_source,
+        **metrics,
+        "seed": sim.seed,
+        "profile": sim.profile,
+        "visibility": cfg.controller.safety.enabled,
+        "noise": sim.noise,
+        "dt_s": sim.dt_s,
+        "duration_s": sim.duration_s,
+    }
+    if prediction is not None:
+        metrics["prediction"] = prediction.summary()
+    metrics["wall_time_s"] = _time.perf_counter() - wall_start
+    return SimResult(cfg, status, message, metrics, signals, prediction)
+
+
+def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> SimResult:
+    limit = cfg.prediction.search_limit_s
+    message = f"no landing window predicted before t = {limit:g} s"
+    metrics = {
+        "status": str(RunStatus.NO_WINDOW),
+        "message": message,
+        "scenario": cfg.name,
+        "t0_s": None,
+        "t0_source": "predicted",
+        "seed": cfg.simulation.seed,
+        "profile": cfg.simulation.profile,
+        "visibility": cfg.controller.safety.enabled,
+        "prediction": prediction.summary(),
+        "wall_time_s": _time.perf_counter() - wall_start,
+    }
+    empty = {f.name: np.zeros((0, f.size)) if f.size > 1 else np.zeros(0) for f in SIGNAL_FIELDS}
+    return SimResult(cfg, RunStatus.NO_WINDOW, message, metrics, empty, prediction)
