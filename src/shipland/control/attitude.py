@@ -1,6 +1,6 @@
 """Attitude loop: command extraction (46), command filter (49), desired rates (47)-(48), error
 kinematics (50), sliding-mode torque (52) and adaptive bound (53). Quaternions scalar first,
-rates in rad/s (body axes), torques in N m.
+rates in rad/s (body axes), torques in N m. Vector functions write into ``out`` arguments.
 """
 
 from __future__ import annotations
@@ -9,61 +9,85 @@ import numpy as np
 from numba import njit
 
 from shipland.frames.quaternion import (
-    cross,
-    quat_conjugate,
-    quat_kinematics_matrix,
-    quat_multiply,
-    rotation_matrix,
+    quat_conjugate_multiply_into,
+    quat_kinematics_into,
+    rotation_matrix_into,
 )
 
 
 @njit(cache=True)
-def command_attitude(u: np.ndarray) -> np.ndarray:
+def command_attitude_into(u: np.ndarray, q_c: np.ndarray) -> None:
     """Commanded attitude (46) from the translational input ``U`` (m/s^2).
 
     ``eta0c = sqrt(1/2 + U_z/(2||U||))``, ``eta_c = [-U_y, U_x, 0] / (2 ||U|| eta0c)``; it satisfies
     ``R(Q_c) e3 = U / ||U||`` with zero yaw.
     """
     norm = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-    qc = np.empty(4)
-    qc[0] = np.sqrt(max(0.5 + 0.5 * u[2] / norm, 1e-12))
-    k = 1.0 / (2.0 * norm * qc[0])
-    qc[1] = -u[1] * k
-    qc[2] = u[0] * k
-    qc[3] = 0.0
-    return qc
+    q_c[0] = np.sqrt(max(0.5 + 0.5 * u[2] / norm, 1e-12))
+    k = 1.0 / (2.0 * norm * q_c[0])
+    q_c[1] = -u[1] * k
+    q_c[2] = u[0] * k
+    q_c[3] = 0.0
+
+
+def command_attitude(u: np.ndarray) -> np.ndarray:
+    """Commanded attitude (46) as a new array; see :func:`command_attitude_into`."""
+    q_c = np.empty(4)
+    command_attitude_into(np.asarray(u, float), q_c)
+    return q_c
 
 
 @njit(cache=True)
-def command_filter_rate(x1, x2, q_c, damping, frequency_radps) -> np.ndarray:
-    """Second-order command filter (49): returns ``X2_dot = -2 lambda_n omega_n X2
-    - omega_n^2 (X1 - Q_c)``; ``X1_dot = X2``. ``X2`` stands for ``Q_c_dot``, ``X2_dot`` for
-    ``Q_c_ddot``."""
-    return -2.0 * damping * frequency_radps * x2 - frequency_radps**2 * (x1 - q_c)
+def command_filter_rate_into(x1, x2, q_c, damping, frequency_radps, out) -> None:
+    """Second-order command filter (49): ``X2_dot = -2 lambda_n omega_n X2 - omega_n^2 (X1 - Q_c)``
+    (``X1_dot = X2``). ``X2`` stands for ``Q_c_dot``, ``X2_dot`` for ``Q_c_ddot``."""
+    for i in range(4):
+        out[i] = (-2.0 * damping * frequency_radps * x2[i]
+                  - frequency_radps * frequency_radps * (x1[i] - q_c[i]))
 
 
 @njit(cache=True)
-def desired_rates(q_c, q_c_dot, q_c_ddot):
+def desired_rates_into(q_c, q_c_dot, q_c_ddot, g_c, g_c_dot, omega_c, omega_c_dot) -> None:
     """Desired angular velocity (47) ``Omega_c = 4 G_c^T Q_c_dot`` and its rate (48) [fix]
-    ``Omega_c_dot = 4 G_c^T (Q_c_ddot - G(Q_c_dot) Omega_c)``."""
-    g_c = quat_kinematics_matrix(q_c)
-    omega_c = 4.0 * (g_c.T @ q_c_dot)
-    g_c_dot = quat_kinematics_matrix(q_c_dot)
-    omega_c_dot = 4.0 * (g_c.T @ (q_c_ddot - g_c_dot @ omega_c))
-    return omega_c, omega_c_dot
+    ``Omega_c_dot = 4 G_c^T (Q_c_ddot - G(Q_c_dot) Omega_c)``. ``g_c``, ``g_c_dot`` (4, 3) are
+    work arrays."""
+    quat_kinematics_into(q_c, g_c)
+    quat_kinematics_into(q_c_dot, g_c_dot)
+    for i in range(3):
+        acc = 0.0
+        for r in range(4):
+            acc += g_c[r, i] * q_c_dot[r]
+        omega_c[i] = 4.0 * acc
+    for i in range(3):
+        acc = 0.0
+        for r in range(4):
+            g_dot_omega = (g_c_dot[r, 0] * omega_c[0] + g_c_dot[r, 1] * omega_c[1]
+                           + g_c_dot[r, 2] * omega_c[2])
+            acc += g_c[r, i] * (q_c_ddot[r] - g_dot_omega)
+        omega_c_dot[i] = 4.0 * acc
 
 
 @njit(cache=True)
-def attitude_error(q_c: np.ndarray, q: np.ndarray):
-    """Error quaternion ``Q_e = Q_c^-1 (.) Q`` and ``R_e = R^T R_c`` (50)."""
-    q_e = quat_multiply(quat_conjugate(q_c), q)
-    r_e = rotation_matrix(q).T @ rotation_matrix(q_c)
-    return q_e, r_e
+def attitude_error_into(q_c, q, r, r_c, q_e, r_e) -> None:
+    """Error quaternion ``Q_e = Q_c^-1 (.) Q`` and ``R_e = R^T R_c`` (50); ``r``, ``r_c`` (3, 3)
+    are work arrays."""
+    quat_conjugate_multiply_into(q_c, q, q_e)
+    rotation_matrix_into(q, r)
+    rotation_matrix_into(q_c, r_c)
+    for i in range(3):
+        for j in range(3):
+            r_e[i, j] = r[0, i] * r_c[0, j] + r[1, i] * r_c[1, j] + r[2, i] * r_c[2, j]
 
 
 @njit(cache=True)
-def attitude_torque(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inertia, beta, k_s, varpi):
-    """Sliding-mode torque (52) with ``s2 = eta_e + beta Omega_e``.
+def _mat3_vec(m, v, i) -> float:
+    return m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2]
+
+
+@njit(cache=True)
+def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inertia, beta, k_s,
+                         varpi, torque, s2) -> None:
+    """Sliding-mode torque (52) with ``s2 = eta_e + beta Omega_e`` (written into ``s2``).
 
     ``tau = -(k_s/beta) s2 + S(Omega) J Omega - J S(Omega_e) R_e Omega_c + J R_e Omega_c_dot
     - (1/(2 beta)) J (eta0e I + S(eta_e)) Omega_e - d_tau_hat o Tanh(s2 / varpi)``.
@@ -72,33 +96,35 @@ def attitude_torque(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inertia, b
     ----------
     inertia : ndarray, shape (3,)
         Diagonal of ``J`` (kg m^2).
-
-    Returns
-    -------
     torque : ndarray, shape (3,)
-        N m.
-    s2 : ndarray, shape (3,)
-        Sliding variable.
+        Output, N m.
     """
     eta0e = q_e[0]
-    eta_e = q_e[1:]
-    r_omega_c = r_e @ omega_c
-    omega_e = omega - r_omega_c
-    s2 = eta_e + beta * omega_e
-    j_omega = inertia * omega
-    quat_rate_term = eta0e * omega_e + cross(eta_e, omega_e)  # (eta0e I + S(eta_e)) Omega_e
-    torque = (
-        -(k_s / beta) * s2
-        + cross(omega, j_omega)
-        - inertia * cross(omega_e, r_omega_c)
-        + inertia * (r_e @ omega_c_dot)
-        - inertia * quat_rate_term / (2.0 * beta)
-        - d_tau_hat * np.tanh(s2 / varpi)
-    )
-    return torque, s2
+    e1, e2, e3 = q_e[1], q_e[2], q_e[3]
+    rc0, rc1, rc2 = _mat3_vec(r_e, omega_c, 0), _mat3_vec(r_e, omega_c, 1), _mat3_vec(r_e, omega_c, 2)
+    oe0, oe1, oe2 = omega[0] - rc0, omega[1] - rc1, omega[2] - rc2  # Omega_e
+    s2[0] = e1 + beta * oe0
+    s2[1] = e2 + beta * oe1
+    s2[2] = e3 + beta * oe2
+    j0, j1, j2 = inertia[0] * omega[0], inertia[1] * omega[1], inertia[2] * omega[2]
+    gyro = (omega[1] * j2 - omega[2] * j1, omega[2] * j0 - omega[0] * j2,
+            omega[0] * j1 - omega[1] * j0)  # S(Omega) J Omega
+    transport = (oe1 * rc2 - oe2 * rc1, oe2 * rc0 - oe0 * rc2, oe0 * rc1 - oe1 * rc0)
+    quat_rate = (eta0e * oe0 + e2 * oe2 - e3 * oe1, eta0e * oe1 + e3 * oe0 - e1 * oe2,
+                 eta0e * oe2 + e1 * oe1 - e2 * oe0)  # (eta0e I + S(eta_e)) Omega_e
+    for i in range(3):
+        torque[i] = (
+            -(k_s / beta) * s2[i]
+            + gyro[i]
+            - inertia[i] * transport[i]
+            + inertia[i] * _mat3_vec(r_e, omega_c_dot, i)
+            - inertia[i] * quat_rate[i] / (2.0 * beta)
+            - d_tau_hat[i] * np.tanh(s2[i] / varpi)
+        )
 
 
 @njit(cache=True)
-def adaptive_bound_rate(s2, d_tau_hat, gamma, beta, k_d, varpi) -> np.ndarray:
+def adaptive_bound_rate_into(s2, d_tau_hat, gamma, beta, k_d, varpi, out) -> None:
     """Adaptive law (53): ``d_tau_hat_dot = gamma beta (s2 o Tanh(s2/varpi) - k_d d_tau_hat)``."""
-    return gamma * beta * (s2 * np.tanh(s2 / varpi) - k_d * d_tau_hat)
+    for i in range(3):
+        out[i] = gamma * beta * (s2[i] * np.tanh(s2[i] / varpi) - k_d * d_tau_hat[i])

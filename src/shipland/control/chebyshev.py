@@ -21,9 +21,8 @@ N_BASIS = 19
 
 
 @njit(cache=True)
-def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
+def chebyshev_basis_into(zeta1: np.ndarray, zeta2: np.ndarray, phi: np.ndarray) -> None:
     """Basis vector ``Phi(zeta1, zeta2)`` of (32), shape (19,)."""
-    phi = np.empty(N_BASIS)
     phi[0] = 1.0
     for i in range(3):
         x = zeta1[i]
@@ -34,13 +33,11 @@ def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
         phi[10 + i] = y
         phi[13 + i] = 2.0 * y * y - 1.0
         phi[16 + i] = 4.0 * y * y * y - 3.0 * y
-    return phi
 
 
 @njit(cache=True)
-def chebyshev_basis_rate(zeta1, zeta1_dot, zeta2, zeta2_dot) -> np.ndarray:
+def chebyshev_basis_rate_into(zeta1, zeta1_dot, zeta2, zeta2_dot, dphi) -> None:
     """Time derivative ``Phi_dot`` of the basis, (33), shape (19,), 1/s."""
-    dphi = np.empty(N_BASIS)
     dphi[0] = 0.0
     for i in range(3):
         x, dx = zeta1[i], zeta1_dot[i]
@@ -51,33 +48,41 @@ def chebyshev_basis_rate(zeta1, zeta1_dot, zeta2, zeta2_dot) -> np.ndarray:
         dphi[10 + i] = dy
         dphi[13 + i] = 4.0 * y * dy
         dphi[16 + i] = 12.0 * y * y * dy - 3.0 * dy
-    return dphi
 
 
 @njit(cache=True)
-def weight_estimate(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma) -> np.ndarray:
+def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
+    """``Phi`` of (32) as a new array."""
+    phi = np.empty(N_BASIS)
+    chebyshev_basis_into(zeta1, zeta2, phi)
+    return phi
+
+
+@njit(cache=True)
+def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -> None:
     """``W_hat = (chi/k_gamma)(M + zeta2_dot Phi^T) - sigma chi N``, shape (3, 19)."""
-    w = np.empty((3, N_BASIS))
     c = chi / k_gamma
     for r in range(3):
         for j in range(N_BASIS):
             w[r, j] = c * (m_int[r, j] + zeta2_dot[r] * phi[j]) - sigma * chi * n_int[r, j]
-    return w
 
 
 @njit(cache=True)
-def weight_integral_rate(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2) -> np.ndarray:
-    """``M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T``."""
-    out = np.empty((3, N_BASIS))
+def weight_integral_rate_into(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2, out) -> None:
+    """``M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T``,
+    shape (3, 19)."""
     for r in range(3):
         g = l1 * zeta2[r] + l2 * zeta2_dot[r] + alpha * alpha * delta1[r]
         for j in range(N_BASIS):
             out[r, j] = g * phi[j] - zeta2_dot[r] * dphi[j]
-    return out
 
 
 @njit(cache=True)
-def disturbance_estimate(w_hat: np.ndarray, phi: np.ndarray, theta_d: np.ndarray) -> np.ndarray:
-    """Output (29): ``D_hat = Sat_Theta(W_hat Phi)``, m/s^2, and the unsaturated ``W_hat Phi``."""
-    raw = w_hat @ phi
-    return np.minimum(np.maximum(raw, -theta_d), theta_d), raw
+def disturbance_estimate_into(w_hat, phi, theta_d, d_hat, raw) -> None:
+    """Output (29): ``D_hat = Sat_Theta(W_hat Phi)`` (m/s^2) and the unsaturated ``W_hat Phi``."""
+    for r in range(3):
+        acc = 0.0
+        for j in range(N_BASIS):
+            acc += w_hat[r, j] * phi[j]
+        raw[r] = acc
+        d_hat[r] = min(max(acc, -theta_d[r]), theta_d[r])

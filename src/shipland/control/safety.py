@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from shipland.frames.quaternion import dot3
 from shipland.vision.camera import image_point_velocity
 
 
@@ -36,18 +37,17 @@ def barrier_value(u: float, n: float, fov_radius_m: float) -> float:
 
 
 @njit(cache=True)
-def barrier_gradient(u: float, n: float, z: float, focal_length_m: float) -> np.ndarray:
+def barrier_gradient_into(u: float, n: float, z: float, focal_length_m: float,
+                          out: np.ndarray) -> None:
     """Row ``L = 2 [lambda u/z, lambda n/z, -(u^2+n^2)/z]`` with ``h_dot = L V_a`` (63), m s."""
-    out = np.empty(3)
     out[0] = 2.0 * focal_length_m * u / z
     out[1] = 2.0 * focal_length_m * n / z
     out[2] = -2.0 * (u * u + n * n) / z
-    return out
 
 
 @njit(cache=True)
-def barrier_gradient_rate(u: float, n: float, z: float, v_a: np.ndarray,
-                          focal_length_m: float) -> np.ndarray:
+def barrier_gradient_rate_into(u: float, n: float, z: float, v_a: np.ndarray,
+                               focal_length_m: float, out: np.ndarray) -> None:
     """``L_dot`` of (64) [fix] along the relative velocity ``v_a`` (m/s).
 
     ``u_dot, n_dot`` from (12), ``z_dot = -V_az``; the third entry is
@@ -56,28 +56,29 @@ def barrier_gradient_rate(u: float, n: float, z: float, v_a: np.ndarray,
     lam = focal_length_m
     u_dot, n_dot = image_point_velocity(u, n, z, v_a, lam)
     z_dot = -v_a[2]
-    out = np.empty(3)
     out[0] = 2.0 * lam * (u_dot * z - u * z_dot) / (z * z)
     out[1] = 2.0 * lam * (n_dot * z - n * z_dot) / (z * z)
     out[2] = -2.0 * (2.0 * (u * u_dot + n * n_dot) * z - (u * u + n * n) * z_dot) / (z * z)
-    return out
 
 
 @njit(cache=True)
 def barrier_bound(h, l_row, l_dot_row, v_a_hat, d_hat, gravity, k1, k2) -> float:
     """``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)`` of (66) [fix]."""
-    e = (l_dot_row @ v_a_hat) + (k1 + k2) * (l_row @ v_a_hat) + k1 * k2 * h
-    e += -(l_row @ d_hat) + l_row[2] * gravity
-    return e
+    e = dot3(l_dot_row, v_a_hat) + (k1 + k2) * dot3(l_row, v_a_hat) + k1 * k2 * h
+    return e - dot3(l_row, d_hat) + l_row[2] * gravity
 
 
 @njit(cache=True)
-def project_halfspace(u_nominal: np.ndarray, l_row: np.ndarray, bound: float):
-    """Solution of the QP (66) with one row: ``argmin ||U_con - U||^2 s.t. L U_con <= E``.
-
-    Returns the filtered input (m/s^2) and whether the constraint was active.
-    """
-    excess = l_row @ u_nominal - bound
+def project_halfspace_into(u_nominal: np.ndarray, l_row: np.ndarray, bound: float,
+                           out: np.ndarray) -> bool:
+    """Solution of the QP (66) with one row: ``argmin ||U_con - U||^2 s.t. L U_con <= E``,
+    written into ``out`` (m/s^2). Returns whether the constraint was active."""
+    excess = dot3(l_row, u_nominal) - bound
     if excess <= 0.0:
-        return u_nominal.copy(), False
-    return u_nominal - (excess / (l_row @ l_row)) * l_row, True
+        for i in range(3):
+            out[i] = u_nominal[i]
+        return False
+    scale = excess / dot3(l_row, l_row)
+    for i in range(3):
+        out[i] = u_nominal[i] - scale * l_row[i]
+    return True

@@ -1,5 +1,5 @@
 """Velocity-free sliding-mode translational control: auxiliary systems (23)-(25), control (28),
-thrust (31). Units: features in m, accelerations in m/s^2.
+thrust (31). Units: features in m, accelerations in m/s^2. Vector functions write into ``out``.
 
 Notation: ``zeta1, zeta1_dot, zeta2, rho`` are the auxiliary states (m, m/s, m, m/s);
 ``delta1 = q - q_d - zeta1 - zeta2`` (m); ``zeta2_dot = rho + k_gamma delta1`` (24).
@@ -12,34 +12,43 @@ from numba import njit
 
 
 @njit(cache=True)
-def error_variable(q: np.ndarray, q_d: np.ndarray, zeta1: np.ndarray, zeta2: np.ndarray):
+def error_variable_into(q, q_d, zeta1, zeta2, out) -> None:
     """``delta1 = q - q_d - zeta1 - zeta2`` (Section IV.B.1), m."""
-    return q - q_d - zeta1 - zeta2
+    for i in range(3):
+        out[i] = q[i] - q_d[i] - zeta1[i] - zeta2[i]
 
 
 @njit(cache=True)
-def zeta2_rate(rho: np.ndarray, delta1: np.ndarray, k_gamma: float) -> np.ndarray:
+def zeta2_rate_into(rho, delta1, k_gamma, out) -> None:
     """``zeta2_dot = rho + k_gamma delta1``, first line of (24), m/s."""
-    return rho + k_gamma * delta1
+    for i in range(3):
+        out[i] = rho[i] + k_gamma * delta1[i]
 
 
 @njit(cache=True)
-def saturating_terms(zeta1, zeta1_dot, k_alpha, k_beta, k_m, k_n) -> np.ndarray:
-    """``k_alpha Tanh(k_m zeta1 + k_n zeta1_dot) + k_beta Tanh(k_n zeta1_dot)`` of (23), (28)."""
-    return k_alpha * np.tanh(k_m * zeta1 + k_n * zeta1_dot) + k_beta * np.tanh(k_n * zeta1_dot)
+def saturating_term(zeta1_i, zeta1_dot_i, k_alpha, k_beta, k_m, k_n) -> float:
+    """``k_alpha tanh(k_m zeta1 + k_n zeta1_dot) + k_beta tanh(k_n zeta1_dot)`` of (23), (28),
+    one component, m/s^2."""
+    return k_alpha * np.tanh(k_m * zeta1_i + k_n * zeta1_dot_i) + k_beta * np.tanh(k_n * zeta1_dot_i)
 
 
 @njit(cache=True)
-def zeta1_acceleration(zeta1, zeta1_dot, zeta2, zeta2_dot, k_alpha, k_beta, k_m, k_n, l1, l2):
-    """Auxiliary system (23): ``zeta1_ddot``, m/s^2."""
-    return -saturating_terms(zeta1, zeta1_dot, k_alpha, k_beta, k_m, k_n) + l1 * zeta2 + l2 * zeta2_dot
+def zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, zeta2_dot, k_alpha, k_beta, k_m, k_n, l1,
+                            l2, out) -> None:
+    """Auxiliary system (23): ``zeta1_ddot = -k_alpha Tanh(.) - k_beta Tanh(.) + l1 zeta2
+    + l2 zeta2_dot``, m/s^2."""
+    for i in range(3):
+        out[i] = (-saturating_term(zeta1[i], zeta1_dot[i], k_alpha, k_beta, k_m, k_n)
+                  + l1 * zeta2[i] + l2 * zeta2_dot[i])
 
 
 @njit(cache=True)
-def rho_rate(delta1, zeta2, zeta2_dot, alpha, k_gamma, l1, l2):
+def rho_rate_into(delta1, zeta2, zeta2_dot, alpha, k_gamma, l1, l2, out) -> None:
     """Second line of (24): ``rho_dot = k_gamma alpha delta1 - l1 zeta2 - l2 zeta2_dot
     - alpha^2 delta1``, m/s^2."""
-    return k_gamma * alpha * delta1 - l1 * zeta2 - l2 * zeta2_dot - alpha * alpha * delta1
+    for i in range(3):
+        out[i] = (k_gamma * alpha * delta1[i] - l1 * zeta2[i] - l2 * zeta2_dot[i]
+                  - alpha * alpha * delta1[i])
 
 
 @njit(cache=True)
@@ -53,11 +62,11 @@ def zeta2_acceleration(s1, zeta2, zeta2_dot, delta1, alpha, k_gamma, l1, l2):
 
 
 @njit(cache=True)
-def control_input(zeta1, zeta1_dot, d_hat, gravity, k_alpha, k_beta, k_m, k_n) -> np.ndarray:
+def control_input_into(zeta1, zeta1_dot, d_hat, gravity, k_alpha, k_beta, k_m, k_n, out) -> None:
     """Control (28): ``U = g e3 - k_alpha Tanh(.) - k_beta Tanh(.) - D_hat``, m/s^2."""
-    u = -saturating_terms(zeta1, zeta1_dot, k_alpha, k_beta, k_m, k_n) - d_hat
-    u[2] += gravity
-    return u
+    for i in range(3):
+        out[i] = -saturating_term(zeta1[i], zeta1_dot[i], k_alpha, k_beta, k_m, k_n) - d_hat[i]
+    out[2] += gravity
 
 
 @njit(cache=True)

@@ -11,28 +11,29 @@ inertial, scalar first), angular velocity ``Omega`` (rad/s, body axes)::
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
-from shipland.frames.quaternion import cross, quat_kinematics_matrix, rotation_matrix
-
 
 @njit(cache=True)
-def saturate_actuators(thrust_n, torque_nm, thrust_max_n, torque_max_nm):
+def saturate_actuators_into(thrust_n, torque_nm, thrust_max_n, torque_max_nm, torque_out):
     """Clip thrust to ``[0, T_max]`` (N) and each torque to ``[-tau_max, tau_max]`` (N m).
 
-    Returns the applied thrust, the applied torque and whether any limit was active.
+    Writes the applied torque into ``torque_out``; returns the applied thrust and whether any
+    limit was active.
     """
     thrust = min(max(thrust_n, 0.0), thrust_max_n)
-    torque = np.minimum(np.maximum(torque_nm, -torque_max_nm), torque_max_nm)
-    saturated = thrust != thrust_n or np.any(torque != torque_nm)
-    return thrust, torque, saturated
+    saturated = thrust != thrust_n
+    for i in range(3):
+        torque_out[i] = min(max(torque_nm[i], -torque_max_nm), torque_max_nm)
+        saturated = saturated or torque_out[i] != torque_nm[i]
+    return thrust, saturated
 
 
 @njit(cache=True)
-def rigid_body_rates(velocity, quaternion, omega, thrust_n, torque_nm, d_t_mps2, d_tau_nm,
-                     mass_kg, inertia, gravity):
-    """Right-hand side of (11).
+def rigid_body_rates_into(velocity, quaternion, omega, thrust_n, torque_nm, d_t_mps2, d_tau_nm,
+                          mass_kg, inertia, gravity, position_dot, velocity_dot, quaternion_dot,
+                          omega_dot) -> None:
+    """Right-hand side of (11), written into the four ``*_dot`` arrays.
 
     Parameters
     ----------
@@ -40,15 +41,21 @@ def rigid_body_rates(velocity, quaternion, omega, thrust_n, torque_nm, d_t_mps2,
         Diagonal of ``J`` (kg m^2).
     d_t_mps2 : ndarray, shape (3,)
         Translational disturbance as an acceleration (m/s^2).
-
-    Returns
-    -------
-    position_dot (m/s), velocity_dot (m/s^2), quaternion_dot (1/s), omega_dot (rad/s^2)
     """
-    r = rotation_matrix(quaternion)
-    velocity_dot = -(thrust_n / mass_kg) * r[:, 2] + d_t_mps2
+    w, x, y, z = quaternion[0], quaternion[1], quaternion[2], quaternion[3]
+    body_z = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z)  # R e3
+    a = thrust_n / mass_kg
+    for i in range(3):
+        position_dot[i] = velocity[i]
+        velocity_dot[i] = -a * body_z[i] + d_t_mps2[i]
     velocity_dot[2] += gravity
-    quaternion_dot = quat_kinematics_matrix(quaternion) @ omega
-    j_omega = inertia * omega
-    omega_dot = (-cross(omega, j_omega) + torque_nm + d_tau_nm) / inertia
-    return velocity.copy(), velocity_dot, quaternion_dot, omega_dot
+    # Q_dot = G(Q) Omega
+    p, q, r = omega[0], omega[1], omega[2]
+    quaternion_dot[0] = 0.5 * (-x * p - y * q - z * r)
+    quaternion_dot[1] = 0.5 * (w * p - z * q + y * r)
+    quaternion_dot[2] = 0.5 * (z * p + w * q - x * r)
+    quaternion_dot[3] = 0.5 * (-y * p + x * q + w * r)
+    j0, j1, j2 = inertia[0] * p, inertia[1] * q, inertia[2] * r
+    omega_dot[0] = (-(q * j2 - r * j1) + torque_nm[0] + d_tau_nm[0]) / inertia[0]
+    omega_dot[1] = (-(r * j0 - p * j2) + torque_nm[1] + d_tau_nm[1]) / inertia[1]
+    omega_dot[2] = (-(p * j1 - q * j0) + torque_nm[2] + d_tau_nm[2]) / inertia[2]

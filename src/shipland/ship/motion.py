@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from shipland.frames.quaternion import rotation_zyx
+from shipland.frames.quaternion import rotation_zyx_into
 
 SURGE, SWAY, HEAVE, ROLL, PITCH = 0, 1, 2, 3, 4
 
@@ -65,16 +65,17 @@ def ship_attitude(t_abs: float, x_s: float, y_s: float, yaw_bearing: bool, amps,
 
 
 @njit(cache=True)
-def deck_rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Ship-to-inertial rotation ``Rz(yaw) Ry(pitch) Rx(roll)``, shape (3, 3)."""
-    return rotation_zyx(yaw, pitch, roll)
+def deck_rotation_into(roll: float, pitch: float, yaw: float, out: np.ndarray) -> None:
+    """Ship-to-inertial rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` written into ``out`` (3, 3)."""
+    rotation_zyx_into(yaw, pitch, roll, out)
 
 
 @njit(cache=True)
-def deck_points(centre: np.ndarray, rotation: np.ndarray, corners_ship: np.ndarray) -> np.ndarray:
-    """Inertial positions (m) of the target corners, shape (n, 3), from ship-frame corners."""
+def deck_points_into(centre: np.ndarray, rotation: np.ndarray, corners_ship: np.ndarray,
+                     out: np.ndarray) -> None:
+    """Inertial positions (m) of the target corners, ``out`` shape (n, 3), from ship-frame
+    corners ``corners_ship`` (n, 3)."""
     n = corners_ship.shape[0]
-    out = np.empty((n, 3))
     for i in range(n):
         for r in range(3):
             out[i, r] = (
@@ -83,7 +84,6 @@ def deck_points(centre: np.ndarray, rotation: np.ndarray, corners_ship: np.ndarr
                 + rotation[r, 1] * corners_ship[i, 1]
                 + rotation[r, 2] * corners_ship[i, 2]
             )
-    return out
 
 
 def square_corners(half_side_m: float) -> np.ndarray:

@@ -13,46 +13,49 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from typing import NamedTuple
+
 from shipland.control.attitude import (
-    adaptive_bound_rate,
-    attitude_error,
-    attitude_torque,
-    command_attitude,
-    command_filter_rate,
-    desired_rates,
+    adaptive_bound_rate_into,
+    attitude_error_into,
+    attitude_torque_into,
+    command_attitude_into,
+    command_filter_rate_into,
+    desired_rates_into,
 )
 from shipland.control.chebyshev import (
     N_BASIS,
-    chebyshev_basis,
-    chebyshev_basis_rate,
-    disturbance_estimate,
-    weight_estimate,
-    weight_integral_rate,
+    chebyshev_basis_into,
+    chebyshev_basis_rate_into,
+    disturbance_estimate_into,
+    weight_estimate_into,
+    weight_integral_rate_into,
 )
-from shipland.control.observer import observer_rates, velocity_estimate
+from shipland.control.observer import observer_rates_into, velocity_estimate_into
 from shipland.control.safety import (
     barrier_bound,
-    barrier_gradient,
-    barrier_gradient_rate,
+    barrier_gradient_into,
+    barrier_gradient_rate_into,
     barrier_value,
-    project_halfspace,
+    project_halfspace_into,
     worst_point,
 )
 from shipland.control.translational import (
-    control_input,
-    error_variable,
-    rho_rate,
+    control_input_into,
+    error_variable_into,
+    rho_rate_into,
     thrust_from_input,
-    zeta1_acceleration,
-    zeta2_rate,
+    zeta1_acceleration_into,
+    zeta2_rate_into,
 )
-from shipland.dynamics.helicopter import rigid_body_rates, saturate_actuators
-from shipland.frames.quaternion import (
-    euler_zyx_from_quat,
-    quat_from_euler_zyx,
-    rotation_matrix,
+from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
+from shipland.frames.quaternion import dot3, euler_zyx_angles, quat_from_euler_zyx_into
+from shipland.ship.motion import (
+    deck_points_into,
+    deck_rotation_into,
+    ship_attitude,
+    ship_translation,
 )
-from shipland.ship.motion import deck_points, deck_rotation, ship_attitude, ship_translation
 from shipland.sim.layout import (
     H_ATTITUDE_NOISE,
     H_FEATURE_NOISE,
@@ -120,7 +123,7 @@ from shipland.sim.layout import (
     Y_ZETA2,
     Y_ZETA2_DOT,
 )
-from shipland.vision.camera import image_features, project_points
+from shipland.vision.camera import image_features_into, project_points_into
 
 # How a run ended (codes of the compiled loop; the Python side maps them to RunStatus).
 RUN_COMPLETED = 0
@@ -129,23 +132,97 @@ RUN_DIVERGED = 2
 RUN_TARGET_LOST = 3
 
 
+class Scratch(NamedTuple):
+    """Work arrays of one evaluation of the closed loop, allocated once per run."""
+
+    exo_time: np.ndarray  # (1,) time of the cached exogenous signals below (NaN: none)
+    ship: np.ndarray  # (9,) deck-centre position, velocity, acceleration
+    ship_euler: np.ndarray  # (3,) roll, pitch, yaw
+    r_ship: np.ndarray  # (3, 3)
+    corners: np.ndarray  # (4, 3) inertial
+    points_v: np.ndarray  # (4, 3) virtual frame
+    image_u: np.ndarray  # (4,)
+    image_n: np.ndarray  # (4,)
+    q_true: np.ndarray
+    q_meas: np.ndarray
+    delta1: np.ndarray
+    zeta2_dot: np.ndarray
+    phi: np.ndarray  # (19,)
+    dphi: np.ndarray  # (19,)
+    w_hat: np.ndarray  # (3, 19)
+    m_dot: np.ndarray  # (3, 19)
+    d_hat: np.ndarray
+    d_hat_raw: np.ndarray
+    u_nominal: np.ndarray
+    v_a_hat: np.ndarray
+    q_tilde: np.ndarray
+    v_a: np.ndarray
+    l_row: np.ndarray
+    l_dot_row: np.ndarray
+    u_applied: np.ndarray
+    q_c: np.ndarray  # (4,)
+    q_c_ddot: np.ndarray  # (4,)
+    g_c: np.ndarray  # (4, 3)
+    g_c_dot: np.ndarray  # (4, 3)
+    omega_c: np.ndarray
+    omega_c_dot: np.ndarray
+    q_meas_att: np.ndarray  # (4,)
+    q_e: np.ndarray  # (4,)
+    r: np.ndarray  # (3, 3)
+    r_c: np.ndarray  # (3, 3)
+    r_e: np.ndarray  # (3, 3)
+    torque_demand: np.ndarray
+    torque: np.ndarray
+    s2: np.ndarray
+    d_t: np.ndarray
+    d_tau: np.ndarray
+
+
 @njit(cache=True)
-def disturbances(tau: float, p):
+def make_scratch() -> Scratch:
+    """Allocate the work arrays of :func:`closed_loop_rates`."""
+    return Scratch(
+        np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)), np.empty((4, 3)), np.empty(4),
+        np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(N_BASIS),
+        np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty((3, N_BASIS)), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((4, 3)), np.empty((4, 3)),
+        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
+        np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+    )
+
+
+@njit(cache=True)
+def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
-    d_t = p.force_scale * (
-        p.force_sin_amp * np.sin(p.force_sin_freq * tau)
-        + p.force_cos_amp * np.cos(p.force_cos_freq * tau)
-    )
-    d_tau = p.torque_scale * (
-        p.torque_bias_nm
-        + p.torque_sin_amp * np.sin(p.torque_sin_freq * tau)
-        + p.torque_cos_amp * np.cos(p.torque_cos_freq * tau)
-    )
-    return d_t, d_tau
+    for i in range(3):
+        d_t[i] = p.force_scale * (p.force_sin_amp[i] * np.sin(p.force_sin_freq[i] * tau)
+                                  + p.force_cos_amp[i] * np.cos(p.force_cos_freq[i] * tau))
+        d_tau[i] = p.torque_scale * (p.torque_bias_nm[i]
+                                     + p.torque_sin_amp[i] * np.sin(p.torque_sin_freq[i] * tau)
+                                     + p.torque_cos_amp[i] * np.cos(p.torque_cos_freq[i] * tau))
 
 
 @njit(cache=True)
-def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, xdot, y, w_now):
+def exogenous_into(tau: float, p, s) -> None:
+    """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
+    deck rotation and corners, and the disturbances."""
+    ship_translation(tau, p.ship_drift_mps, p.ship_amps, p.ship_freqs, p.ship_phases, s.ship)
+    roll_s, pitch_s, yaw_s = ship_attitude(
+        p.t0_s + tau, s.ship[0], s.ship[1], p.ship_yaw_bearing,
+        p.ship_amps, p.ship_freqs, p.ship_phases,
+    )
+    s.ship_euler[0] = roll_s
+    s.ship_euler[1] = pitch_s
+    s.ship_euler[2] = yaw_s
+    deck_rotation_into(roll_s, pitch_s, yaw_s, s.r_ship)
+    deck_points_into(s.ship[0:3], s.r_ship, p.corners_ship_m, s.corners)
+    disturbances_into(tau, p, s.d_t, s.d_tau)
+    s.exo_time[0] = tau
+
+
+@njit(cache=True)
+def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).
 
     Parameters
@@ -161,12 +238,13 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, xdot, y, w_now)
     w_hold, w_offset : ndarray, shape (3, 19)
         Frozen rows' values; offsets that keep ``W_hat`` continuous on release.
     p : LoopParams
+    s : Scratch
+        Work arrays; after the call they hold this evaluation's intermediate values
+        (``s.w_hat`` is ``W_hat``).
     xdot : ndarray, shape (STATE_SIZE,)
         Output: the derivative.
     y : ndarray, shape (SIGNAL_SIZE,)
         Output: the logged signals at this state.
-    w_now : ndarray, shape (3, 19)
-        Output: ``W_hat`` at this state.
     """
     # --- state -----------------------------------------------------------------------------
     position = x[X_POSITION:X_POSITION + 3]
@@ -185,116 +263,111 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, xdot, y, w_now)
     q_hat = x[X_Q_HAT:X_Q_HAT + 3]
     v_o = x[X_V_O:X_V_O + 3]
 
-    # --- ship and deck (Section V) --------------------------------------------------------
-    ship = np.empty(9)
-    ship_translation(tau, p.ship_drift_mps, p.ship_amps, p.ship_freqs, p.ship_phases, ship)
-    ship_pos = ship[0:3]
-    ship_vel = ship[3:6]
-    ship_acc = ship[6:9]
-    roll_s, pitch_s, yaw_s = ship_attitude(
-        p.t0_s + tau, ship_pos[0], ship_pos[1], p.ship_yaw_bearing,
-        p.ship_amps, p.ship_freqs, p.ship_phases,
-    )
-    r_ship = deck_rotation(roll_s, pitch_s, yaw_s)
-    corners = deck_points(ship_pos, r_ship, p.corners_ship_m)
+    # --- ship, deck and disturbances (Section V): functions of time alone ---------------
+    if tau != s.exo_time[0]:  # RK4 stages 2-3 and 4-1 share their times: compute once
+        exogenous_into(tau, p, s)
+    ship_pos = s.ship[0:3]
+    ship_vel = s.ship[3:6]
+    ship_acc = s.ship[6:9]
+    roll_s, pitch_s, yaw_s = s.ship_euler[0], s.ship_euler[1], s.ship_euler[2]
 
     # --- camera and features (virtual plane, (12), (14)) ----------------------------------
-    points_v = corners - position  # virtual frame: inertial axes, origin at the camera
-    image_u, image_n = project_points(points_v, p.focal_length_m)
-    q_true = image_features(image_u, image_n, p.focal_length_m, p.desired_depth_m,
-                            p.desired_area_m2)
-    q_meas = q_true.copy()
-    q_meas[0] += held[H_FEATURE_NOISE]
-    q_meas[1] += held[H_FEATURE_NOISE + 1]
+    for i in range(4):  # virtual frame: inertial axes, origin at the camera
+        for j in range(3):
+            s.points_v[i, j] = s.corners[i, j] - position[j]
+    project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
+    image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
+                        p.desired_area_m2, s.q_true)
+    s.q_meas[0] = s.q_true[0] + held[H_FEATURE_NOISE]
+    s.q_meas[1] = s.q_true[1] + held[H_FEATURE_NOISE + 1]
+    s.q_meas[2] = s.q_true[2]
 
     # --- translational controller (23)-(28) and estimator (29)-(33) -----------------------
-    delta1 = error_variable(q_meas, p.q_d, zeta1, zeta2)
-    zeta2_dot = zeta2_rate(rho, delta1, p.k_gamma)
-    phi = chebyshev_basis(zeta1, zeta2)
-    dphi = chebyshev_basis_rate(zeta1, zeta1_dot, zeta2, zeta2_dot)
-    w_hat = weight_estimate(w_m, w_n, zeta2_dot, phi, p.chi, p.k_gamma, p.sigma) + w_offset
-    for r in range(3):
-        if frozen[r] > 0.0:
-            w_hat[r, :] = w_hold[r, :]
-    w_now[:, :] = w_hat
-    d_hat, d_hat_raw = disturbance_estimate(w_hat, phi, p.theta_d)
-    u_nominal = control_input(zeta1, zeta1_dot, d_hat, p.gravity, p.k_alpha, p.k_beta,
-                              p.k_m, p.k_n)
+    error_variable_into(s.q_meas, p.q_d, zeta1, zeta2, s.delta1)
+    zeta2_rate_into(rho, s.delta1, p.k_gamma, s.zeta2_dot)
+    chebyshev_basis_into(zeta1, zeta2, s.phi)
+    chebyshev_basis_rate_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, s.dphi)
+    weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.chi, p.k_gamma, p.sigma, s.w_hat)
+    if p.freeze_rule:
+        for r in range(3):
+            for j in range(N_BASIS):
+                s.w_hat[r, j] = w_hold[r, j] if frozen[r] > 0.0 else s.w_hat[r, j] + w_offset[r, j]
+    disturbance_estimate_into(s.w_hat, s.phi, p.theta_d, s.d_hat, s.d_hat_raw)
+    control_input_into(zeta1, zeta1_dot, s.d_hat, p.gravity, p.k_alpha, p.k_beta, p.k_m, p.k_n,
+                       s.u_nominal)
 
     # --- velocity observer (65) -----------------------------------------------------------
-    v_a_hat, q_tilde = velocity_estimate(q_meas, q_hat, v_o, p.lambda1)
+    velocity_estimate_into(s.q_meas, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
 
     # --- visibility safety filter (60)-(66) -----------------------------------------------
-    worst = worst_point(image_u, image_n)
-    u_w = image_u[worst]
-    n_w = image_n[worst]
-    depth = q_meas[2]
+    worst = worst_point(s.image_u, s.image_n)
+    u_w = s.image_u[worst]
+    n_w = s.image_n[worst]
+    depth = s.q_meas[2]
     h = barrier_value(u_w, n_w, p.fov_radius_m)
-    l_row = barrier_gradient(u_w, n_w, depth, p.focal_length_m)
-    v_a = velocity - ship_vel
+    barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
+    for i in range(3):
+        s.v_a[i] = velocity[i] - ship_vel[i]
     if p.safety_enabled:
-        l_dot_row = barrier_gradient_rate(u_w, n_w, depth, v_a_hat, p.focal_length_m)
-        bound = barrier_bound(h, l_row, l_dot_row, v_a_hat, d_hat, p.gravity, p.k1, p.k2)
-        u_applied, qp_active = project_halfspace(u_nominal, l_row, bound)
-        lhs = l_row @ u_applied
+        barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
+        bound = barrier_bound(h, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1, p.k2)
+        qp_active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
+        lhs = dot3(s.l_row, s.u_applied)
     else:
         bound = np.nan
         lhs = np.nan
-        u_applied = u_nominal.copy()
+        s.u_applied[:] = s.u_nominal
         qp_active = False
-    thrust_demand = thrust_from_input(u_applied, p.mass_kg)
+    thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
 
     # --- attitude: extraction (46), filter (49), rates (47)-(48), torque (52), law (53) ----
-    q_c = command_attitude(u_applied)
-    q_c_ddot = command_filter_rate(filter_x1, filter_x2, q_c, p.filter_damping,
-                                   p.filter_frequency_radps)
-    omega_c, omega_c_dot = desired_rates(q_c, filter_x2, q_c_ddot)
-    euler = euler_zyx_from_quat(quaternion)
-    q_meas_att = quat_from_euler_zyx(
-        euler[0] + held[H_ATTITUDE_NOISE + 2],
-        euler[1] + held[H_ATTITUDE_NOISE + 1],
-        euler[2] + held[H_ATTITUDE_NOISE],
-    )
-    q_e, r_e = attitude_error(q_c, q_meas_att)
-    torque_demand, s2 = attitude_torque(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat,
-                                        p.inertia, p.beta, p.k_s, p.varpi)
+    command_attitude_into(s.u_applied, s.q_c)
+    command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.filter_damping,
+                             p.filter_frequency_radps, s.q_c_ddot)
+    desired_rates_into(s.q_c, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c, s.omega_c_dot)
+    yaw, pitch, roll = euler_zyx_angles(quaternion)
+    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
+                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
+    attitude_error_into(s.q_c, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
+    attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat, p.inertia,
+                         p.beta, p.k_s, p.varpi, s.torque_demand, s.s2)
 
     # --- actuators and plant (11) ---------------------------------------------------------
-    thrust, torque, saturated = saturate_actuators(thrust_demand, torque_demand,
-                                                   p.thrust_max_n, p.torque_max_nm)
-    d_t, d_tau = disturbances(tau, p)
-    pos_dot, vel_dot, quat_dot, omega_dot = rigid_body_rates(
-        velocity, quaternion, omega, thrust, torque, d_t, d_tau, p.mass_kg, p.inertia, p.gravity
+    thrust, saturated = saturate_actuators_into(thrust_demand, s.torque_demand, p.thrust_max_n,
+                                                p.torque_max_nm, s.torque)
+    rigid_body_rates_into(
+        velocity, quaternion, omega, thrust, s.torque, s.d_t, s.d_tau, p.mass_kg, p.inertia,
+        p.gravity, xdot[X_POSITION:X_POSITION + 3], xdot[X_VELOCITY:X_VELOCITY + 3],
+        xdot[X_QUATERNION:X_QUATERNION + 4], xdot[X_OMEGA:X_OMEGA + 3],
     )
 
-    # --- derivative ------------------------------------------------------------------------
-    xdot[X_POSITION:X_POSITION + 3] = pos_dot
-    xdot[X_VELOCITY:X_VELOCITY + 3] = vel_dot
-    xdot[X_QUATERNION:X_QUATERNION + 4] = quat_dot
-    xdot[X_OMEGA:X_OMEGA + 3] = omega_dot
+    # --- controller, estimator and observer derivatives ----------------------------------
     xdot[X_ZETA1:X_ZETA1 + 3] = zeta1_dot
-    xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3] = zeta1_acceleration(
-        zeta1, zeta1_dot, zeta2, zeta2_dot, p.k_alpha, p.k_beta, p.k_m, p.k_n, p.l1, p.l2
-    )
-    xdot[X_ZETA2:X_ZETA2 + 3] = zeta2_dot
-    xdot[X_RHO:X_RHO + 3] = rho_rate(delta1, zeta2, zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2)
-    m_dot = weight_integral_rate(zeta2, zeta2_dot, delta1, phi, dphi, p.alpha, p.l1, p.l2)
-    n_dot = w_hat.copy()
+    zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
+                            p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
+    xdot[X_ZETA2:X_ZETA2 + 3] = s.zeta2_dot
+    rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
+                  xdot[X_RHO:X_RHO + 3])
+    m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
+    n_dot = xdot[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
+    weight_integral_rate_into(zeta2, s.zeta2_dot, s.delta1, s.phi, s.dphi, p.alpha, p.l1, p.l2,
+                              m_dot)
     for r in range(3):
-        if frozen[r] > 0.0:
-            m_dot[r, :] = 0.0
-            n_dot[r, :] = 0.0
-    xdot[X_W_M:X_W_M + 3 * N_BASIS] = m_dot.ravel()
-    xdot[X_W_N:X_W_N + 3 * N_BASIS] = n_dot.ravel()
+        for j in range(N_BASIS):
+            if frozen[r] > 0.0:
+                m_dot[r, j] = 0.0
+                n_dot[r, j] = 0.0
+            else:
+                n_dot[r, j] = s.w_hat[r, j]
     xdot[X_FILTER_X1:X_FILTER_X1 + 4] = filter_x2
-    xdot[X_FILTER_X2:X_FILTER_X2 + 4] = q_c_ddot
-    xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3] = adaptive_bound_rate(s2, d_tau_hat, p.gamma, p.beta,
-                                                            p.k_d, p.varpi)
-    q_hat_dot, v_o_dot = observer_rates(q_tilde, v_a_hat, u_applied, d_hat, p.gravity,
-                                        p.lambda1, p.lambda2)
-    xdot[X_Q_HAT:X_Q_HAT + 3] = q_hat_dot
-    xdot[X_V_O:X_V_O + 3] = v_o_dot
+    xdot[X_FILTER_X2:X_FILTER_X2 + 4] = s.q_c_ddot
+    adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
+                             xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
+    observer_rates_into(s.q_tilde, s.v_a_hat, s.u_applied, s.d_hat, p.gravity, p.lambda1,
+                        p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
 
+    if y.shape[0] == 0:
+        return
     # --- logged signals ------------------------------------------------------------------
     y[Y_TIME] = tau
     y[Y_POSITION:Y_POSITION + 3] = position
@@ -307,57 +380,63 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, xdot, y, w_now)
     y[Y_SHIP_EULER] = roll_s
     y[Y_SHIP_EULER + 1] = pitch_s
     y[Y_SHIP_EULER + 2] = yaw_s
-    y[Y_FEATURE:Y_FEATURE + 3] = q_true
-    y[Y_FEATURE_MEASURED:Y_FEATURE_MEASURED + 3] = q_meas
-    y[Y_FEATURE_ERROR:Y_FEATURE_ERROR + 3] = q_true - p.q_d
+    y[Y_FEATURE:Y_FEATURE + 3] = s.q_true
+    y[Y_FEATURE_MEASURED:Y_FEATURE_MEASURED + 3] = s.q_meas
+    for i in range(3):
+        y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]
+        y[Y_D_TRUE + i] = ship_acc[i] - s.d_t[i]
     y[Y_ZETA1:Y_ZETA1 + 3] = zeta1
     y[Y_ZETA1_DOT:Y_ZETA1_DOT + 3] = zeta1_dot
     y[Y_ZETA2:Y_ZETA2 + 3] = zeta2
-    y[Y_ZETA2_DOT:Y_ZETA2_DOT + 3] = zeta2_dot
-    y[Y_DELTA1:Y_DELTA1 + 3] = delta1
-    y[Y_D_HAT:Y_D_HAT + 3] = d_hat
-    y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3] = d_hat_raw
-    y[Y_D_TRUE:Y_D_TRUE + 3] = ship_acc - d_t
-    y[Y_V_A:Y_V_A + 3] = v_a
-    y[Y_V_A_HAT:Y_V_A_HAT + 3] = v_a_hat
-    y[Y_U_NOMINAL:Y_U_NOMINAL + 3] = u_nominal
-    y[Y_U_APPLIED:Y_U_APPLIED + 3] = u_applied
+    y[Y_ZETA2_DOT:Y_ZETA2_DOT + 3] = s.zeta2_dot
+    y[Y_DELTA1:Y_DELTA1 + 3] = s.delta1
+    y[Y_D_HAT:Y_D_HAT + 3] = s.d_hat
+    y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3] = s.d_hat_raw
+    y[Y_V_A:Y_V_A + 3] = s.v_a
+    y[Y_V_A_HAT:Y_V_A_HAT + 3] = s.v_a_hat
+    y[Y_U_NOMINAL:Y_U_NOMINAL + 3] = s.u_nominal
+    y[Y_U_APPLIED:Y_U_APPLIED + 3] = s.u_applied
     y[Y_THRUST_DEMAND] = thrust_demand
     y[Y_THRUST] = thrust
-    y[Y_TORQUE_DEMAND:Y_TORQUE_DEMAND + 3] = torque_demand
-    y[Y_TORQUE:Y_TORQUE + 3] = torque
-    y[Y_QUATERNION_CMD:Y_QUATERNION_CMD + 4] = q_c
+    y[Y_TORQUE_DEMAND:Y_TORQUE_DEMAND + 3] = s.torque_demand
+    y[Y_TORQUE:Y_TORQUE + 3] = s.torque
+    y[Y_QUATERNION_CMD:Y_QUATERNION_CMD + 4] = s.q_c
     y[Y_QUATERNION_FILTERED:Y_QUATERNION_FILTERED + 4] = filter_x1
-    y[Y_QUATERNION_MEASURED:Y_QUATERNION_MEASURED + 4] = q_meas_att
-    y[Y_OMEGA_CMD:Y_OMEGA_CMD + 3] = omega_c
+    y[Y_QUATERNION_MEASURED:Y_QUATERNION_MEASURED + 4] = s.q_meas_att
+    y[Y_OMEGA_CMD:Y_OMEGA_CMD + 3] = s.omega_c
     y[Y_D_TAU_HAT:Y_D_TAU_HAT + 3] = d_tau_hat
-    y[Y_D_T:Y_D_T + 3] = d_t
-    y[Y_D_TAU:Y_D_TAU + 3] = d_tau
-    y[Y_IMAGE_U:Y_IMAGE_U + 4] = image_u
-    y[Y_IMAGE_N:Y_IMAGE_N + 4] = image_n
+    y[Y_D_T:Y_D_T + 3] = s.d_t
+    y[Y_D_TAU:Y_D_TAU + 3] = s.d_tau
+    y[Y_IMAGE_U:Y_IMAGE_U + 4] = s.image_u
+    y[Y_IMAGE_N:Y_IMAGE_N + 4] = s.image_n
     y[Y_H] = h
-    y[Y_H_DOT] = l_row @ v_a
+    y[Y_H_DOT] = dot3(s.l_row, s.v_a)
     y[Y_WORST_POINT] = worst
     y[Y_BARRIER_BOUND] = bound
     y[Y_BARRIER_LHS] = lhs
     y[Y_QP_ACTIVE] = 1.0 if qp_active else 0.0
     y[Y_SATURATED] = 1.0 if saturated else 0.0
-    gear = position + p.desired_depth_m * rotation_matrix(quaternion)[:, 2]
-    deck_normal = r_ship[:, 2]
-    y[Y_GEAR_HEIGHT] = -(deck_normal @ (gear - ship_pos))
-    y[Y_MIN_DEPTH] = points_v[:, 2].min()
-    y[Y_FROZEN_ROWS] = frozen.sum()
+    # landing gear z* below the camera along the body z axis; deck normal = R_ship e3
+    w, qx, qy, qz = quaternion[0], quaternion[1], quaternion[2], quaternion[3]
+    gear_height = 0.0
+    body_z = (2.0 * (qx * qz + w * qy), 2.0 * (qy * qz - w * qx), w * w - qx * qx - qy * qy + qz * qz)
+    for i in range(3):
+        gear_i = position[i] + p.desired_depth_m * body_z[i]
+        gear_height -= s.r_ship[i, 2] * (gear_i - ship_pos[i])
+    y[Y_GEAR_HEIGHT] = gear_height
+    y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
+    y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]
 
 
 @njit(cache=True)
-def _update_freeze(frozen, w_hold, w_offset, w_now, d_hat_raw, theta_d) -> bool:
-    """Literal freeze branch of (30): freeze row i while ``|(W_hat Phi)_i| >= Theta_i``; on
-    release, offset the realisation so that ``W_hat`` stays continuous. Returns True on a change."""
+def _update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
+    """Literal freeze branch of (30): freeze row i while ``|(W_hat Phi)_i| >= Theta_i``.
+    Returns True when a row froze or was released."""
     changed = False
     for r in range(3):
         if frozen[r] == 0.0 and abs(d_hat_raw[r]) >= theta_d[r]:
             frozen[r] = 1.0
-            w_hold[r, :] = w_now[r, :]
+            w_hold[r, :] = w_hat[r, :]
             changed = True
         elif frozen[r] > 0.0 and abs(d_hat_raw[r]) < theta_d[r]:
             frozen[r] = 0.0
@@ -366,10 +445,11 @@ def _update_freeze(frozen, w_hold, w_offset, w_now, d_hat_raw, theta_d) -> bool:
 
 
 @njit(cache=True)
-def _release_offsets(frozen_before, frozen, w_hold, w_offset, w_now_unfrozen):
+def _release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) -> None:
+    """Offsets that keep ``W_hat`` continuous when a frozen row is released."""
     for r in range(3):
         if frozen_before[r] > 0.0 and frozen[r] == 0.0:
-            w_offset[r, :] += w_hold[r, :] - w_now_unfrozen[r, :]
+            w_offset[r, :] += w_hold[r, :] - w_hat_unfrozen[r, :]
 
 
 @njit(cache=True)
@@ -415,62 +495,53 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
     k3 = np.empty(n_x)
     k4 = np.empty(n_x)
     stage = np.empty(n_x)
-    y = np.empty(SIGNAL_SIZE)
-    y_scratch = np.empty(SIGNAL_SIZE)
+    s = make_scratch()
+    no_log = np.empty(0)
     frozen = np.zeros(3)
     frozen_before = np.zeros(3)
+    no_freeze = np.zeros(3)
     w_hold = np.zeros((3, N_BASIS))
     w_offset = np.zeros((3, N_BASIS))
-    w_now = np.zeros((3, N_BASIS))
-    w_scratch = np.zeros((3, N_BASIS))
-    no_freeze = np.zeros(3)
     code = RUN_COMPLETED
     gear_prev = np.inf
     for k in range(n_steps + 1):
         tau = k * dt
         held = noise[k]
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, k1, y, w_now)
+        y = log[k]
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y)
         if p.freeze_rule:
             frozen_before[:] = frozen
-            if _update_freeze(frozen, w_hold, w_offset, w_now, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
-                              p.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, k2, y_scratch,
-                                  w_scratch)
-                _release_offsets(frozen_before, frozen, w_hold, w_offset, w_scratch)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, k1, y, w_now)
-        log[k, :] = y
+            if _update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3], p.theta_d):
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, no_log)
+                _release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y)
         # outcomes, judged on the state just logged
         if not (_finite(x) and _finite(k1)):
-            code = RUN_DIVERGED
-            return k + 1, code, x
-        rel = y[Y_POSITION:Y_POSITION + 3] - y[Y_SHIP_POSITION:Y_SHIP_POSITION + 3]
-        if np.sqrt(rel @ rel) > p.divergence_distance_m or np.max(
-                np.abs(x[X_OMEGA:X_OMEGA + 3])) > p.divergence_rate_radps:
-            code = RUN_DIVERGED
-            return k + 1, code, x
+            return k + 1, RUN_DIVERGED, x
+        dist2 = 0.0
+        for i in range(3):
+            dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
+        rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
+        if dist2 > p.divergence_distance_m ** 2 or rate > p.divergence_rate_radps:
+            return k + 1, RUN_DIVERGED, x
         if y[Y_MIN_DEPTH] <= 1e-3 or (p.stop_when_target_lost and y[Y_H] < 0.0):
-            code = RUN_TARGET_LOST
-            return k + 1, code, x
+            return k + 1, RUN_TARGET_LOST, x
         gear = y[Y_GEAR_HEIGHT]
         if stop_at_contact and gear <= 0.0 < gear_prev:
-            code = RUN_LANDED
-            return k + 1, code, x
+            return k + 1, RUN_LANDED, x
         gear_prev = gear
         if k == n_steps:
             break
         # RK4 stages, noise and discrete logic held
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k1[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, k2,
-                          y_scratch, w_scratch)
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, no_log)
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k2[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, k3,
-                          y_scratch, w_scratch)
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, no_log)
         for i in range(n_x):
             stage[i] = x[i] + dt * k3[i]
-        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, k4,
-                          y_scratch, w_scratch)
+        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, no_log)
         for i in range(n_x):
             x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         qn = np.sqrt(x[X_QUATERNION] ** 2 + x[X_QUATERNION + 1] ** 2

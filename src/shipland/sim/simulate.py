@@ -17,6 +17,7 @@ from shipland.sim.closed_loop import (
     RUN_TARGET_LOST,
     closed_loop_rates,
     integrate,
+    make_scratch,
 )
 from shipland.sim.layout import (
     SIGNAL_FIELDS,
@@ -62,7 +63,7 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
 def _evaluate(x: np.ndarray, held: np.ndarray, params: LoopParams) -> np.ndarray:
     y = np.empty(SIGNAL_SIZE)
     closed_loop_rates(0.0, x, held, np.zeros(3), np.zeros((3, 19)), np.zeros((3, 19)), params,
-                      np.empty(STATE_SIZE), y, np.empty((3, 19)))
+                      make_scratch(), np.empty(STATE_SIZE), y)
     return y
 
 

@@ -12,28 +12,22 @@ from numba import njit
 
 
 @njit(cache=True)
-def project_points(points_virtual: np.ndarray, focal_length_m: float):
+def project_points_into(points_virtual: np.ndarray, focal_length_m: float, u: np.ndarray,
+                        n: np.ndarray) -> None:
     """Perspective projection ``u = lambda x / z``, ``n = lambda y / z`` (Section III.C).
 
     Parameters
     ----------
-    points_virtual : ndarray, shape (n, 3)
+    points_virtual : ndarray, shape (k, 3)
         Points in the virtual frame (m), depth ``z > 0``.
     focal_length_m : float
-
-    Returns
-    -------
-    u, n : ndarray, shape (n,)
-        Image coordinates (m).
+    u, n : ndarray, shape (k,)
+        Output image coordinates (m).
     """
-    k = points_virtual.shape[0]
-    u = np.empty(k)
-    n = np.empty(k)
-    for i in range(k):
+    for i in range(points_virtual.shape[0]):
         z = points_virtual[i, 2]
         u[i] = focal_length_m * points_virtual[i, 0] / z
         n[i] = focal_length_m * points_virtual[i, 1] / z
-    return u, n
 
 
 @njit(cache=True)
@@ -69,8 +63,8 @@ def desired_area(half_side_m: float, focal_length_m: float, desired_depth_m: flo
 
 
 @njit(cache=True)
-def image_features(u: np.ndarray, n: np.ndarray, focal_length_m: float, desired_depth_m: float,
-                   desired_area_m2: float) -> np.ndarray:
+def image_features_into(u: np.ndarray, n: np.ndarray, focal_length_m: float,
+                        desired_depth_m: float, desired_area_m2: float, q: np.ndarray) -> None:
     """Image features ``q = [q_x, q_y, q_z]`` of (14) from the virtual-plane points.
 
     ``q_z = z* sqrt(a*/a)``, ``q_x = q_z u_g / lambda``, ``q_y = q_z n_g / lambda`` with the
@@ -88,8 +82,15 @@ def image_features(u: np.ndarray, n: np.ndarray, focal_length_m: float, desired_
     a = 0.0
     for i in range(k):
         a += (u[i] - ug) ** 2 + (n[i] - ng) ** 2
-    q = np.empty(3)
     q[2] = desired_depth_m * np.sqrt(desired_area_m2 / a)
     q[0] = q[2] * ug / focal_length_m
     q[1] = q[2] * ng / focal_length_m
+
+
+def image_features(u: np.ndarray, n: np.ndarray, focal_length_m: float, desired_depth_m: float,
+                   desired_area_m2: float) -> np.ndarray:
+    """Image features (14) as a new array; see :func:`image_features_into`."""
+    q = np.empty(3)
+    image_features_into(np.asarray(u, float), np.asarray(n, float), focal_length_m,
+                        desired_depth_m, desired_area_m2, q)
     return q

@@ -1,0 +1,17 @@
+"""shipland: vision-based autonomous landing of an unmanned helicopter on a moving ship.
+
+Implements the constrained image-based visual servoing of Huang, Zhu, Zheng and Low ("Linear
+Velocity-free Visual Servoing Control for Unmanned Helicopter Landing on a Ship with Visibility
+Constraint"), equation numbers as in the paper, conventions and fixes as in ``SPEC.md``.
+
+>>> import shipland
+>>> result = shipland.simulate("A", overrides={"simulation.t0_s": 95.0})  # doctest: +SKIP
+>>> result.metrics["status"]  # doctest: +SKIP
+"""
+
+from shipland.config import ConfigError, ScenarioConfig, load_scenario
+from shipland.sim.result import RunStatus, SimResult
+from shipland.sim.simulate import simulate
+
+__all__ = ["ConfigError", "RunStatus", "ScenarioConfig", "SimResult", "load_scenario", "simulate"]
+__version__ = "0.1.0"

@@ -1,0 +1,198 @@
+"""Command line: ``shipland run | validate | predict | campaign``.
+
+Bad input ends with one line on stderr naming the field and what is allowed, exit status 2, no
+traceback. A simulation that diverges or loses the target is an outcome, not an error: its files
+are written and its status printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+EXIT_BAD_INPUT = 2
+
+_SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+
+
+def subcommand(register: Callable[[argparse._SubParsersAction], None]):
+    """Register a function that adds a sub-parser (with ``set_defaults(func=...)``)."""
+    _SUBCOMMANDS.append(register)
+    return register
+
+
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """Options shared by every command that simulates landings (run, campaign, compare)."""
+    parser.add_argument("scenario", help="A, B or the path of a scenario TOML file")
+    parser.add_argument("--profile", choices=["paper", "improved"], default=None,
+                        help="controller profile (default: the scenario's, paper)")
+    vis = parser.add_mutually_exclusive_group()
+    vis.add_argument("--visibility", dest="visibility", action="store_true", default=None,
+                     help="visibility safety filter on (default: the scenario's, on)")
+    vis.add_argument("--no-visibility", dest="visibility", action="store_false",
+                     help="visibility safety filter off")
+    parser.add_argument("--noise", choices=["paper", "centered", "none"], default=None,
+                        help="measurement-noise model (default: the scenario's, paper)")
+    parser.add_argument("--t0", type=float, default=None, metavar="SECONDS",
+                        help="fixed switching time (95 for A, 130 for B reproduce the paper's "
+                             "figures); default: from the ship-motion predictor")
+    parser.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed")
+    parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                        help="landing-phase duration (default 20 s)")
+    parser.add_argument("--dt", type=float, default=None, metavar="SECONDS",
+                        help="integration step (default 0.001 s)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE", help="override any config field by dotted name, "
+                        "e.g. --set helicopter.mass_kg=8.0 (repeatable)")
+
+
+def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--set`` overrides plus the dedicated flags, as dotted names."""
+    from shipland.config import parse_override
+
+    out: dict[str, Any] = dict(parse_override(text) for text in args.overrides)
+    named = {
+        "simulation.profile": args.profile,
+        "controller.safety.enabled": args.visibility,
+        "simulation.noise": args.noise,
+        "simulation.t0_s": args.t0,
+        "simulation.seed": args.seed,
+        "simulation.duration_s": args.duration,
+        "simulation.dt_s": args.dt,
+    }
+    out.update({k: v for k, v in named.items() if v is not None})
+    return out
+
+
+def _default_out(scenario: str, kind: str) -> Path:
+    stem = Path(scenario).stem if scenario.upper() not in ("A", "B") else scenario.upper()
+    return Path("results") / f"{kind}-{stem}"
+
+
+def print_metrics_summary(metrics: dict[str, Any]) -> None:
+    def fmt(v, unit="", scale=1.0, digits=3):
+        return "n/a" if v is None else f"{v * scale:.{digits}f}{unit}"
+
+    contact = metrics.get("contact")
+    lines = [
+        f"status            {metrics['status']}: {metrics.get('message', '')}",
+        f"t0                {fmt(metrics.get('t0_s'), ' s', digits=1)} ({metrics.get('t0_source')})",
+        f"time to 5 cm      {fmt(metrics.get('time_to_5cm_s'), ' s')}",
+        f"error at 10 s     {fmt(metrics.get('error_at_10s_m'), ' m')}",
+        f"max error > 10 s  {fmt(metrics.get('max_error_after_10s_m'), ' m')}",
+        f"min h             {fmt(metrics.get('min_h_m2'), ' m^2', digits=3 if False else 8)}",
+        f"worst image radius {fmt(metrics.get('worst_image_radius_m'), ' mm', 1e3, 2)}"
+        f" (h < 0 for {fmt(metrics.get('time_h_negative_s'), ' s')})",
+        f"peak thrust       {fmt(metrics.get('peak_thrust_demand_n'), ' N', digits=1)}, "
+        f"peak torque {fmt(metrics.get('peak_torque_demand_nm'), ' N m', digits=2)}",
+    ]
+    if contact:
+        lines.append(
+            f"contact           tau = {contact['time_s']:.3f} s, "
+            f"{100 * contact['position_error_m']:.1f} cm off centre, "
+            f"{contact['vertical_speed_mps']:.3f} m/s vertical"
+        )
+    print("\n".join(lines))
+
+
+@subcommand
+def _register_run(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="simulate one landing and write metrics, signals and figures")
+    add_run_options(p)
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default results/run-SCENARIO)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=_cmd_run)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from shipland.config import dump_scenario
+    from shipland.sim.simulate import simulate
+
+    overrides = overrides_from_args(args)
+    result = simulate(args.scenario, overrides=overrides)
+    out = args.out or _default_out(args.scenario, "run")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.toml").write_text(dump_scenario(result.config))
+    result.save_metrics(out / "metrics.json")
+    result.save_timeseries(out / "timeseries.npz")
+    if result.prediction is not None:
+        (out / "prediction.json").write_text(
+            json.dumps(result.prediction.to_dict(), indent=2) + "\n")
+    print_metrics_summary(result.metrics)
+    if not args.no_plots and result.signals["time"].size:
+        paths = result.plot_all(out)
+        print(f"figures           {len(paths)} PNG files")
+    print(f"written to        {out}")
+    return 0
+
+
+@subcommand
+def _register_validate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("validate", help="check a scenario TOML file against the schema")
+    p.add_argument("file", help="scenario TOML file (or A, B)")
+    p.set_defaults(func=_cmd_validate)
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from shipland.config import load_scenario
+
+    cfg = load_scenario(args.file)
+    print(f"{args.file}: valid scenario {cfg.name!r}")
+    return 0
+
+
+def _load_plugins() -> None:
+    """Sub-commands that live beside their subsystem register themselves on import."""
+    import importlib
+
+    for module in ("shipland.prediction.cli", "shipland.campaign.cli"):
+        try:
+            importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:
+                raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="shipland",
+        description="Vision-based helicopter landing on a moving ship: constrained IBVS "
+                    "(Huang, Zhu, Zheng, Low).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _load_plugins()
+    for register in _SUBCOMMANDS:
+        register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``shipland`` command."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from shipland.config import ConfigError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"shipland: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("shipland: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
