@@ -1,0 +1,128 @@
+"""The visibility filter (66) against real QP solvers, and the observer's error dynamics (65)."""
+
+from __future__ import annotations
+
+import daqp
+import numpy as np
+import pytest
+import quadprog
+from ctypes import c_int
+
+from shipland.control.observer import (
+    observer_error_matrix,
+    observer_rates_into,
+    velocity_estimate_into,
+)
+from shipland.control.safety import barrier_bound, barrier_gradient_into, project_halfspace_into
+
+RNG = np.random.default_rng(2024)
+
+
+def _instance():
+    """A random filter instance in the paper's units: image points within ~1.5 iota, depths
+    0.1-5 m, so the row L is of order 1e-5 (the scale that trips loosely tuned solvers)."""
+    u, n = RNG.uniform(-0.01, 0.01, 2)
+    z = RNG.uniform(0.1, 5.0)
+    row = np.empty(3)
+    barrier_gradient_into(u, n, z, 3.2e-3, row)
+    u_nom = RNG.normal(size=3) * 2 + np.array([0, 0, 9.81])
+    # the bound around L U so that about half the instances are active
+    bound = row @ u_nom + RNG.normal() * np.abs(row).max() * 3
+    return u_nom, row, bound
+
+
+@pytest.mark.parametrize("trial", range(300))
+def test_projection_equals_quadprog(trial):
+    u_nom, row, bound = _instance()
+    out = np.empty(3)
+    active = project_halfspace_into(u_nom, row, bound, out)
+    scale = np.linalg.norm(row)  # normalise the row for the solver (SPEC.md 9)
+    sol = quadprog.solve_qp(np.eye(3), u_nom, -(row / scale)[:, None], -np.array([bound / scale]))[0]
+    np.testing.assert_allclose(out, sol, atol=1e-9)
+    assert row @ out <= bound + 1e-12 * max(1.0, abs(bound))
+    if not active:
+        np.testing.assert_array_equal(out, u_nom)  # nominal passes untouched when already safe
+    else:
+        assert row @ out == pytest.approx(bound, rel=1e-9, abs=1e-18)
+
+
+@pytest.mark.parametrize("trial", range(100))
+def test_projection_equals_daqp(trial):
+    u_nom, row, bound = _instance()
+    out = np.empty(3)
+    project_halfspace_into(u_nom, row, bound, out)
+    scale = np.linalg.norm(row)
+    a = (row / scale)[None, :]
+    x, fval, exitflag, info = daqp.solve(
+        np.eye(3), -u_nom, a, np.array([bound / scale]), np.array([-1e30]),
+        np.zeros(1, dtype=c_int))
+    assert exitflag == 1
+    np.testing.assert_allclose(x, out, atol=1e-9)
+
+
+def test_barrier_bound_is_62():
+    """E collects the terms of (62) that do not multiply U."""
+    row = np.array([1e-5, -2e-5, -3e-6])
+    row_dot = np.array([4e-6, 1e-6, -2e-6])
+    v_hat = np.array([0.3, -0.2, 0.5])
+    d_hat = np.array([0.1, 0.2, -0.3])
+    h, g, k1, k2 = 1e-5, 9.81, 10.0, 10.0
+    expected = (row_dot @ v_hat + (k1 + k2) * row @ v_hat + k1 * k2 * h
+                + row @ (np.array([0, 0, g]) - d_hat))
+    assert barrier_bound(h, row, row_dot, v_hat, d_hat, g, k1, k2) == pytest.approx(expected)
+
+
+def test_observer_error_eigenvalues():
+    """Linearise the implemented observer around an arbitrary point: the error dynamics of
+    [q_tilde, V_tilde] per axis have the eigenvalues of SPEC.md 8, -15 +- 1j."""
+    lam1 = lam2 = 15.0
+    g = 9.81
+    u_applied = np.array([0.2, -0.1, 9.7])
+    d = np.array([0.3, -0.2, 0.1])  # D = D_hat: the estimator's error enters as an input only
+    v_true = np.array([0.4, -0.3, 0.2])
+
+    def error_rate(err):
+        q_tilde, v_tilde = err[:3], err[3:]
+        q = np.array([1.0, 2.0, 3.0])
+        q_hat = q - q_tilde
+        # choose v_o so that V_a_hat = V_a - V_tilde
+        v_o = (v_true - v_tilde) + lam1 * q_tilde
+        v_hat, qt = np.empty(3), np.empty(3)
+        velocity_estimate_into(q, q_hat, v_o, lam1, v_hat, qt)
+        q_hat_dot, v_o_dot = np.empty(3), np.empty(3)
+        observer_rates_into(qt, v_hat, u_applied, d, g, lam1, lam2, q_hat_dot, v_o_dot)
+        q_dot = -v_true
+        v_dot = -u_applied + np.array([0, 0, g]) - d
+        q_tilde_dot = q_dot - q_hat_dot
+        v_hat_dot = v_o_dot - lam1 * q_tilde_dot
+        return np.r_[q_tilde_dot, v_dot - v_hat_dot]
+
+    jac = np.empty((6, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1e-6
+        jac[:, j] = (error_rate(e) - error_rate(-e)) / 2e-6
+    np.testing.assert_allclose(error_rate(np.zeros(6)), 0.0, atol=1e-12)
+    eig = np.linalg.eigvals(jac)
+    np.testing.assert_allclose(eig.real, -15.0, atol=1e-5)
+    np.testing.assert_allclose(np.sort(eig.imag), [-1, -1, -1, 1, 1, 1], atol=1e-5)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(observer_error_matrix(15, 15))),
+                               [-15 - 1j, -15 + 1j], atol=1e-12)
+
+
+def test_printed_observer_is_unstable():
+    """The printed (65), with V_a_hat as a state whose rate is v_o - Lambda1 q_tilde, has
+    eigenvalues with positive real part (+0.002 +- 3.9j, SPEC.md 8)."""
+    lam1 = lam2 = 15.0
+    # per axis, with D = D_hat and w = v_o - V_a: q_tilde_dot = -V_tilde - L2 q_tilde,
+    # V_tilde_dot = L1 q_tilde - w (+ exogenous terms), w_dot = -(L1 L2 + 1) q_tilde
+    a = np.array([
+        [-lam2, -1.0, 0.0],
+        [lam1, 0.0, -1.0],
+        [-(lam1 * lam2 + 1.0), 0.0, 0.0],
+    ])
+    eig = np.linalg.eigvals(a)
+    unstable = eig[eig.real > 0]
+    assert unstable.size == 2
+    np.testing.assert_allclose(unstable.real, 0.002, atol=2e-4)
+    np.testing.assert_allclose(np.abs(unstable.imag), 3.88, atol=0.01)
