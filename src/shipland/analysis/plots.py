@@ -1,0 +1,493 @@
+"""Figures 6-17 of the paper for one landing run.
+
+Every function of :data:`FIGURES` takes a :class:`~shipland.sim.result.SimResult` and returns a
+:class:`matplotlib.figure.Figure` built without pyplot (no global state, never shown), so that it
+works headless and in worker processes. :func:`save_all_figures` writes them as
+``figNN_name.png``, NN being the paper's figure number (Scenario A's numbering, with the
+barrier and the velocity observer of Scenario B as 16 and 17).
+
+Long signals are decimated before plotting: each line keeps the minimum and the maximum of each of
+at most ``MAX_POINTS / 2`` buckets, so that noise and chattering keep their envelope while a 20 s
+run at 1 ms draws in well under a second per figure. A run with fewer than two logged rows (no
+landing window, or one that ended at once) gives a figure with a "no data" note.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from shipland.sim.result import SimResult
+
+MAX_POINTS = 2000
+DPI = 110
+AXIS_NAMES = ("x", "y", "z")
+AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
+POINT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple")
+TRUE_COLOR = "black"
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def _decimate_index(y: np.ndarray, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Row indices of a 1-D signal to plot: min and max of each bucket, first and last row.
+
+    Falls back to a plain stride where the signal holds NaN or inf (a diverged run).
+    """
+    n = y.shape[0]
+    if n <= max_points:
+        return np.arange(n)
+    buckets = max(max_points // 2, 1)
+    size = -(-n // buckets)  # ceil
+    full = n // size
+    if not np.all(np.isfinite(y)):
+        return np.unique(np.r_[np.arange(0, n, max(n // max_points, 1)), n - 1])
+    body = y[: full * size].reshape(full, size)
+    starts = np.arange(full) * size
+    parts = [starts + body.argmin(axis=1), starts + body.argmax(axis=1), [0, n - 1]]
+    if full * size < n:  # a last, partial bucket
+        tail = y[full * size :]
+        parts.append([full * size + tail.argmin(), full * size + tail.argmax()])
+    return np.unique(np.concatenate(parts).astype(np.intp))
+
+
+def _line(ax: Axes, t: np.ndarray, y: np.ndarray, *args, **kwargs):
+    """``ax.plot`` of a decimated 1-D signal against time."""
+    idx = _decimate_index(y)
+    return ax.plot(t[idx], y[idx], *args, **kwargs)
+
+
+def _stride(n: int, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Evenly strided row indices (first and last included), for 2-D tracks."""
+    if n <= max_points:
+        return np.arange(n)
+    return np.unique(np.r_[np.arange(0, n, -(-n // max_points)), n - 1])
+
+
+def _moving_mean(t: np.ndarray, y: np.ndarray, window_s: float = 0.1) -> np.ndarray:
+    """Centred moving mean of ``y`` over ``window_s`` (for chattering signals); NaN-safe."""
+    n = y.shape[0]
+    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    w = int(round(window_s / dt)) if dt > 0 else 1
+    if w <= 1 or n < w or not np.all(np.isfinite(y)):
+        return y
+    c = np.concatenate(([0.0], np.cumsum(y)))
+    mean = (c[w:] - c[:-w]) / w  # mean of y[i : i + w]
+    lead = (w - 1) // 2
+    return np.concatenate((np.full(lead, mean[0]), mean, np.full(n - mean.size - lead, mean[-1])))
+
+
+def _header(result: SimResult) -> str:
+    cfg = result.config
+    vis = "on" if cfg.controller.safety.enabled else "off"
+    t0 = cfg.simulation.t0_s
+    t0_text = f", t0 = {t0:g} s" if t0 is not None else ""
+    status = getattr(result.status, "value", result.status)
+    return (
+        f"Scenario {cfg.name} | profile {cfg.simulation.profile} | visibility filter {vis}"
+        f"{t0_text} | {status}"
+    )
+
+
+def _new_figure(
+    result: SimResult,
+    title: str,
+    size: tuple[float, float],
+    margins: tuple[float, float, float, float] = (0.85, 0.25, 0.6, 0.95),
+    hspace: float = 0.45,
+    wspace: float = 0.3,
+) -> Figure:
+    """A Figure with the two-line suptitle; ``margins`` (left, right, bottom, top) in inches.
+
+    The layout is fixed (subplots_adjust): constrained layout would double the drawing time.
+    """
+    fig = Figure(figsize=size)
+    fig.suptitle(f"{title}\n{_header(result)}", fontsize=11)
+    w, h = size
+    left, right, bottom, top = margins
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        hspace=hspace, wspace=wspace)
+    return fig
+
+
+def _n_rows(result: SimResult) -> int:
+    t = result.signals.get("time")
+    return 0 if t is None else int(np.asarray(t).shape[0])
+
+
+def _no_data(result: SimResult, title: str) -> Figure:
+    fig = _new_figure(result, title, (6.0, 3.0))
+    ax = fig.add_subplot()
+    ax.set_title(title)
+    ax.text(
+        0.5, 0.5, f"no data: {_n_rows(result)} logged rows\n{result.message}",
+        ha="center", va="center", transform=ax.transAxes,
+    )
+    ax.set_axis_off()
+    return fig
+
+
+def _has_data(result: SimResult, *names: str) -> bool:
+    n = _n_rows(result)
+    return n >= 2 and all(
+        name in result.signals and np.asarray(result.signals[name]).shape[:1] == (n,)
+        for name in names
+    )
+
+
+def _sig(result: SimResult, name: str) -> np.ndarray:
+    return np.asarray(result.signals[name], dtype=float)
+
+
+def _finish_time_axes(axes, bottom_label: str = r"landing-phase time $\tau$ (s)") -> None:
+    for ax in np.ravel(axes):
+        ax.grid(True, alpha=0.3)
+    for ax in np.ravel(axes)[-1:]:
+        ax.set_xlabel(bottom_label)
+
+
+# ---------------------------------------------------------------- figures
+
+
+def trajectory(result: SimResult) -> Figure:
+    """Figs. 6 / 13: 3-D trajectories (altitude = -z up) and the XOY-plane view."""
+    title = "Trajectories of helicopter and ship (Figs. 6, 13)"
+    if not _has_data(result, "position", "ship_position"):
+        return _no_data(result, title)
+    heli = _sig(result, "position")
+    ship = _sig(result, "ship_position")
+    idx = _stride(heli.shape[0])
+    heli, ship = heli[idx], ship[idx]
+    fig = _new_figure(result, title, (12.0, 5.2))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+    for pos, name, color in ((heli, "helicopter", "tab:blue"), (ship, "ship deck", "tab:red")):
+        x, y, alt = pos[:, 0], pos[:, 1], -pos[:, 2]
+        ax3.plot(x, y, alt, color=color, label=name)
+        ax3.scatter(x[:1], y[:1], alt[:1], marker="s", s=40, color=color, edgecolor="k")
+        ax3.scatter(x[-1:], y[-1:], alt[-1:], marker="*", s=120, color=color, edgecolor="k")
+        ax2.plot(x, y, color=color, label=name)
+        ax2.plot(x[:1], y[:1], "s", ms=7, color=color, mec="k")
+        ax2.plot(x[-1:], y[-1:], "*", ms=12, color=color, mec="k")
+    # marker legend entries, once
+    ax2.plot([], [], "s", color="gray", mec="k", label="start")
+    ax2.plot([], [], "*", ms=12, color="gray", mec="k", label="end")
+    ax3.set_xlabel("x (m)")
+    ax3.set_ylabel("y (m)")
+    ax3.set_zlabel("altitude -z (m)")
+    ax3.set_title("3-D trajectories")
+    ax3.legend(loc="upper left", fontsize=8)
+    ax2.set_xlabel("x (m)")
+    ax2.set_ylabel("y (m)")
+    ax2.set_title("XOY plane (square: start, star: end)")
+    ax2.set_aspect("equal", adjustable="datalim")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8)
+    return fig
+
+
+def features(result: SimResult) -> Figure:
+    """Fig. 7: image features q (true, measured, q_d) and the auxiliary variables zeta1, zeta2."""
+    title = r"Image features $q$ and auxiliary variables $\zeta_1$, $\zeta_2$ (Fig. 7)"
+    if not _has_data(result, "feature", "feature_measured", "feature_error", "zeta1", "zeta2"):
+        return _no_data(result, title)
+    t = _sig(result, "time")
+    q = _sig(result, "feature")
+    qm = _sig(result, "feature_measured")
+    qd = q - _sig(result, "feature_error")
+    z1 = _sig(result, "zeta1")
+    z2 = _sig(result, "zeta2")
+    fig = _new_figure(result, title, (13.0, 8.0))
+    axes = fig.subplots(3, 3, sharex=True)
+    for i, name in enumerate(AXIS_NAMES):
+        ax = axes[i, 0]
+        _line(ax, t, qm[:, i], color="tab:gray", lw=0.6, alpha=0.7, label="measured")
+        _line(ax, t, q[:, i], color=AXIS_COLORS[i], lw=1.4, label="true")
+        _line(ax, t, qd[:, i], "--", color=TRUE_COLOR, lw=1.0, label=r"$q_d$")
+        ax.set_title(f"$q_{name}$")
+        ax.set_ylabel(f"$q_{name}$ (m)")
+        ax.legend(fontsize=7, loc="best")
+        for col, (z, k) in enumerate(((z1, 1), (z2, 2)), start=1):
+            ax = axes[i, col]
+            sym = rf"$\zeta_{{{k}{name}}}$"
+            _line(ax, t, z[:, i], color=AXIS_COLORS[i], lw=1.2, label=sym)
+            ax.axhline(0.0, color="k", lw=0.6, ls=":")
+            ax.set_title(sym)
+            ax.set_ylabel(f"{sym} (m)")
+    _finish_time_axes(axes)
+    for ax in axes[-1]:
+        ax.set_xlabel(r"$\tau$ (s)")
+    return fig
+
+
+def attitude(result: SimResult) -> Figure:
+    """Fig. 8: attitude quaternion, actual vs commanded."""
+    title = "Attitude quaternion: actual Q vs commanded Q_c (Fig. 8)"
+    if not _has_data(result, "quaternion", "quaternion_cmd"):
+        return _no_data(result, title)
+    t = _sig(result, "time")
+    qa = _sig(result, "quaternion")
+    qc = _sig(result, "quaternion_cmd")
+    qf = _sig(result, "quaternion_filtered") if _has_data(result, "quaternion_filtered") else None
+    fig = _new_figure(result, title, (11.0, 7.5))
+    axes = fig.subplots(2, 2, sharex=True).ravel()
+    labels = (r"$\eta_0$", r"$\eta_1$", r"$\eta_2$", r"$\eta_3$")
+    for k, ax in enumerate(axes):
+        _line(ax, t, qc[:, k], color="tab:red", lw=0.6, alpha=0.35, label="commanded $Q_c$")
+        _line(ax, t, _moving_mean(t, qc[:, k]), "--", color="darkred", lw=1.3,
+              label="$Q_c$, 0.1 s mean")
+        _line(ax, t, qa[:, k], color="tab:blue", lw=1.4, label="actual $Q$")
+        if qf is not None:
+            _line(ax, t, qf[:, k], ":", color="tab:gray", lw=1.0, label="filter $X_1$")
+        ax.set_title(labels[k])
+        ax.set_ylabel(f"{labels[k]} (-)")
+        ax.legend(fontsize=7, loc="best")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[2:]:
+        ax.set_xlabel(r"landing-phase time $\tau$ (s)")
+    return fig
+
+
+def uncertainty(result: SimResult) -> Figure:
+    """Fig. 9: lumped uncertainty D and its estimate D_hat, per axis."""
+    title = r"Translational uncertainty $D$ and estimate $\hat D$ (Fig. 9)"
+    if not _has_data(result, "d_true", "d_hat"):
+        return _no_data(result, title)
+    t = _sig(result, "time")
+    d = _sig(result, "d_true")
+    dh = _sig(result, "d_hat")
+    theta = result.config.controller.estimator.theta_d
+    fig = _new_figure(result, title, (10.0, 7.5))
+    axes = fig.subplots(3, 1, sharex=True)
+    for i, ax in enumerate(axes):
+        name = AXIS_NAMES[i]
+        _line(ax, t, dh[:, i], color=AXIS_COLORS[i], lw=0.6, alpha=0.45, label=rf"$\hat D_{name}$")
+        _line(ax, t, _moving_mean(t, dh[:, i]), color=AXIS_COLORS[i], lw=1.6,
+              label=rf"$\hat D_{name}$, 0.1 s mean")
+        _line(ax, t, d[:, i], color=TRUE_COLOR, lw=1.4, label=f"$D_{name}$ (true)")
+        for s in (-1, 1):
+            ax.axhline(s * theta[i], color="tab:red", lw=0.8, ls=":",
+                       label=r"$\pm\Theta_D$" if s > 0 else None)
+        ax.set_title(f"axis {name}")
+        ax.set_ylabel(f"$D_{name}$ (m/s$^2$)")
+        ax.legend(fontsize=7, loc="upper right", ncols=4)
+    _finish_time_axes(axes)
+    return fig
+
+
+def torque_bound(result: SimResult) -> Figure:
+    """Fig. 10: estimated upper bounds d_tau_hat of the torque disturbances."""
+    title = r"Estimated torque-disturbance bounds $\hat d_\tau$ (Fig. 10)"
+    if not _has_data(result, "d_tau_hat"):
+        return _no_data(result, title)
+    t = _sig(result, "time")
+    dth = _sig(result, "d_tau_hat")
+    dt = _sig(result, "d_tau") if _has_data(result, "d_tau") else None
+    fig = _new_figure(result, title, (10.0, 4.8))
+    ax = fig.add_subplot()
+    for i, name in enumerate(AXIS_NAMES):
+        _line(ax, t, dth[:, i], color=AXIS_COLORS[i], lw=1.4, label=rf"$\hat d_{{\tau {name}}}$")
+        if dt is not None:
+            _line(ax, t, np.abs(dt[:, i]), ":", color=AXIS_COLORS[i], lw=1.0,
+                  label=rf"$|d_{{\tau {name}}}|$ (true)")
+    ax.set_title(r"$\hat d_\tau$ per axis (dotted: true $|d_\tau|$ for reference)")
+    ax.set_ylabel(r"$\hat d_\tau$ (N m)")
+    ax.legend(fontsize=8, ncols=2, loc="best")
+    _finish_time_axes([ax])
+    return fig
+
+
+def control_inputs(result: SimResult) -> Figure:
+    """Figs. 11 / 14: thrust and torques, demanded and applied, with the actuator limits."""
+    title = "Control inputs: thrust T and torques tau (Figs. 11, 14)"
+    if not _has_data(result, "thrust_demand", "thrust", "torque_demand", "torque"):
+        return _no_data(result, title)
+    heli = result.config.helicopter
+    t = _sig(result, "time")
+    fig = _new_figure(result, title, (11.0, 7.5))
+    axes = fig.subplots(2, 2, sharex=True).ravel()
+    ax = axes[0]
+    thrust = _sig(result, "thrust")
+    _line(ax, t, _sig(result, "thrust_demand"), color="tab:red", lw=0.8, alpha=0.5, label="demand")
+    _line(ax, t, thrust, color="tab:blue", lw=0.6, alpha=0.6, label="applied")
+    _line(ax, t, _moving_mean(t, thrust), color="k", lw=1.0, label="applied, 0.1 s mean")
+    ax.axhline(heli.thrust_max_n, color="k", lw=1.0, ls="-.",
+               label=f"limit {heli.thrust_max_n:g} N")
+    ax.axhline(heli.mass_kg * heli.gravity_mps2, color="tab:gray", lw=0.8, ls=":",
+               label=f"hover m g = {heli.mass_kg * heli.gravity_mps2:.1f} N")
+    ax.set_title("thrust T")
+    ax.set_ylabel("T (N)")
+    ax.legend(fontsize=7, loc="best")
+    tau_d = _sig(result, "torque_demand")
+    tau = _sig(result, "torque")
+    lim = heli.torque_max_nm
+    for i, ax in enumerate(axes[1:]):
+        name = AXIS_NAMES[i]
+        _line(ax, t, tau_d[:, i], color="tab:red", lw=0.8, alpha=0.5, label="demand")
+        _line(ax, t, tau[:, i], color=AXIS_COLORS[i], lw=0.6, alpha=0.6, label="applied")
+        _line(ax, t, _moving_mean(t, tau[:, i]), color="k", lw=1.0, label="applied, 0.1 s mean")
+        for s in (-1, 1):
+            ax.axhline(s * lim, color="k", lw=1.0, ls="-.",
+                       label=f"limit $\\pm${lim:g} N m" if s > 0 else None)
+        ax.set_title(rf"torque $\tau_{name}$")
+        ax.set_ylabel(rf"$\tau_{name}$ (N m)")
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    for ax in axes[2:]:
+        ax.set_xlabel(r"landing-phase time $\tau$ (s)")
+    return fig
+
+
+def image_plane(result: SimResult) -> Figure:
+    """Figs. 12 / 15: tracks of the 4 target points on the virtual image plane, FoV circle."""
+    title = "Projections of the visual points on the virtual image plane (Figs. 12, 15)"
+    if not _has_data(result, "image_u", "image_n"):
+        return _no_data(result, title)
+    iota_mm = 1e3 * result.config.camera.fov_radius_m
+    u = 1e3 * _sig(result, "image_u")
+    n = 1e3 * _sig(result, "image_n")
+    idx = _stride(u.shape[0])
+    fig = _new_figure(result, title, (7.5, 7.5))
+    ax = fig.add_subplot()
+    for k in range(u.shape[1]):
+        color = POINT_COLORS[k % len(POINT_COLORS)]
+        ax.plot(u[idx, k], n[idx, k], color=color, lw=1.0, label=f"point {k + 1}")
+        ax.plot(u[0, k], n[0, k], "s", ms=8, color=color, mec="k")
+        ax.plot(u[-1, k], n[-1, k], "*", ms=14, color=color, mec="k")
+    ax.add_patch(Circle((0.0, 0.0), iota_mm, fill=False, color="green", lw=2.0,
+                        label=rf"FoV $\iota$ = {iota_mm:g} mm"))
+    ax.plot([], [], "s", color="gray", mec="k", label="initial")
+    ax.plot([], [], "*", ms=12, color="gray", mec="k", label="final")
+    radius = np.hypot(u, n)
+    finite = np.isfinite(radius)
+    worst = float(np.max(radius[finite])) if finite.any() else float("nan")
+    ax.set_title(f"max radius {worst:.2f} mm (FoV radius {iota_mm:g} mm)")
+    ax.set_xlabel("u (mm)")
+    ax.set_ylabel("n (mm)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    return fig
+
+
+def barrier(result: SimResult) -> Figure:
+    """Fig. 16: visibility barrier h of the worst point, shaded where h < 0."""
+    title = "Visibility constraint function h (Fig. 16)"
+    if not _has_data(result, "h"):
+        return _no_data(result, title)
+    t = _sig(result, "time")
+    h = 1e6 * _sig(result, "h")  # mm^2
+    idx = _decimate_index(h)
+    th, hh = t[idx], h[idx]
+    fig = _new_figure(result, title, (10.0, 4.8))
+    ax = fig.add_subplot()
+    ax.plot(th, hh, color="tab:blue", lw=1.2, label="h")
+    ax.axhline(0.0, color="k", lw=1.0)
+    ax.fill_between(th, hh, 0.0, where=hh < 0, interpolate=True, color="tab:red", alpha=0.35,
+                    label="h < 0 (point outside FoV)")
+    if _has_data(result, "qp_active"):
+        active = _sig(result, "qp_active")
+        ia = _stride(active.shape[0])
+        if np.any(active[ia] > 0.5):
+            ax.fill_between(t[ia], 0.0, 0.04, where=active[ia] > 0.5, step="mid",
+                            transform=ax.get_xaxis_transform(), color="tab:green", alpha=0.5,
+                            label="safety filter active")
+    finite = np.isfinite(h)
+    if finite.any():
+        k = int(np.argmin(np.where(finite, h, np.inf)))
+        dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+        neg = float(np.count_nonzero(h[finite] < 0)) * dt
+        ax.plot(t[k], h[k], "v", color="tab:red", ms=8)
+        ax.set_title(f"min h = {h[k]:.3f} mm$^2$ at $\\tau$ = {t[k]:.2f} s; "
+                     f"h < 0 for {neg:.2f} s")
+    else:
+        ax.set_title("h not finite")
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo - 0.08 * (hi - lo), hi)  # room for the filter band along the bottom
+    ax.set_ylabel(r"h = $\iota^2 - u^2 - n^2$ (mm$^2$)")
+    ax.legend(fontsize=8, loc="best")
+    _finish_time_axes([ax])
+    return fig
+
+
+def velocity(result: SimResult) -> Figure:
+    """Fig. 17: true relative velocity V_a and the observer's estimate V_a_hat, per axis."""
+    title = r"Relative velocity $V_a$ and observer estimate $\hat V_a$ (Fig. 17)"
+    if not _has_data(result, "v_a", "v_a_hat"):
+        return _no_data(result, title)
+    t = _sig(result, "time")
+    va = _sig(result, "v_a")
+    vh = _sig(result, "v_a_hat")
+    fig = _new_figure(result, title, (10.0, 7.5))
+    axes = fig.subplots(3, 1, sharex=True)
+    for i, ax in enumerate(axes):
+        name = AXIS_NAMES[i]
+        _line(ax, t, vh[:, i], color=AXIS_COLORS[i], lw=0.8, alpha=0.7,
+              label=rf"$\hat V_{{a{name}}}$ (observer)")
+        _line(ax, t, va[:, i], color=TRUE_COLOR, lw=1.2, label=f"$V_{{a{name}}}$ (true)")
+        ax.set_title(f"axis {name}")
+        ax.set_ylabel(f"$V_{{a{name}}}$ (m/s)")
+        ax.legend(fontsize=7, loc="best")
+    _finish_time_axes(axes)
+    return fig
+
+
+FIGURES: dict[str, Callable[[SimResult], Figure]] = {
+    "trajectory": trajectory,
+    "features": features,
+    "attitude": attitude,
+    "uncertainty": uncertainty,
+    "torque_bound": torque_bound,
+    "control_inputs": control_inputs,
+    "image_plane": image_plane,
+    "barrier": barrier,
+    "velocity": velocity,
+}
+
+#: The paper's figure number of each figure (Scenario A's numbers, B's for 16 and 17).
+FIGURE_NUMBERS: dict[str, int] = {
+    "trajectory": 6,
+    "features": 7,
+    "attitude": 8,
+    "uncertainty": 9,
+    "torque_bound": 10,
+    "control_inputs": 11,
+    "image_plane": 12,
+    "barrier": 16,
+    "velocity": 17,
+}
+
+
+def figure_filename(name: str) -> str:
+    """``figNN_name.png`` for a name of :data:`FIGURES`."""
+    return f"fig{FIGURE_NUMBERS[name]:02d}_{name}.png"
+
+
+def save_all_figures(result: SimResult, out_dir: Path) -> list[Path]:
+    """Write every figure of :data:`FIGURES` as PNG into ``out_dir``; returns the paths.
+
+    A run with fewer than two logged rows writes nothing (an empty list).
+    """
+    if _n_rows(result) < 2:
+        return []
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths: list[Path] = []
+    for name, make in FIGURES.items():
+        fig = make(result)
+        path = out_dir / figure_filename(name)
+        fig.savefig(path, dpi=DPI)
+        fig.clear()  # a pyplot-free Figure has no manager to close; drop its artists
+        paths.append(path)
+    return paths

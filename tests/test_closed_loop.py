@@ -1,0 +1,173 @@
+"""The closed loop as a whole: integrator order, step-size independence, determinism, the
+paper's outcomes (and where they do not reproduce), and how runs end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipland.config import load_scenario
+from shipland.sim.closed_loop import integrate
+from shipland.sim.layout import SIGNAL_SIZE
+from shipland.sim.params import build_params
+from shipland.sim.simulate import initial_state, simulate
+from shipland.vision.camera import desired_area
+
+from conftest import SMOOTH_LOOP
+
+
+def test_desired_area_matches_paper():
+    assert desired_area(0.1, 3.2e-3, 0.1) == pytest.approx(8.192e-5, rel=1e-12)
+
+
+def test_quaternion_stays_unit(run_a_clean):
+    norms = np.linalg.norm(run_a_clean["quaternion"], axis=1)
+    np.testing.assert_allclose(norms, 1.0, atol=1e-12)
+
+
+def _final_state(cfg, dt, duration):
+    p = build_params(cfg, cfg.simulation.t0_s)
+    n = int(round(duration / dt))
+    noise = np.zeros((n + 1, 5))
+    x0 = initial_state(cfg, p, noise[0])
+    _, _, x = integrate(x0, noise, p, dt, n, False, np.empty((n + 1, SIGNAL_SIZE)))
+    return x
+
+
+def test_rk4_is_fourth_order_on_the_closed_loop():
+    """Halving dt divides the error of the whole closed-loop state by ~16.
+
+    Run on a smooth loop: no noise, the deck's bearing yaw off (atan2(0, 0) = 0 makes the
+    target jump at tau = 0+) and a weak estimator that stays inside its saturation (the paper's
+    saturates and switches, see test_paper_estimator_saturates_at_once)."""
+    cfg = load_scenario("A", {"simulation.t0_s": 95.0, "simulation.noise": "none",
+                              "ship.yaw": "zero", **SMOOTH_LOOP})
+    ref = _final_state(cfg, 2.5e-4, 1.0)
+    errors = [np.abs(_final_state(cfg, dt, 1.0) - ref).max() for dt in (4e-3, 2e-3, 1e-3)]
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert all(12.0 < r < 24.0 for r in ratios), (errors, ratios)
+
+
+def test_paper_estimator_saturates_at_once(run_a_clean):
+    """SPEC.md 6 [finding]: zeta1, zeta2 enter Phi unscaled, W_hat Phi is huge from the first
+    steps and D_hat sits on +-Theta_D."""
+    raw = np.abs(run_a_clean["d_hat_raw"])
+    theta = run_a_clean.config.controller.estimator.theta_d[0]
+    assert raw[1:20].min() > theta
+    assert raw.max() > 1e3 * theta
+
+
+STEP_METRICS = ("time_to_5cm_s", "error_at_10s_m", "max_error_after_10s_m", "min_h_m2",
+                "worst_image_radius_m", "time_h_negative_s", "final_error_m")
+
+
+@pytest.mark.parametrize("scenario,t0", [("A", 95.0), ("B", 130.0)])
+def test_step_size_does_not_change_metrics(scenario, t0):
+    """dt = 0.5, 1 and 2 ms give the same outcome metrics to 3 significant figures (noise off:
+    the noise is sampled per step, so its realisation depends on dt)."""
+    runs = [simulate(scenario, overrides={"simulation.t0_s": t0, "simulation.noise": "none",
+                                          "simulation.dt_s": dt}).metrics
+            for dt in (5e-4, 1e-3, 2e-3)]
+    for key in STEP_METRICS:
+        ref = runs[1][key]
+        for m in (runs[0], runs[2]):
+            assert m[key] == pytest.approx(ref, rel=5e-3), key
+    if scenario == "A":
+        # Peaks of a demand that jumps each time D_hat switches sign are sampled values of a
+        # discontinuous signal: within 4 % in A; in B the torque peak moves by up to 12 %.
+        for key in ("peak_thrust_demand_n", "peak_torque_demand_nm"):
+            for m in (runs[0], runs[2]):
+                assert m[key] == pytest.approx(runs[1][key], rel=0.04), key
+
+
+def test_same_seed_same_numbers_bit_for_bit():
+    over = {"simulation.t0_s": 95.0, "simulation.duration_s": 3.0, "simulation.seed": 11}
+    a, b = simulate("A", overrides=over), simulate("A", overrides=over)
+    ma = {k: v for k, v in a.metrics.items() if k != "wall_time_s"}
+    mb = {k: v for k, v in b.metrics.items() if k != "wall_time_s"}
+    assert ma == mb
+    for name in a.signals:
+        np.testing.assert_array_equal(a[name], b[name])
+    c = simulate("A", overrides={**over, "simulation.seed": 12})
+    assert not np.array_equal(a["feature_measured"], c["feature_measured"])
+
+
+def test_scenario_a_converges_within_about_10_s(run_a_clean):
+    m = run_a_clean.metrics
+    assert m["time_to_5cm_s"] is not None and m["time_to_5cm_s"] <= 10.5
+    assert m["error_at_10s_m"] < 0.05
+
+
+def test_position_error_grows_again_after_10_s(run_a_clean):
+    """SPEC.md 6 [finding]: D_hat settles near 0.7 D, zeta1 absorbs the rest."""
+    m = run_a_clean.metrics
+    assert m["max_error_after_10s_m"] > 2 * m["error_at_10s_m"]
+
+
+def test_without_filter_h_goes_negative_after_10_s(run_a_clean_nofilter):
+    """Fig. 12: without the visibility constraint the target leaves the field of view."""
+    r = run_a_clean_nofilter
+    negative = r["time"][r["h"] < 0]
+    assert negative.size and 9.0 < negative[0] < 12.0
+    assert r.metrics["worst_image_radius_m"] > 1.5 * r.config.camera.fov_radius_m
+
+
+def test_filter_keeps_points_near_the_circle(run_a_clean, run_a_clean_nofilter, run_b_clean):
+    """With the filter the worst radius stays within ~1 mm (A) and ~2 mm (B) of iota = 7 mm;
+    it still leaks (SPEC.md 9 [finding]: estimated V_a and D, attitude lag)."""
+    iota = run_a_clean.config.camera.fov_radius_m
+    assert run_a_clean.metrics["worst_image_radius_m"] <= iota + 1e-3
+    assert run_b_clean.metrics["worst_image_radius_m"] <= iota + 2e-3
+    assert run_a_clean.metrics["min_h_m2"] < 0  # the leak is real
+    assert run_a_clean.metrics["time_qp_active_s"] > 0
+    assert run_a_clean_nofilter.metrics["time_qp_active_s"] == 0
+    assert (run_a_clean.metrics["worst_image_radius_m"]
+            < 0.6 * run_a_clean_nofilter.metrics["worst_image_radius_m"])
+
+
+def test_observer_tracks_velocity(run_a_clean):
+    rmse = run_a_clean.metrics["v_hat_rmse_after_1s"]
+    assert max(rmse) < 0.05
+
+
+def test_paper_noise_swamps_the_estimator():
+    """SPEC.md 6 [finding]: at the paper's noise level D_hat chatters between the bounds: its
+    horizontal RMSE exceeds the RMS of D itself."""
+    m = simulate("A", overrides={"simulation.t0_s": 95.0}).metrics
+    assert m["d_hat_rmse_after_3s"][0] > m["d_rms_after_3s"][0]
+    assert m["d_hat_rmse_after_3s"][1] > m["d_rms_after_3s"][1]
+
+
+def test_runaway_run_ends_as_diverged_and_keeps_its_signals():
+    r = simulate("A", overrides={"simulation.t0_s": 95.0,
+                                 "disturbance.force_sin_amplitude": [1e4, 0.0, 0.0]})
+    assert r.metrics["status"] == "diverged"
+    assert 1 < len(r["time"]) < 20001
+    assert np.isfinite(r["position"]).all()
+    assert r.metrics["min_h_m2"] is not None
+
+
+def test_falling_onto_the_deck_ends_as_target_lost():
+    """Too little thrust: the helicopter falls until the camera reaches the target's plane."""
+    r = simulate("A", overrides={"simulation.t0_s": 95.0, "helicopter.thrust_max_n": 5.0})
+    assert r.metrics["status"] == "target_lost"
+    assert r["time"][-1] < 2.0
+    assert r["min_depth"][-1] <= 1e-3 < r["min_depth"][-2]
+    assert r["velocity"][-1, 2] > 5.0  # falling fast
+
+
+def test_stop_when_target_lost_option():
+    r = simulate("A", overrides={"simulation.t0_s": 95.0, "controller.safety.enabled": False,
+                                 "camera.stop_when_target_lost": True})
+    assert r.metrics["status"] == "target_lost"
+    assert r["h"][-1] < 0 <= r["h"][:-1].min()
+
+
+def test_freeze_rule_option_dead_locks():
+    """SPEC.md 6 [finding]: with the literal freeze branch of (30) the rows freeze at once and
+    never release; the helicopter does not land."""
+    r = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.noise": "none",
+                                 "controller.estimator.freeze_rule": True})
+    assert r["frozen_rows"][5] == 3
+    assert (r["frozen_rows"][5:] == 3).all()
+    assert r.metrics["time_to_5cm_s"] is None
