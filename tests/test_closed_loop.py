@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SMOOTH_LOOP
 
 from shipland.config import load_scenario
 from shipland.sim.closed_loop import integrate
@@ -12,8 +13,6 @@ from shipland.sim.layout import SIGNAL_SIZE
 from shipland.sim.params import build_params
 from shipland.sim.simulate import initial_state, simulate
 from shipland.vision.camera import desired_area
-
-from conftest import SMOOTH_LOOP
 
 
 def test_desired_area_matches_paper():

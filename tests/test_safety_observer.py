@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from ctypes import c_int
+
 import daqp
 import numpy as np
 import pytest
 import quadprog
-from ctypes import c_int
 
 from shipland.control.observer import (
     observer_error_matrix,
@@ -37,7 +38,8 @@ def test_projection_equals_quadprog(trial):
     out = np.empty(3)
     active = project_halfspace_into(u_nom, row, bound, out)
     scale = np.linalg.norm(row)  # normalise the row for the solver (SPEC.md 9)
-    sol = quadprog.solve_qp(np.eye(3), u_nom, -(row / scale)[:, None], -np.array([bound / scale]))[0]
+    sol = quadprog.solve_qp(np.eye(3), u_nom, -(row / scale)[:, None],
+                            -np.array([bound / scale]))[0]
     np.testing.assert_allclose(out, sol, atol=1e-9)
     assert row @ out <= bound + 1e-12 * max(1.0, abs(bound))
     if not active:

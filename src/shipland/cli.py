@@ -81,7 +81,8 @@ def print_metrics_summary(metrics: dict[str, Any]) -> None:
     contact = metrics.get("contact")
     lines = [
         f"status            {metrics['status']}: {metrics.get('message', '')}",
-        f"t0                {fmt(metrics.get('t0_s'), ' s', digits=1)} ({metrics.get('t0_source')})",
+        f"t0                {fmt(metrics.get('t0_s'), ' s', digits=1)} "
+        f"({metrics.get('t0_source')})",
         f"time to 5 cm      {fmt(metrics.get('time_to_5cm_s'), ' s')}",
         f"error at 10 s     {fmt(metrics.get('error_at_10s_m'), ' m')}",
         f"max error > 10 s  {fmt(metrics.get('max_error_after_10s_m'), ' m')}",

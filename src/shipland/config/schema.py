@@ -30,7 +30,7 @@ class SimulationConfig(_Model):
     duration_s: Annotated[float, Field(gt=0, le=3600)] = 20.0
     t0_s: Annotated[float | None, Field(ge=0)] = Field(
         default=None,
-        description="switching time of the landing phase; null: taken from the ship-motion predictor",
+        description="switching time of the landing phase; null: from the ship-motion predictor",
     )
     seed: Annotated[int, Field(ge=0)] = 0
     profile: Profile = "paper"

@@ -101,7 +101,9 @@ def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inert
     """
     eta0e = q_e[0]
     e1, e2, e3 = q_e[1], q_e[2], q_e[3]
-    rc0, rc1, rc2 = _mat3_vec(r_e, omega_c, 0), _mat3_vec(r_e, omega_c, 1), _mat3_vec(r_e, omega_c, 2)
+    rc0 = _mat3_vec(r_e, omega_c, 0)  # R_e Omega_c
+    rc1 = _mat3_vec(r_e, omega_c, 1)
+    rc2 = _mat3_vec(r_e, omega_c, 2)
     oe0, oe1, oe2 = omega[0] - rc0, omega[1] - rc1, omega[2] - rc2  # Omega_e
     s2[0] = e1 + beta * oe0
     s2[1] = e2 + beta * oe1

@@ -5,7 +5,7 @@ The basis has 19 terms: ``[1, T1(zeta1), T2(zeta1), T3(zeta1), T1(zeta2), T2(zet
 with ``T1(x) = x``, ``T2(x) = 2x^2 - 1``, ``T3(x) = 4x^3 - 3x`` per component.
 
 Update law. The paper's (30) integrates ``W_hat_dot = chi s1 Phi^T - sigma chi W_hat`` by parts; its
-left side is ``W_hat`` itself. Without velocity it is realised by two matrix states ``M`` and ``N``::
+left side is ``W_hat`` itself. Without velocity it is realised by two matrix states ``M``, ``N``::
 
     W_hat = (chi / k_gamma) (M + zeta2_dot Phi^T) - sigma chi N
     M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T

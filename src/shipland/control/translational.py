@@ -29,7 +29,8 @@ def zeta2_rate_into(rho, delta1, k_gamma, out) -> None:
 def saturating_term(zeta1_i, zeta1_dot_i, k_alpha, k_beta, k_m, k_n) -> float:
     """``k_alpha tanh(k_m zeta1 + k_n zeta1_dot) + k_beta tanh(k_n zeta1_dot)`` of (23), (28),
     one component, m/s^2."""
-    return k_alpha * np.tanh(k_m * zeta1_i + k_n * zeta1_dot_i) + k_beta * np.tanh(k_n * zeta1_dot_i)
+    return (k_alpha * np.tanh(k_m * zeta1_i + k_n * zeta1_dot_i)
+            + k_beta * np.tanh(k_n * zeta1_dot_i))
 
 
 @njit(cache=True)

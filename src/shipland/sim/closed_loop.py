@@ -1,8 +1,9 @@
 """The closed loop of the paper's Fig. 2 as one vector field, and its RK4 integration.
 
-``closed_loop_rates`` wires, in the order of the figure: ship -> camera and features -> translational
-controller with the Chebyshev estimator -> velocity observer -> visibility safety filter ->
-attitude extraction, command filter and attitude controller -> actuator limits -> helicopter.
+``closed_loop_rates`` wires, in the order of the figure: ship -> camera and features ->
+translational controller with the Chebyshev estimator -> velocity observer -> visibility safety
+filter -> attitude extraction, command filter and attitude controller -> actuator limits ->
+helicopter.
 It fills the derivative of the packed state (``sim.layout``) and one row of logged signals.
 ``integrate`` runs classical RK4 over the whole closed loop, noise held over each step
 (SPEC.md 2), and stops on contact (optional), divergence or loss of the target.
@@ -10,10 +11,10 @@ It fills the derivative of the packed state (``sim.layout``) and one row of logg
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
-
-from typing import NamedTuple
 
 from shipland.control.attitude import (
     adaptive_bound_rate_into,
@@ -59,7 +60,6 @@ from shipland.ship.motion import (
 from shipland.sim.layout import (
     H_ATTITUDE_NOISE,
     H_FEATURE_NOISE,
-    SIGNAL_SIZE,
     X_D_TAU_HAT,
     X_FILTER_X1,
     X_FILTER_X2,
@@ -182,7 +182,8 @@ class Scratch(NamedTuple):
 def make_scratch() -> Scratch:
     """Allocate the work arrays of :func:`closed_loop_rates`."""
     return Scratch(
-        np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)), np.empty((4, 3)), np.empty(4),
+        np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)),
+        np.empty((4, 3)), np.empty(4),
         np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(N_BASIS),
         np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty((3, N_BASIS)), np.empty(3),
         np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
@@ -419,7 +420,8 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     # landing gear z* below the camera along the body z axis; deck normal = R_ship e3
     w, qx, qy, qz = quaternion[0], quaternion[1], quaternion[2], quaternion[3]
     gear_height = 0.0
-    body_z = (2.0 * (qx * qz + w * qy), 2.0 * (qy * qz - w * qx), w * w - qx * qx - qy * qy + qz * qz)
+    body_z = (2.0 * (qx * qz + w * qy), 2.0 * (qy * qz - w * qx),
+              w * w - qx * qx - qy * qy + qz * qz)
     for i in range(3):
         gear_i = position[i] + p.desired_depth_m * body_z[i]
         gear_height -= s.r_ship[i, 2] * (gear_i - ship_pos[i])
