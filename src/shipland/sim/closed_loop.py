@@ -194,6 +194,13 @@ def make_scratch() -> Scratch:
 
 
 @njit(cache=True)
+def _put(dst: np.ndarray, start: int, src: np.ndarray) -> None:
+    """``dst[start:start + len(src)] = src`` as a plain loop (no temporary copy)."""
+    for i in range(src.shape[0]):
+        dst[start + i] = src[i]
+
+
+@njit(cache=True)
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
     for i in range(3):
@@ -317,7 +324,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     else:
         bound = np.nan
         lhs = np.nan
-        s.u_applied[:] = s.u_nominal
+        _put(s.u_applied, 0, s.u_nominal)
         qp_active = False
     thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
 
@@ -343,10 +350,10 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     )
 
     # --- controller, estimator and observer derivatives ----------------------------------
-    xdot[X_ZETA1:X_ZETA1 + 3] = zeta1_dot
+    _put(xdot, X_ZETA1, zeta1_dot)
     zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
                             p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
-    xdot[X_ZETA2:X_ZETA2 + 3] = s.zeta2_dot
+    _put(xdot, X_ZETA2, s.zeta2_dot)
     rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
                   xdot[X_RHO:X_RHO + 3])
     m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
@@ -360,8 +367,8 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
                 n_dot[r, j] = 0.0
             else:
                 n_dot[r, j] = s.w_hat[r, j]
-    xdot[X_FILTER_X1:X_FILTER_X1 + 4] = filter_x2
-    xdot[X_FILTER_X2:X_FILTER_X2 + 4] = s.q_c_ddot
+    _put(xdot, X_FILTER_X1, filter_x2)
+    _put(xdot, X_FILTER_X2, s.q_c_ddot)
     adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
                              xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
     observer_rates_into(s.q_tilde, s.v_a_hat, s.u_applied, s.d_hat, p.gravity, p.lambda1,
@@ -371,45 +378,45 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
         return
     # --- logged signals ------------------------------------------------------------------
     y[Y_TIME] = tau
-    y[Y_POSITION:Y_POSITION + 3] = position
-    y[Y_VELOCITY:Y_VELOCITY + 3] = velocity
-    y[Y_QUATERNION:Y_QUATERNION + 4] = quaternion
-    y[Y_OMEGA:Y_OMEGA + 3] = omega
-    y[Y_SHIP_POSITION:Y_SHIP_POSITION + 3] = ship_pos
-    y[Y_SHIP_VELOCITY:Y_SHIP_VELOCITY + 3] = ship_vel
-    y[Y_SHIP_ACCELERATION:Y_SHIP_ACCELERATION + 3] = ship_acc
+    _put(y, Y_POSITION, position)
+    _put(y, Y_VELOCITY, velocity)
+    _put(y, Y_QUATERNION, quaternion)
+    _put(y, Y_OMEGA, omega)
+    _put(y, Y_SHIP_POSITION, ship_pos)
+    _put(y, Y_SHIP_VELOCITY, ship_vel)
+    _put(y, Y_SHIP_ACCELERATION, ship_acc)
     y[Y_SHIP_EULER] = roll_s
     y[Y_SHIP_EULER + 1] = pitch_s
     y[Y_SHIP_EULER + 2] = yaw_s
-    y[Y_FEATURE:Y_FEATURE + 3] = s.q_true
-    y[Y_FEATURE_MEASURED:Y_FEATURE_MEASURED + 3] = s.q_meas
+    _put(y, Y_FEATURE, s.q_true)
+    _put(y, Y_FEATURE_MEASURED, s.q_meas)
     for i in range(3):
         y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]
         y[Y_D_TRUE + i] = ship_acc[i] - s.d_t[i]
-    y[Y_ZETA1:Y_ZETA1 + 3] = zeta1
-    y[Y_ZETA1_DOT:Y_ZETA1_DOT + 3] = zeta1_dot
-    y[Y_ZETA2:Y_ZETA2 + 3] = zeta2
-    y[Y_ZETA2_DOT:Y_ZETA2_DOT + 3] = s.zeta2_dot
-    y[Y_DELTA1:Y_DELTA1 + 3] = s.delta1
-    y[Y_D_HAT:Y_D_HAT + 3] = s.d_hat
-    y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3] = s.d_hat_raw
-    y[Y_V_A:Y_V_A + 3] = s.v_a
-    y[Y_V_A_HAT:Y_V_A_HAT + 3] = s.v_a_hat
-    y[Y_U_NOMINAL:Y_U_NOMINAL + 3] = s.u_nominal
-    y[Y_U_APPLIED:Y_U_APPLIED + 3] = s.u_applied
+    _put(y, Y_ZETA1, zeta1)
+    _put(y, Y_ZETA1_DOT, zeta1_dot)
+    _put(y, Y_ZETA2, zeta2)
+    _put(y, Y_ZETA2_DOT, s.zeta2_dot)
+    _put(y, Y_DELTA1, s.delta1)
+    _put(y, Y_D_HAT, s.d_hat)
+    _put(y, Y_D_HAT_RAW, s.d_hat_raw)
+    _put(y, Y_V_A, s.v_a)
+    _put(y, Y_V_A_HAT, s.v_a_hat)
+    _put(y, Y_U_NOMINAL, s.u_nominal)
+    _put(y, Y_U_APPLIED, s.u_applied)
     y[Y_THRUST_DEMAND] = thrust_demand
     y[Y_THRUST] = thrust
-    y[Y_TORQUE_DEMAND:Y_TORQUE_DEMAND + 3] = s.torque_demand
-    y[Y_TORQUE:Y_TORQUE + 3] = s.torque
-    y[Y_QUATERNION_CMD:Y_QUATERNION_CMD + 4] = s.q_c
-    y[Y_QUATERNION_FILTERED:Y_QUATERNION_FILTERED + 4] = filter_x1
-    y[Y_QUATERNION_MEASURED:Y_QUATERNION_MEASURED + 4] = s.q_meas_att
-    y[Y_OMEGA_CMD:Y_OMEGA_CMD + 3] = s.omega_c
-    y[Y_D_TAU_HAT:Y_D_TAU_HAT + 3] = d_tau_hat
-    y[Y_D_T:Y_D_T + 3] = s.d_t
-    y[Y_D_TAU:Y_D_TAU + 3] = s.d_tau
-    y[Y_IMAGE_U:Y_IMAGE_U + 4] = s.image_u
-    y[Y_IMAGE_N:Y_IMAGE_N + 4] = s.image_n
+    _put(y, Y_TORQUE_DEMAND, s.torque_demand)
+    _put(y, Y_TORQUE, s.torque)
+    _put(y, Y_QUATERNION_CMD, s.q_c)
+    _put(y, Y_QUATERNION_FILTERED, filter_x1)
+    _put(y, Y_QUATERNION_MEASURED, s.q_meas_att)
+    _put(y, Y_OMEGA_CMD, s.omega_c)
+    _put(y, Y_D_TAU_HAT, d_tau_hat)
+    _put(y, Y_D_T, s.d_t)
+    _put(y, Y_D_TAU, s.d_tau)
+    _put(y, Y_IMAGE_U, s.image_u)
+    _put(y, Y_IMAGE_N, s.image_n)
     y[Y_H] = h
     y[Y_H_DOT] = dot3(s.l_row, s.v_a)
     y[Y_WORST_POINT] = worst
