@@ -157,7 +157,7 @@ def simulate(
         "duration_s": sim.duration_s,
     }
     if prediction is not None:
-        metrics["prediction"] = prediction.summary()
+        metrics["prediction"] = prediction.to_dict()
     metrics["wall_time_s"] = _time.perf_counter() - wall_start
     return SimResult(cfg, status, message, metrics, signals, prediction)
 
@@ -174,7 +174,7 @@ def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> Sim
         "seed": cfg.simulation.seed,
         "profile": cfg.simulation.profile,
         "visibility": cfg.controller.safety.enabled,
-        "prediction": prediction.summary(),
+        "prediction": prediction.to_dict(),
         "wall_time_s": _time.perf_counter() - wall_start,
     }
     empty = {f.name: np.zeros((0, f.size)) if f.size > 1 else np.zeros(0) for f in SIGNAL_FIELDS}

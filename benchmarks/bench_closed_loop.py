@@ -1,0 +1,112 @@
+"""Closed-loop speed: microseconds per RK4 step and seconds per 20 s landing, compiled (numba)
+against the same code run uncompiled as plain numpy (``NUMBA_DISABLE_JIT=1``), in one run.
+
+Also: the cost of the first call in a fresh process (compile or load from numba's on-disk
+cache), and the wall time until ``shipland run A --no-plots`` has printed its metrics.
+
+    python benchmarks/bench_closed_loop.py [--repeat 5] [--uncompiled-seconds 0.2]
+
+Timings are medians over repeats; the machine's load is printed beside them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+SNIPPET = r"""
+import json, sys, time
+import numpy as np
+from shipland.config import load_scenario
+from shipland.sim.closed_loop import integrate
+from shipland.sim.layout import SIGNAL_SIZE
+from shipland.sim.noise import step_noise
+from shipland.sim.params import build_params
+from shipland.sim.simulate import initial_state, simulate
+
+duration, repeat = float(sys.argv[1]), int(sys.argv[2])
+over = {"simulation.t0_s": 95.0, "simulation.duration_s": duration}
+cfg = load_scenario("A", over)
+params = build_params(cfg, 95.0)
+dt = cfg.simulation.dt_s
+n = int(round(duration / dt))
+noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
+x0 = initial_state(cfg, params, noise[0])
+log = np.empty((n + 1, SIGNAL_SIZE))
+t = time.perf_counter()
+integrate(x0, noise, params, dt, 2, False, log)
+first_call = time.perf_counter() - t
+steps = []
+for _ in range(repeat):
+    t = time.perf_counter()
+    integrate(x0, noise, params, dt, n, False, log)
+    steps.append((time.perf_counter() - t) / n)
+landing = []
+for _ in range(repeat):
+    t = time.perf_counter()
+    simulate("A", overrides=over)
+    landing.append(time.perf_counter() - t)
+print(json.dumps({"first_call_s": first_call, "step_s": sorted(steps),
+                  "landing_s": sorted(landing), "steps": n}))
+"""
+
+
+def _measure(duration: float, repeat: int, env_extra: dict[str, str]) -> dict:
+    env = {**os.environ, **env_extra}
+    out = subprocess.run([sys.executable, "-c", SNIPPET, str(duration), str(repeat)],
+                         capture_output=True, text=True, env=env, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _cli_metrics_time() -> float:
+    """Wall time of ``shipland run A --t0 95 --no-plots`` until it exits (warm cache)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "shipland.cli", "run", "A", "--no-plots", "--out", tmp]
+        subprocess.run(cmd, capture_output=True, check=True)  # warm the cache
+        t = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=True)
+        return time.perf_counter() - t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--uncompiled-seconds", type=float, default=0.2,
+                    help="simulated seconds for the uncompiled run (it is slow)")
+    args = ap.parse_args()
+    load = os.getloadavg()[0]
+
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _measure(20.0, 1, {"NUMBA_CACHE_DIR": cache})
+        warm = _measure(20.0, args.repeat, {"NUMBA_CACHE_DIR": cache})
+    plain = _measure(args.uncompiled_seconds, 1, {"NUMBA_DISABLE_JIT": "1"})
+    cli_s = _cli_metrics_time()
+
+    step_us = statistics.median(warm["step_s"]) * 1e6
+    plain_us = statistics.median(plain["step_s"]) * 1e6
+    landing_s = statistics.median(warm["landing_s"])
+    plain_landing_s = statistics.median(plain["landing_s"]) * 20.0 / args.uncompiled_seconds
+    print(f"machine load (1 min): {load:.2f} on {os.cpu_count()} cores")
+    print("closed-loop RK4 step, Scenario A, filter on, paper noise, dt = 1 ms")
+    print(f"  shipland (numba)          {step_us:9.2f} us/step   "
+          f"(best {min(warm['step_s']) * 1e6:.2f})")
+    print(f"  same code uncompiled      {plain_us:9.2f} us/step")
+    print(f"  ratio                     {plain_us / step_us:9.1f} x")
+    print("20 s landing, simulate() with metrics")
+    print(f"  shipland (numba)          {landing_s:9.3f} s")
+    print(f"  same code uncompiled      {plain_landing_s:9.1f} s (extrapolated from "
+          f"{args.uncompiled_seconds:g} s)")
+    print("start-up")
+    print(f"  first call, empty cache   {cold['first_call_s']:9.2f} s (compile)")
+    print(f"  first call, warm cache    {warm['first_call_s']:9.2f} s (load)")
+    print(f"  `shipland run A --no-plots` wall time, warm: {cli_s:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,38 @@
+"""Scenarios A and B at the paper's switching times, with and without noise and the visibility
+filter: prints the Markdown table that the README reports.
+
+    python examples/paper_table.py
+"""
+
+from __future__ import annotations
+
+from shipland import simulate
+
+ROWS = [(s, t0, vis, noise) for s, t0 in (("A", 95.0), ("B", 130.0))
+        for vis in (False, True) for noise in ("none", "paper")]
+
+
+def _fmt(v, scale=1.0, digits=3):
+    return "-" if v is None else f"{v * scale:.{digits}f}"
+
+
+def main() -> None:
+    print("| scenario | filter | noise | status | time to 5 cm (s) | error at 10 s (m) | "
+          "max error after 10 s (m) | worst radius (mm) | time h < 0 (s) | "
+          "D_hat RMSE / RMS(D), x y z | V_hat RMSE (m/s), x y z | peak thrust (N) |")
+    print("|" + "---|" * 12)
+    for scenario, t0, vis, noise in ROWS:
+        m = simulate(scenario, overrides={"simulation.t0_s": t0, "simulation.noise": noise,
+                                          "controller.safety.enabled": vis}).metrics
+        ratio = " ".join(f"{a / b:.2f}" for a, b in zip(m["d_hat_rmse_after_3s"],
+                                                        m["d_rms_after_3s"], strict=True))
+        vhat = " ".join(f"{v:.3f}" for v in m["v_hat_rmse_after_1s"])
+        print(f"| {scenario} | {'on' if vis else 'off'} | {noise} | {m['status']} | "
+              f"{_fmt(m['time_to_5cm_s'], digits=2)} | {_fmt(m['error_at_10s_m'])} | "
+              f"{_fmt(m['max_error_after_10s_m'])} | "
+              f"{_fmt(m['worst_image_radius_m'], 1e3, 2)} | {_fmt(m['time_h_negative_s'], digits=2)}"
+              f" | {ratio} | {vhat} | {_fmt(m['peak_thrust_demand_n'], digits=1)} |")
+
+
+if __name__ == "__main__":
+    main()

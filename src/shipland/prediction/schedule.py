@@ -1,0 +1,55 @@
+"""The predictor's schedule for a scenario: measured ship roll and pitch samples, then the landing
+window search of (16)-(21) (SPEC.md 5). This is how ``simulate`` obtains ``t0`` by default."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shipland.config.schema import ScenarioConfig
+from shipland.prediction.window import WindowResult, find_landing_window
+from shipland.ship.motion import ship_roll_pitch
+from shipland.sim.noise import run_streams, uniform_noise
+
+
+def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
+    """Samples ``t = j Ts`` (s) for ``t <= end_s`` of the true and the measured (noisy) ship roll
+    and pitch (rad). The noise is the attitude noise of SPEC.md 4 from the run's ``ship``
+    stream, so the same seed gives the same samples.
+
+    Returns
+    -------
+    time_s, roll_true, pitch_true, roll_measured, pitch_measured : ndarray
+    """
+    ts = cfg.prediction.sample_period_s
+    n = int(math.floor(end_s / ts + 1e-9)) + 1
+    time_s = np.arange(n) * ts
+    roll, pitch = ship_roll_pitch(cfg.ship, time_s)
+    noise = uniform_noise(run_streams(cfg.simulation.seed)["ship"], cfg.simulation.noise,
+                          cfg.noise.attitude_amplitude_rad, (2, n))
+    return time_s, roll, pitch, roll + noise[0], pitch + noise[1]
+
+
+def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True) -> WindowResult:
+    """Run the prediction schedule of a scenario: fit and forecast every ``prediction_interval``
+    from ``first_prediction`` on, until a window passes (21) or ``search_limit`` is reached.
+
+    The samples reach one horizon past the search limit so that every forecast can be compared
+    with what the ship then did (the forecast errors in the result); the fits use only the
+    samples before each prediction time.
+    """
+    pc = cfg.prediction
+    time_s, _, _, roll_m, pitch_m = measured_ship_attitude(cfg, pc.search_limit_s + pc.horizon_s)
+    return find_landing_window(
+        time_s, roll_m, pitch_m,
+        sample_period_s=pc.sample_period_s,
+        first_prediction_s=pc.first_prediction_s,
+        prediction_interval_s=pc.prediction_interval_s,
+        horizon_s=pc.horizon_s,
+        roll_threshold_rad=math.radians(pc.roll_threshold_deg),
+        pitch_threshold_rad=math.radians(pc.pitch_threshold_deg),
+        search_limit_s=pc.search_limit_s,
+        criterion=pc.criterion,
+        stop_at_first=stop_at_first,
+    )
