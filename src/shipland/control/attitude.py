@@ -6,16 +6,16 @@ rates in rad/s (body axes), torques in N m. Vector functions write into ``out`` 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from shipland.frames.quaternion import (
     quat_conjugate_multiply_into,
     quat_kinematics_into,
     rotation_matrix_into,
 )
+from shipland.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def command_attitude_into(u: np.ndarray, q_c: np.ndarray) -> None:
     """Commanded attitude (46) from the translational input ``U`` (m/s^2).
 
@@ -37,7 +37,7 @@ def command_attitude(u: np.ndarray) -> np.ndarray:
     return q_c
 
 
-@njit(cache=True)
+@kernel
 def command_filter_rate_into(x1, x2, q_c, damping, frequency_radps, out) -> None:
     """Second-order command filter (49): ``X2_dot = -2 lambda_n omega_n X2 - omega_n^2 (X1 - Q_c)``
     (``X1_dot = X2``). ``X2`` stands for ``Q_c_dot``, ``X2_dot`` for ``Q_c_ddot``."""
@@ -46,7 +46,7 @@ def command_filter_rate_into(x1, x2, q_c, damping, frequency_radps, out) -> None
                   - frequency_radps * frequency_radps * (x1[i] - q_c[i]))
 
 
-@njit(cache=True)
+@kernel
 def desired_rates_into(q_c, q_c_dot, q_c_ddot, g_c, g_c_dot, omega_c, omega_c_dot) -> None:
     """Desired angular velocity (47) ``Omega_c = 4 G_c^T Q_c_dot`` and its rate (48) [fix]
     ``Omega_c_dot = 4 G_c^T (Q_c_ddot - G(Q_c_dot) Omega_c)``. ``g_c``, ``g_c_dot`` (4, 3) are
@@ -67,7 +67,7 @@ def desired_rates_into(q_c, q_c_dot, q_c_ddot, g_c, g_c_dot, omega_c, omega_c_do
         omega_c_dot[i] = 4.0 * acc
 
 
-@njit(cache=True)
+@kernel
 def attitude_error_into(q_c, q, r, r_c, q_e, r_e) -> None:
     """Error quaternion ``Q_e = Q_c^-1 (.) Q`` and ``R_e = R^T R_c`` (50); ``r``, ``r_c`` (3, 3)
     are work arrays."""
@@ -79,12 +79,12 @@ def attitude_error_into(q_c, q, r, r_c, q_e, r_e) -> None:
             r_e[i, j] = r[0, i] * r_c[0, j] + r[1, i] * r_c[1, j] + r[2, i] * r_c[2, j]
 
 
-@njit(cache=True)
+@kernel
 def _mat3_vec(m, v, i) -> float:
     return m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2]
 
 
-@njit(cache=True)
+@kernel
 def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inertia, beta, k_s,
                          varpi, torque, s2) -> None:
     """Sliding-mode torque (52) with ``s2 = eta_e + beta Omega_e`` (written into ``s2``).
@@ -125,7 +125,7 @@ def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inert
         )
 
 
-@njit(cache=True)
+@kernel
 def adaptive_bound_rate_into(s2, d_tau_hat, gamma, beta, k_d, varpi, out) -> None:
     """Adaptive law (53): ``d_tau_hat_dot = gamma beta (s2 o Tanh(s2/varpi) - k_d d_tau_hat)``."""
     for i in range(3):

@@ -17,10 +17,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from shipland.jit import kernel
+
 N_BASIS = 19
 
 
-@njit(cache=True)
+@kernel
 def chebyshev_basis_into(zeta1: np.ndarray, zeta2: np.ndarray, phi: np.ndarray) -> None:
     """Basis vector ``Phi(zeta1, zeta2)`` of (32), shape (19,)."""
     phi[0] = 1.0
@@ -35,7 +37,7 @@ def chebyshev_basis_into(zeta1: np.ndarray, zeta2: np.ndarray, phi: np.ndarray) 
         phi[16 + i] = 4.0 * y * y * y - 3.0 * y
 
 
-@njit(cache=True)
+@kernel
 def chebyshev_basis_rate_into(zeta1, zeta1_dot, zeta2, zeta2_dot, dphi) -> None:
     """Time derivative ``Phi_dot`` of the basis, (33), shape (19,), 1/s."""
     dphi[0] = 0.0
@@ -58,7 +60,7 @@ def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
     return phi
 
 
-@njit(cache=True)
+@kernel
 def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -> None:
     """``W_hat = (chi/k_gamma)(M + zeta2_dot Phi^T) - sigma chi N``, shape (3, 19)."""
     c = chi / k_gamma
@@ -67,7 +69,7 @@ def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -
             w[r, j] = c * (m_int[r, j] + zeta2_dot[r] * phi[j]) - sigma * chi * n_int[r, j]
 
 
-@njit(cache=True)
+@kernel
 def weight_integral_rate_into(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2, out) -> None:
     """``M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T``,
     shape (3, 19)."""
@@ -77,7 +79,7 @@ def weight_integral_rate_into(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2
             out[r, j] = g * phi[j] - zeta2_dot[r] * dphi[j]
 
 
-@njit(cache=True)
+@kernel
 def disturbance_estimate_into(w_hat, phi, theta_d, d_hat, raw) -> None:
     """Output (29): ``D_hat = Sat_Theta(W_hat Phi)`` (m/s^2) and the unsaturated ``W_hat Phi``."""
     for r in range(3):

@@ -10,10 +10,11 @@ input ``-(D - D_hat)`` on ``V_tilde``) have the eigenvalues ``-15 +- 1j`` for ``
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from shipland.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def velocity_estimate_into(q, q_hat, v_o, lambda1, v_a_hat, q_tilde) -> None:
     """``q_tilde = q - q_hat`` (m) and ``V_a_hat = v_o - Lambda1 q_tilde`` (m/s)."""
     for i in range(3):
@@ -21,7 +22,7 @@ def velocity_estimate_into(q, q_hat, v_o, lambda1, v_a_hat, q_tilde) -> None:
         v_a_hat[i] = v_o[i] - lambda1 * q_tilde[i]
 
 
-@njit(cache=True)
+@kernel
 def observer_rates_into(q_tilde, v_a_hat, u_applied, d_hat, gravity, lambda1, lambda2,
                         q_hat_dot, v_o_dot) -> None:
     """``q_hat_dot`` (m/s) and ``v_o_dot`` (m/s^2) of (65); ``U`` is the applied ``U_con``."""

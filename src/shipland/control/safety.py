@@ -11,13 +11,13 @@ projection ``U_con = U - max(0, L U - E) L^T / ||L||^2``.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from shipland.frames.quaternion import dot3
+from shipland.jit import kernel
 from shipland.vision.camera import image_point_velocity
 
 
-@njit(cache=True)
+@kernel
 def worst_point(u: np.ndarray, n: np.ndarray) -> int:
     """Index of the point with the largest ``u^2 + n^2`` (Remark 5)."""
     best = 0
@@ -30,13 +30,13 @@ def worst_point(u: np.ndarray, n: np.ndarray) -> int:
     return best
 
 
-@njit(cache=True)
+@kernel
 def barrier_value(u: float, n: float, fov_radius_m: float) -> float:
     """``h = iota^2 - u^2 - n^2`` (61), m^2."""
     return fov_radius_m * fov_radius_m - u * u - n * n
 
 
-@njit(cache=True)
+@kernel
 def barrier_gradient_into(u: float, n: float, z: float, focal_length_m: float,
                           out: np.ndarray) -> None:
     """Row ``L = 2 [lambda u/z, lambda n/z, -(u^2+n^2)/z]`` with ``h_dot = L V_a`` (63), m s."""
@@ -45,7 +45,7 @@ def barrier_gradient_into(u: float, n: float, z: float, focal_length_m: float,
     out[2] = -2.0 * (u * u + n * n) / z
 
 
-@njit(cache=True)
+@kernel
 def barrier_gradient_rate_into(u: float, n: float, z: float, v_a: np.ndarray,
                                focal_length_m: float, out: np.ndarray) -> None:
     """``L_dot`` of (64) [fix] along the relative velocity ``v_a`` (m/s).
@@ -61,14 +61,14 @@ def barrier_gradient_rate_into(u: float, n: float, z: float, v_a: np.ndarray,
     out[2] = -2.0 * (2.0 * (u * u_dot + n * n_dot) * z - (u * u + n * n) * z_dot) / (z * z)
 
 
-@njit(cache=True)
+@kernel
 def barrier_bound(h, l_row, l_dot_row, v_a_hat, d_hat, gravity, k1, k2) -> float:
     """``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)`` of (66) [fix]."""
     e = dot3(l_dot_row, v_a_hat) + (k1 + k2) * dot3(l_row, v_a_hat) + k1 * k2 * h
     return e - dot3(l_row, d_hat) + l_row[2] * gravity
 
 
-@njit(cache=True)
+@kernel
 def project_halfspace_into(u_nominal: np.ndarray, l_row: np.ndarray, bound: float,
                            out: np.ndarray) -> bool:
     """Solution of the QP (66) with one row: ``argmin ||U_con - U||^2 s.t. L U_con <= E``,

@@ -8,24 +8,25 @@ Notation: ``zeta1, zeta1_dot, zeta2, rho`` are the auxiliary states (m, m/s, m, 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from shipland.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def error_variable_into(q, q_d, zeta1, zeta2, out) -> None:
     """``delta1 = q - q_d - zeta1 - zeta2`` (Section IV.B.1), m."""
     for i in range(3):
         out[i] = q[i] - q_d[i] - zeta1[i] - zeta2[i]
 
 
-@njit(cache=True)
+@kernel
 def zeta2_rate_into(rho, delta1, k_gamma, out) -> None:
     """``zeta2_dot = rho + k_gamma delta1``, first line of (24), m/s."""
     for i in range(3):
         out[i] = rho[i] + k_gamma * delta1[i]
 
 
-@njit(cache=True)
+@kernel
 def saturating_term(zeta1_i, zeta1_dot_i, k_alpha, k_beta, k_m, k_n) -> float:
     """``k_alpha tanh(k_m zeta1 + k_n zeta1_dot) + k_beta tanh(k_n zeta1_dot)`` of (23), (28),
     one component, m/s^2."""
@@ -33,7 +34,7 @@ def saturating_term(zeta1_i, zeta1_dot_i, k_alpha, k_beta, k_m, k_n) -> float:
             + k_beta * np.tanh(k_n * zeta1_dot_i))
 
 
-@njit(cache=True)
+@kernel
 def zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, zeta2_dot, k_alpha, k_beta, k_m, k_n, l1,
                             l2, out) -> None:
     """Auxiliary system (23): ``zeta1_ddot = -k_alpha Tanh(.) - k_beta Tanh(.) + l1 zeta2
@@ -43,7 +44,7 @@ def zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, zeta2_dot, k_alpha, k_beta,
                   + l1 * zeta2[i] + l2 * zeta2_dot[i])
 
 
-@njit(cache=True)
+@kernel
 def rho_rate_into(delta1, zeta2, zeta2_dot, alpha, k_gamma, l1, l2, out) -> None:
     """Second line of (24): ``rho_dot = k_gamma alpha delta1 - l1 zeta2 - l2 zeta2_dot
     - alpha^2 delta1``, m/s^2."""
@@ -52,7 +53,6 @@ def rho_rate_into(delta1, zeta2, zeta2_dot, alpha, k_gamma, l1, l2, out) -> None
                   - alpha * alpha * delta1[i])
 
 
-@njit(cache=True)
 def zeta2_acceleration(s1, zeta2, zeta2_dot, delta1, alpha, k_gamma, l1, l2):
     """Closed form (25): ``zeta2_ddot = k_gamma s1 - l1 zeta2 - l2 zeta2_dot - alpha^2 delta1``.
 
@@ -62,7 +62,7 @@ def zeta2_acceleration(s1, zeta2, zeta2_dot, delta1, alpha, k_gamma, l1, l2):
     return k_gamma * s1 - l1 * zeta2 - l2 * zeta2_dot - alpha * alpha * delta1
 
 
-@njit(cache=True)
+@kernel
 def control_input_into(zeta1, zeta1_dot, d_hat, gravity, k_alpha, k_beta, k_m, k_n, out) -> None:
     """Control (28): ``U = g e3 - k_alpha Tanh(.) - k_beta Tanh(.) - D_hat``, m/s^2."""
     for i in range(3):
@@ -70,7 +70,7 @@ def control_input_into(zeta1, zeta1_dot, d_hat, gravity, k_alpha, k_beta, k_m, k
     out[2] += gravity
 
 
-@njit(cache=True)
+@kernel
 def thrust_from_input(u: np.ndarray, mass_kg: float) -> float:
     """Thrust (31): ``T = m ||U||``, N."""
     return mass_kg * np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])

@@ -11,10 +11,10 @@ inertial, scalar first), angular velocity ``Omega`` (rad/s, body axes)::
 
 from __future__ import annotations
 
-from numba import njit
+from shipland.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def saturate_actuators_into(thrust_n, torque_nm, thrust_max_n, torque_max_nm, torque_out):
     """Clip thrust to ``[0, T_max]`` (N) and each torque to ``[-tau_max, tau_max]`` (N m).
 
@@ -29,7 +29,7 @@ def saturate_actuators_into(thrust_n, torque_nm, thrust_max_n, torque_max_nm, to
     return thrust, saturated
 
 
-@njit(cache=True)
+@kernel
 def rigid_body_rates_into(velocity, quaternion, omega, thrust_n, torque_nm, d_t_mps2, d_tau_nm,
                           mass_kg, inertia, gravity, position_dot, velocity_dot, quaternion_dot,
                           omega_dot) -> None:

@@ -11,14 +11,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from shipland.jit import kernel
 
-@njit(cache=True)
+
+@kernel
 def dot3(a: np.ndarray, b: np.ndarray) -> float:
     """``a . b`` of two 3-vectors."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True)
+@kernel
 def cross_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """``out = a x b = S(a) b`` (Section II.A); ``out`` must not alias ``a`` or ``b``."""
     out[0] = a[1] * b[2] - a[2] * b[1]
@@ -47,7 +49,7 @@ def skew(b: np.ndarray) -> np.ndarray:
     return s
 
 
-@njit(cache=True)
+@kernel
 def quat_multiply_into(q1: np.ndarray, q2: np.ndarray, out: np.ndarray) -> None:
     """Hamilton product ``Q1 (.) Q2`` (Section II.A), scalar first."""
     out[0] = q1[0] * q2[0] - q1[1] * q2[1] - q1[2] * q2[2] - q1[3] * q2[3]
@@ -64,7 +66,7 @@ def quat_multiply(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def quat_conjugate_multiply_into(q1: np.ndarray, q2: np.ndarray, out: np.ndarray) -> None:
     """``Q1^-1 (.) Q2`` for a unit ``Q1`` (its conjugate ``[eta0, -eta]``)."""
     out[0] = q1[0] * q2[0] + q1[1] * q2[1] + q1[2] * q2[2] + q1[3] * q2[3]
@@ -84,7 +86,7 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def rotation_matrix_into(q: np.ndarray, r: np.ndarray) -> None:
     """Body-to-inertial rotation ``R(Q) = (eta0^2 - eta.eta) I + 2 eta eta^T + 2 eta0 S(eta)``
     of (11), written into ``r`` (3, 3)."""
@@ -109,7 +111,7 @@ def rotation_matrix(q: np.ndarray) -> np.ndarray:
     return r
 
 
-@njit(cache=True)
+@kernel
 def quat_kinematics_into(q: np.ndarray, g: np.ndarray) -> None:
     """``G(Q) = 1/2 [-eta^T; eta0 I + S(eta)]`` of (11), so that ``Q_dot = G(Q) Omega``;
     written into ``g`` (4, 3). ``G`` is linear in ``Q``: ``G(Q_dot)`` is ``G_dot``."""
@@ -136,7 +138,7 @@ def quat_kinematics_matrix(q: np.ndarray) -> np.ndarray:
     return g
 
 
-@njit(cache=True)
+@kernel
 def quat_from_euler_zyx_into(yaw_rad: float, pitch_rad: float, roll_rad: float,
                              out: np.ndarray) -> None:
     """Quaternion of the ZYX (yaw, pitch, roll) Euler sequence, body to inertial.
@@ -161,7 +163,7 @@ def quat_from_euler_zyx(yaw_rad: float, pitch_rad: float, roll_rad: float) -> np
     return out
 
 
-@njit(cache=True)
+@kernel
 def euler_zyx_angles(q: np.ndarray):
     """ZYX Euler angles ``(yaw, pitch, roll)`` (rad) of a unit quaternion (inverse of
     :func:`quat_from_euler_zyx` for pitch in (-pi/2, pi/2))."""
@@ -181,7 +183,7 @@ def euler_zyx_from_quat(q: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def rotation_zyx_into(yaw_rad: float, pitch_rad: float, roll_rad: float, r: np.ndarray) -> None:
     """Rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (body to inertial) written into ``r`` (3, 3)."""
     cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)

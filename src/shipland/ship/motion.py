@@ -14,14 +14,14 @@ The sinusoid tables are packed as arrays of shape (5, K): rows surge, sway, heav
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from shipland.frames.quaternion import rotation_zyx_into
+from shipland.jit import kernel
 
 SURGE, SWAY, HEAVE, ROLL, PITCH = 0, 1, 2, 3, 4
 
 
-@njit(cache=True)
+@kernel
 def sinusoid_sum(row: int, t: float, amps: np.ndarray, freqs: np.ndarray, phases: np.ndarray):
     """Value, first and second time derivative of ``sum_k a_k sin(w_k t + phi_k)``."""
     value = 0.0
@@ -41,7 +41,7 @@ def sinusoid_sum(row: int, t: float, amps: np.ndarray, freqs: np.ndarray, phases
     return value, rate, accel
 
 
-@njit(cache=True)
+@kernel
 def ship_translation(tau: float, drift: np.ndarray, amps, freqs, phases, out: np.ndarray) -> None:
     """Deck-centre position, velocity and acceleration at ``tau`` (s).
 
@@ -55,7 +55,7 @@ def ship_translation(tau: float, drift: np.ndarray, amps, freqs, phases, out: np
         out[6 + axis] = a
 
 
-@njit(cache=True)
+@kernel
 def ship_attitude(t_abs: float, x_s: float, y_s: float, yaw_bearing: bool, amps, freqs, phases):
     """Roll, pitch (absolute time ``t_abs``) and yaw (bearing of the deck centre), rad."""
     roll = sinusoid_sum(ROLL, t_abs, amps, freqs, phases)[0]
@@ -64,13 +64,13 @@ def ship_attitude(t_abs: float, x_s: float, y_s: float, yaw_bearing: bool, amps,
     return roll, pitch, yaw
 
 
-@njit(cache=True)
+@kernel
 def deck_rotation_into(roll: float, pitch: float, yaw: float, out: np.ndarray) -> None:
     """Ship-to-inertial rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` written into ``out`` (3, 3)."""
     rotation_zyx_into(yaw, pitch, roll, out)
 
 
-@njit(cache=True)
+@kernel
 def deck_points_into(centre: np.ndarray, rotation: np.ndarray, corners_ship: np.ndarray,
                      out: np.ndarray) -> None:
     """Inertial positions (m) of the target corners, ``out`` shape (n, 3), from ship-frame

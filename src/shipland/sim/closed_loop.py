@@ -51,6 +51,7 @@ from shipland.control.translational import (
 )
 from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
 from shipland.frames.quaternion import dot3, euler_zyx_angles, quat_from_euler_zyx_into
+from shipland.jit import kernel
 from shipland.ship.motion import (
     deck_points_into,
     deck_rotation_into,
@@ -193,14 +194,14 @@ def make_scratch() -> Scratch:
     )
 
 
-@njit(cache=True)
+@kernel
 def _put(dst: np.ndarray, start: int, src: np.ndarray) -> None:
     """``dst[start:start + len(src)] = src`` as a plain loop (no temporary copy)."""
     for i in range(src.shape[0]):
         dst[start + i] = src[i]
 
 
-@njit(cache=True)
+@kernel
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
     for i in range(3):
@@ -211,7 +212,7 @@ def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None
                                      + p.torque_cos_amp[i] * np.cos(p.torque_cos_freq[i] * tau))
 
 
-@njit(cache=True)
+@kernel
 def exogenous_into(tau: float, p, s) -> None:
     """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
     deck rotation and corners, and the disturbances."""
@@ -229,7 +230,7 @@ def exogenous_into(tau: float, p, s) -> None:
     s.exo_time[0] = tau
 
 
-@njit(cache=True)
+@kernel
 def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).
 

@@ -8,10 +8,11 @@ coordinates ``u, n`` are in metres on the image plane (focal length ``lambda`` i
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from shipland.jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def project_points_into(points_virtual: np.ndarray, focal_length_m: float, u: np.ndarray,
                         n: np.ndarray) -> None:
     """Perspective projection ``u = lambda x / z``, ``n = lambda y / z`` (Section III.C).
@@ -30,7 +31,7 @@ def project_points_into(points_virtual: np.ndarray, focal_length_m: float, u: np
         n[i] = focal_length_m * points_virtual[i, 1] / z
 
 
-@njit(cache=True)
+@kernel
 def image_point_velocity(u: float, n: float, z: float, v_a: np.ndarray, focal_length_m: float):
     """Image velocity of one point from (12): ``[u_dot, n_dot] = L_v (V - V_t)``.
 
@@ -54,7 +55,7 @@ def image_point_velocity(u: float, n: float, z: float, v_a: np.ndarray, focal_le
     return u_dot, n_dot
 
 
-@njit(cache=True)
+@kernel
 def desired_area(half_side_m: float, focal_length_m: float, desired_depth_m: float) -> float:
     """``a* = mu20 + mu02`` of the target square seen level from ``z*`` (14); 8.192e-5 m^2 for the
     paper's 0.2 m square, 3.2 mm lens and z* = 0.1 m."""
@@ -62,7 +63,7 @@ def desired_area(half_side_m: float, focal_length_m: float, desired_depth_m: flo
     return 8.0 * c * c
 
 
-@njit(cache=True)
+@kernel
 def image_features_into(u: np.ndarray, n: np.ndarray, focal_length_m: float,
                         desired_depth_m: float, desired_area_m2: float, q: np.ndarray) -> None:
     """Image features ``q = [q_x, q_y, q_z]`` of (14) from the virtual-plane points.
