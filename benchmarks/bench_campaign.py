@@ -1,0 +1,117 @@
+"""Campaign throughput: runs per second in this process, on 1 and 2 local worker processes, and on
+a 2-worker Dask ``LocalCluster`` (loopback), all in one invocation on the same machine.
+
+Each run is a 20 s landing of Scenario A, visibility filter on, dt = 1 ms, t0 = 95 s, with the
+paper's random disturbances. For each executor:
+
+- ``end-to-end``: N / wall time of ``run_campaign``, starting the workers (spawn, import,
+  numba cache load) or connecting to the cluster included;
+- ``startup``: until every worker is warm (the executor reports it);
+- ``running``: N / (wall time - startup);
+- ``run``: the mean time of one ``simulate`` call, measured inside the worker;
+- ``overhead``: ``workers / running rate - run``, worker time per run not spent simulating
+  (sending tasks, returning rows, writing Parquet, idle workers at the end).
+
+A hardware baseline comes first: the time of one ``simulate`` call in one bare process, then in
+two bare processes at once. Where two at once are slower (shared or throttled cores), the local
+2-worker efficiency cannot be better than that ratio, whatever the executor does.
+
+Usage::
+
+    python benchmarks/bench_campaign.py [N] [--chunk-size RUNS] [--skip-dask]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from shipland.campaign import run_campaign
+
+OVERRIDES = {"simulation.t0_s": 95.0, "simulation.duration_s": 20.0, "simulation.dt_s": 1e-3,
+             "controller.safety.enabled": True}
+
+
+_BARE_LOOP = """
+import time
+from shipland.sim.simulate import simulate
+o = {overrides!r}
+simulate("A", overrides=o)
+t = time.perf_counter()
+for _ in range({runs}):
+    simulate("A", overrides=o)
+print((time.perf_counter() - t) / {runs})
+"""
+
+
+def bare_run_time(processes: int, runs: int = 5) -> float:
+    """Mean time of one ``simulate`` call in ``processes`` bare processes running at once."""
+    code = _BARE_LOOP.format(overrides=OVERRIDES, runs=runs)
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+             for _ in range(processes)]
+    return sum(float(p.communicate()[0]) for p in procs) / processes
+
+
+def measure(label: str, runs: int, out_root: Path, **executor) -> dict:
+    """One campaign of ``runs`` landings: its rates, start-up and per-run overhead."""
+    result = run_campaign("A", runs, out_dir=out_root / label, overrides=OVERRIDES, master_seed=1,
+                          progress=False, plots=False, **executor)
+    t = result.summary["timing"]
+    running = runs / (t["wall_time_s"] - t["startup_s"])
+    return {
+        "label": label, "workers": t["workers"], "wall_s": t["wall_time_s"],
+        "rate": runs / t["wall_time_s"], "startup_s": t["startup_s"], "running": running,
+        "run_s": t["mean_run_wall_time_s"],
+        "overhead_s": t["workers"] / running - t["mean_run_wall_time_s"],
+    }
+
+
+def report(t: dict) -> None:
+    print(f"{t['label']:<8} {t['workers']:>2} workers  end-to-end {t['rate']:6.2f} runs/s "
+          f"({t['wall_s']:6.2f} s)  running {t['running']:6.2f} runs/s  "
+          f"startup {t['startup_s']:5.2f} s  run {1e3 * t['run_s']:6.1f} ms  "
+          f"overhead {1e3 * t['overhead_s']:+6.1f} ms/run", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="?", type=int, default=1000, help="landings (default 1000)")
+    parser.add_argument("--chunk-size", type=int, default=2, help="runs per task (default 2)")
+    parser.add_argument("--skip-dask", action="store_true", help="local executors only")
+    args = parser.parse_args()
+    n, chunk = args.runs, args.chunk_size
+    print(f"N = {n} landings of 20 s (Scenario A, visibility on, dt 1 ms, t0 95 s), "
+          f"{chunk} runs per task")
+    one, two = bare_run_time(1), bare_run_time(2)
+    print(f"hardware: bare simulate {1e3 * one:.1f} ms/run alone, {1e3 * two:.1f} ms/run with 2 "
+          f"processes at once: at most {one / two:.0%} 2-worker efficiency on this machine")
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        report(measure("serial", min(n, 10), root, workers=0, chunk_size=chunk))
+        local1 = measure("local-1", n, root, workers=1, chunk_size=chunk)
+        report(local1)
+        local2 = measure("local-2", n, root, workers=2, chunk_size=chunk)
+        report(local2)
+        print(f"scaling 1 -> 2 local workers: efficiency end-to-end "
+              f"{local2['rate'] / (2 * local1['rate']):.0%}, "
+              f"running {local2['running'] / (2 * local1['running']):.0%}")
+        if args.skip_dask:
+            return
+        from dask.distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as cluster:
+            dask = measure("dask-2", n, root, scheduler=cluster.scheduler_address,
+                           chunk_size=chunk)
+        report(dask)
+        print(f"dask vs 2 local processes: overhead per run "
+              f"{1e3 * (dask['overhead_s'] - local2['overhead_s']):+.1f} ms of worker time, "
+              f"startup {dask['startup_s'] - local2['startup_s']:+.2f} s (cluster already up), "
+              f"end-to-end {1e3 * (dask['wall_s'] - local2['wall_s']) / n:+.1f} ms/run")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+"""``shipland campaign``: registers itself with :func:`shipland.cli.subcommand` on import."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from shipland.cli import _default_out, add_run_options, overrides_from_args, subcommand
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 (got {value})")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {value})")
+    return value
+
+
+@subcommand
+def _register_campaign(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "campaign", help="Monte Carlo campaign: N landings with random disturbances (Fig. 18)",
+        description="Run N landings, each with the paper's random disturbances (SPEC.md 11), its "
+                    "own noise seed and the --vary samples, all drawn from "
+                    "SeedSequence(MASTER).spawn(N)[i]; on local processes, or on a Dask cluster "
+                    "with --scheduler. Rows go to DIR/runs/part-*.parquet as runs finish; "
+                    "summary.json and figures at the end.")
+    add_run_options(p)
+    p.set_defaults(seed=0)
+    for action in p._actions:
+        if action.dest == "seed":
+            action.metavar = "MASTER"
+            action.help = ("master seed of the campaign (default 0): run i draws from "
+                           "SeedSequence(MASTER).spawn(N)[i]")
+    p.add_argument("--runs", type=_positive_int, required=True, metavar="N",
+                   help="number of runs")
+    p.add_argument("--workers", type=_non_negative_int, default=None, metavar="K",
+                   help="local worker processes (default: all cores; 0: in this process)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on this Dask distributed scheduler (e.g. tcp://10.0.0.5:8786)")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
+                   help="sample a field per run (repeatable): uniform(a,b), normal(mu,sigma), "
+                        "offset_uniform(a,b), offset_normal(mu,sigma) (scenario value + sample), "
+                        "scale_uniform(a,b) (scenario value x sample), choice(v1,v2,...); "
+                        "KEY[i] samples one component of a list")
+    p.add_argument("--fixed-disturbance", action="store_true",
+                   help="keep the scenario's disturbances instead of drawing them per run")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="campaign folder (default results/campaign-SCENARIO)")
+    p.add_argument("--resume", action="store_true",
+                   help="finish the campaign in DIR: run only the indices without a row")
+    p.add_argument("--chunk-size", type=_positive_int, default=None, metavar="RUNS",
+                   help="runs per task sent to a worker (default: automatic, at most 8)")
+    p.add_argument("--batch-size", type=_positive_int, default=200, metavar="ROWS",
+                   help="rows per Parquet part (default 200; also written every 10 s)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_campaign)
+
+
+def _print_summary(summary: dict, out: Path) -> None:
+    def fmt(value, unit="", digits=3):
+        return "n/a" if value is None else f"{value:.{digits}f}{unit}"
+
+    counts = ", ".join(f"{k} {v}" for k, v in summary["status_counts"].items() if v)
+    err = summary["landing_error_10s_m"]
+    contact = summary["contact_error_m"]
+    square = summary["inside_square"]
+    h = summary["h_nonnegative"]
+    timing = summary["timing"]
+    lines = [
+        f"runs              {summary['rows']} of {summary['runs']}: {counts}",
+        f"h >= 0            {h['count']} of {h['of']} runs",
+        f"landing error 10s mean {fmt(err['mean'], ' m')}, p50 {fmt(err['p50'], ' m')}, "
+        f"p95 {fmt(err['p95'], ' m')}, max {fmt(err['max'], ' m')}",
+        f"inside {square['side_m']:g} m sq. {square['count']} of {square['of']} runs",
+        f"contact error     mean {fmt(contact['mean'], ' m')}, p95 {fmt(contact['p95'], ' m')} "
+        f"({contact['count']} runs with contact)",
+        f"this session      {timing['runs']} runs in {fmt(timing['wall_time_s'], ' s', 1)} "
+        f"({fmt(timing['runs_per_second'], ' runs/s', 2)}, {timing['executor']}, "
+        f"{timing['workers']} workers)",
+        f"written to        {out}",
+    ]
+    print("\n".join(lines))
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from shipland.campaign.runner import run_campaign
+
+    master_seed = args.seed
+    args.seed = None  # the master seed is not a run's noise seed
+    out = args.out or _default_out(args.scenario, "campaign")
+    result = run_campaign(
+        args.scenario, args.runs, out_dir=out, overrides=overrides_from_args(args),
+        vary=args.vary, master_seed=master_seed, workers=args.workers, scheduler=args.scheduler,
+        resume=args.resume, progress=not args.no_progress,
+        random_disturbance=not args.fixed_disturbance, chunk_size=args.chunk_size,
+        batch_size=args.batch_size, plots=not args.no_plots)
+    _print_summary(result.summary, result.out_dir)
+    return 0

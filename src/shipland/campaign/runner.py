@@ -1,0 +1,262 @@
+"""``run_campaign``: N landings with random disturbances, on local processes or a Dask cluster.
+
+Row schema (one row per run, ``DIR/runs/part-*.parquet``):
+
+- ``index`` (run index), ``seed_entropy`` (the master seed; run ``i``'s stream is
+  ``SeedSequence(seed_entropy).spawn(N)[i]``), ``noise_seed`` (its ``simulation.seed``);
+- the sampled parameters by dotted name, list fields by component
+  (``disturbance.force_sin_amplitude_x``, ..., ``helicopter.mass_kg``);
+- ``status`` (a :class:`~shipland.sim.result.RunStatus` value, or ``failed`` when ``simulate``
+  raised), ``error`` (the exception text of a failed run, else null);
+- every metric of ``metrics.json`` as a scalar column: nested dicts joined with ``_``
+  (``contact_time_s``), 3-vectors as ``_x, _y, _z`` (``landing_point_10s_m_x``); null where the
+  metric is (no contact, a failed run). ``contact`` is a boolean: the gear met the deck.
+
+Parts share one schema (types fixed by the first part, see
+:data:`~shipland.campaign.store.KNOWN_TYPES`), so ``pyarrow.dataset.dataset(DIR / "runs")`` or
+``pandas.read_parquet(DIR / "runs")`` read them; :meth:`CampaignStore.read_table` also drops a
+duplicated index. Each invocation appends its timing to ``DIR/sessions.jsonl``.
+
+Chunks: runs go to the workers in chunks of consecutive indices (:func:`auto_chunk_size`: about
+four chunks per worker, at most 8 runs each), results come back as chunks finish and are written
+in parts of ``batch_size`` rows (or every ``flush_s`` seconds).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+
+from shipland.campaign.executors import Outcome, Task, make_executor
+from shipland.campaign.sampling import (
+    SAMPLING_VERSION,
+    VarySpec,
+    parameter_columns,
+    parse_vary,
+    sample_run,
+)
+from shipland.campaign.store import MANIFEST_FORMAT, CampaignError, CampaignStore, config_digest
+from shipland.config import ScenarioConfig, load_scenario
+
+FAILED = "failed"
+MAX_CHUNK = 8
+CHUNKS_PER_WORKER = 4
+
+
+@dataclass
+class CampaignResult:
+    """A finished (or resumed) campaign.
+
+    Attributes
+    ----------
+    out_dir : Path
+        The campaign folder.
+    table : pyarrow.Table
+        Every run's row, sorted by ``index`` (schema in :mod:`shipland.campaign.runner`).
+    summary : dict
+        The content of ``summary.json``.
+    manifest : dict
+        The content of ``campaign.json``.
+    figures : list of Path
+        The figures written (empty with ``plots=False``).
+    """
+
+    out_dir: Path
+    table: pa.Table
+    summary: dict[str, Any]
+    manifest: dict[str, Any]
+    figures: list[Path] = field(default_factory=list)
+
+    def to_pandas(self):
+        """The rows as a pandas DataFrame (needs pandas)."""
+        return self.table.to_pandas()
+
+
+def _check_arguments(runs: int, master_seed: int, overrides: dict[str, Any]) -> None:
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise CampaignError(f"--runs: must be an integer >= 1 (got {runs!r})")
+    if isinstance(master_seed, bool) or not isinstance(master_seed, int) or master_seed < 0:
+        raise CampaignError(
+            f"--seed: the master seed must be an integer >= 0 (got {master_seed!r})")
+    if "simulation.seed" in overrides:
+        raise CampaignError("simulation.seed: each run draws its own noise seed from the master "
+                            "seed; give the master seed with --seed MASTER (master_seed=)")
+
+
+def build_manifest(scenario: Any, base: ScenarioConfig, overrides: dict[str, Any],
+                   vary: Sequence[VarySpec], master_seed: int, runs: int,
+                   random_disturbance: bool) -> dict[str, Any]:
+    """The ``campaign.json`` of a campaign; :data:`~shipland.campaign.store.IDENTITY_FIELDS`
+    decide whether a folder holds the same campaign."""
+    from shipland import __version__
+
+    config = base.model_dump(mode="json")
+    return {
+        "format": MANIFEST_FORMAT,
+        "sampling_version": SAMPLING_VERSION,
+        "scenario": base.name if isinstance(scenario, ScenarioConfig) else str(scenario),
+        "config_sha256": config_digest(config),
+        "vary": [spec.text for spec in vary],
+        "master_seed": master_seed,
+        "runs": runs,
+        "random_disturbance": random_disturbance,
+        "overrides": {k: overrides[k] for k in sorted(overrides)},
+        "shipland_version": __version__,
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "config": config,
+    }
+
+
+def chunked(tasks: Sequence[Task], size: int) -> list[list[Task]]:
+    """Consecutive chunks of ``size`` tasks."""
+    return [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+
+
+def auto_chunk_size(n_tasks: int, workers: int) -> int:
+    """Enough chunks to keep every worker busy to the end (``CHUNKS_PER_WORKER`` each), at
+    most ``MAX_CHUNK`` runs per chunk so progress and interruption stay fine-grained."""
+    return max(1, min(MAX_CHUNK, math.ceil(n_tasks / (max(workers, 1) * CHUNKS_PER_WORKER))))
+
+
+def make_row(master_seed: int, overrides: dict[str, Any], outcome: Outcome) -> dict[str, Any]:
+    """The table row of one run (schema in this module's docstring)."""
+    index, metrics, error = outcome
+    row: dict[str, Any] = {"index": index, "seed_entropy": master_seed,
+                           **parameter_columns(overrides)}
+    if error is not None:
+        row.update(status=FAILED, error=error, message=error.splitlines()[0])
+    else:
+        row.update(status=metrics["status"], error=None)
+        row.update(metrics)
+    return row
+
+
+def _progress(total: int, initial: int, enabled: bool, name: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", desc=f"campaign {name}",
+                disable=not enabled, smoothing=0.1, dynamic_ncols=True)
+
+
+def _execute(store: CampaignStore, base: ScenarioConfig, tasks: list[Task],
+             master_seed: int, *, workers: int | None, scheduler: Any, chunk_size: int | None,
+             batch_size: int, flush_s: float, progress: Any) -> dict[str, Any]:
+    """Run ``tasks`` and append their rows; returns this session's timing."""
+    by_index = dict(tasks)
+    start = time.perf_counter()
+    timing: dict[str, Any] = {"executor": "none", "workers": 0, "runs": 0, "wall_time_s": 0.0,
+                              "startup_s": 0.0, "first_result_s": None, "interrupted": True}
+    if not tasks:
+        return {**timing, "interrupted": False}
+    writer = store.writer(batch_size, flush_s)
+    try:
+        with make_executor(workers, scheduler, len(tasks)) as executor, writer:
+            size = chunk_size or auto_chunk_size(len(tasks), executor.workers)
+            timing.update(executor=executor.name, workers=executor.workers, chunk_size=size,
+                          startup_s=time.perf_counter() - start)
+            for outcomes in executor.run(base, chunked(tasks, size)):
+                if timing["first_result_s"] is None:
+                    timing["first_result_s"] = time.perf_counter() - start
+                writer.add([make_row(master_seed, by_index[o[0]], o) for o in outcomes])
+                progress.update(len(outcomes))
+        timing["interrupted"] = False
+    finally:  # the writer has flushed every row it was given, interrupted or not
+        timing.update(runs=writer.written, wall_time_s=time.perf_counter() - start)
+        store.append_session(timing)
+    return timing
+
+
+def run_campaign(
+    scenario: str | Path | ScenarioConfig,
+    runs: int,
+    *,
+    out_dir: str | Path,
+    overrides: dict[str, Any] | None = None,
+    vary: Sequence[str | VarySpec] = (),
+    master_seed: int = 0,
+    workers: int | None = None,
+    scheduler: Any = None,
+    resume: bool = False,
+    progress: bool = True,
+    random_disturbance: bool = True,
+    chunk_size: int | None = None,
+    batch_size: int = 200,
+    flush_s: float = 10.0,
+    plots: bool = True,
+) -> CampaignResult:
+    """Run a Monte Carlo campaign of ``runs`` landings and write its rows, summary and figures.
+
+    Parameters
+    ----------
+    scenario : str, Path or ScenarioConfig
+        ``"A"``, ``"B"``, a TOML file or a validated configuration.
+    runs : int
+        Number of runs N.
+    out_dir : str or Path
+        Campaign folder: ``campaign.json``, ``runs/part-*.parquet``, ``summary.json``, figures.
+    overrides : dict, optional
+        Dotted overrides applied to every run (as ``--set``); not ``simulation.seed``.
+    vary : sequence of str or VarySpec
+        ``KEY=DIST`` specifications (see :mod:`shipland.campaign.sampling`).
+    master_seed : int
+        Run ``i`` draws from ``SeedSequence(master_seed).spawn(runs)[i]``.
+    workers : int, optional
+        Local worker processes; ``None``: all cores; ``0``: in this process.
+    scheduler : str or distributed.Client, optional
+        Run on this Dask cluster instead of local processes.
+    resume : bool
+        Continue the campaign in ``out_dir``: run only the indices without a row.
+    progress : bool
+        Show a progress bar (tqdm, on stderr).
+    random_disturbance : bool
+        Draw the disturbances of SPEC.md 11 per run (default); ``False`` keeps the scenario's.
+    chunk_size : int, optional
+        Runs per task sent to a worker; default: see :func:`auto_chunk_size`.
+    batch_size : int
+        Rows per Parquet part.
+    flush_s : float
+        Also write a part when this many seconds have passed since the last one.
+    plots : bool
+        Write the figures.
+
+    Returns
+    -------
+    CampaignResult
+
+    Raises
+    ------
+    ConfigError
+        Bad scenario, override or ``--vary``; a folder holding another campaign (one line).
+    """
+    from shipland.campaign.store import write_json
+    from shipland.campaign.summary import summarize, write_figures
+
+    overrides = dict(overrides or {})
+    _check_arguments(runs, master_seed, overrides)
+    base = load_scenario(scenario, overrides)
+    specs = [v if isinstance(v, VarySpec) else parse_vary(v, base) for v in vary]
+    manifest = build_manifest(scenario, base, overrides, specs, master_seed, runs,
+                              random_disturbance)
+    store = CampaignStore(out_dir)
+    store.prepare(manifest, resume)
+    manifest = store.read_manifest()
+    done = store.done_indices()
+    tasks = [(i, sample_run(i, master_seed, base, specs, random_disturbance=random_disturbance))
+             for i in range(runs) if i not in done]
+    with _progress(runs, runs - len(tasks), progress, base.name) as bar:
+        timing = _execute(store, base, tasks, master_seed, workers=workers, scheduler=scheduler,
+                          chunk_size=chunk_size, batch_size=batch_size, flush_s=flush_s,
+                          progress=bar)
+    table = store.read_table()
+    summary = summarize(table, manifest, timing, store.read_sessions(),
+                        target_half_side_m=base.target.half_side_m)
+    write_json(store.root / "summary.json", summary)
+    figures = write_figures(table, store.root, base.target.half_side_m) if plots else []
+    return CampaignResult(store.root, table, summary, manifest, figures)

@@ -1,0 +1,173 @@
+"""What a campaign shows: ``summary.json`` and its figures (Fig. 18 of the paper and histograms).
+
+Figures are :class:`matplotlib.figure.Figure` objects, built without pyplot and never shown.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+from shipland.sim.result import RunStatus
+
+FAILED = "failed"
+STATUSES = (*(str(s) for s in RunStatus), FAILED)
+
+
+def column(table: pa.Table, name: str) -> np.ndarray:
+    """A column as float64 with NaN for null (all NaN when the column is absent)."""
+    if name not in table.column_names:
+        return np.full(table.num_rows, np.nan)
+    values = table.column(name).to_pylist()
+    return np.array([np.nan if v is None else float(v) for v in values], dtype=float)
+
+
+def horizontal_landing_error(table: pa.Table) -> np.ndarray:
+    """``hypot(x, y)`` of ``landing_point_10s_m`` (m); NaN where a run has none."""
+    return np.hypot(column(table, "landing_point_10s_m_x"), column(table, "landing_point_10s_m_y"))
+
+
+def statistics(values: np.ndarray) -> dict[str, Any]:
+    """Count, mean, median, 95th percentile and maximum of the finite values (None if none)."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return {"count": 0, "mean": None, "p50": None, "p95": None, "max": None}
+    return {"count": int(finite.size), "mean": float(finite.mean()),
+            "p50": float(np.percentile(finite, 50)), "p95": float(np.percentile(finite, 95)),
+            "max": float(finite.max())}
+
+
+def _fraction(count: int, total: int) -> float | None:
+    return count / total if total else None
+
+
+def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
+              sessions: Sequence[dict[str, Any]] = (), *,
+              target_half_side_m: float) -> dict[str, Any]:
+    """The content of ``summary.json``.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The campaign's rows.
+    manifest : dict
+        ``campaign.json``.
+    timing : dict
+        This session's ``executor``, ``workers``, ``runs``, ``wall_time_s``, ``startup_s`` (until
+        every worker was ready), ``first_result_s``.
+    sessions : sequence of dict
+        The timing of every session of the campaign (``sessions.jsonl``), for the totals.
+    target_half_side_m : float
+        Half the side of the landing square (0.1 m: the 0.2 m square of Fig. 18).
+
+    Returns
+    -------
+    dict
+        ``status_counts``; ``h_nonnegative`` (runs with ``min_h_m2 >= 0`` among the runs that
+        have it); ``landing_error_10s_m`` (horizontal landing-point error at 10 s) and
+        ``contact_error_m`` (contact position error, runs with contact) statistics;
+        ``inside_square`` (landing points with ``|x|, |y| <= half side``, among the runs that
+        have one); ``timing``, this session's, with its runs per second; ``sessions``, the
+        number of sessions and their runs and wall time in all.
+    """
+    statuses = table.column("status").to_pylist()
+    counts = {s: statuses.count(s) for s in STATUSES}
+    counts.update({s: statuses.count(s) for s in set(statuses) - set(counts)})
+    min_h = column(table, "min_h_m2")
+    has_h = np.isfinite(min_h)
+    x, y = column(table, "landing_point_10s_m_x"), column(table, "landing_point_10s_m_y")
+    has_point = np.isfinite(x) & np.isfinite(y)
+    inside = has_point & (np.abs(x) <= target_half_side_m) & (np.abs(y) <= target_half_side_m)
+    run_wall = column(table, "wall_time_s")
+    wall = timing.get("wall_time_s") or 0.0
+    return {
+        "scenario": manifest.get("scenario"),
+        "runs": manifest.get("runs"),
+        "rows": table.num_rows,
+        "master_seed": manifest.get("master_seed"),
+        "vary": manifest.get("vary"),
+        "status_counts": counts,
+        "h_nonnegative": {"count": int((min_h[has_h] >= 0).sum()), "of": int(has_h.sum()),
+                          "fraction": _fraction(int((min_h[has_h] >= 0).sum()),
+                                                int(has_h.sum()))},
+        "landing_error_10s_m": statistics(horizontal_landing_error(table)),
+        "contact_error_m": statistics(column(table, "contact_position_error_m")),
+        "inside_square": {"side_m": 2 * target_half_side_m, "count": int(inside.sum()),
+                          "of": int(has_point.sum()),
+                          "fraction": _fraction(int(inside.sum()), int(has_point.sum()))},
+        "timing": {
+            **timing,
+            "runs_per_second": timing["runs"] / wall if wall > 0 else None,
+            "runs_per_second_after_startup": (timing["runs"] / (wall - timing["startup_s"])
+                                              if wall > timing.get("startup_s", 0.0) else None),
+            "mean_run_wall_time_s": statistics(run_wall)["mean"],
+        },
+        "sessions": {"count": len(sessions), "runs": sum(t["runs"] for t in sessions),
+                     "wall_time_s": sum(t["wall_time_s"] for t in sessions)},
+    }
+
+
+def landing_points_figure(table: pa.Table, target_half_side_m: float) -> Figure:
+    """Fig. 18: the horizontal landing points at 10 s on the deck, with the landing square."""
+    x, y = column(table, "landing_point_10s_m_x"), column(table, "landing_point_10s_m_y")
+    ok = np.isfinite(x) & np.isfinite(y)
+    inside = ok & (np.abs(x) <= target_half_side_m) & (np.abs(y) <= target_half_side_m)
+    fig = Figure(figsize=(5.5, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    s = target_half_side_m
+    ax.add_patch(Rectangle((-s, -s), 2 * s, 2 * s, fill=False, color="k", lw=1.2,
+                           label=f"{2 * s:g} m square"))
+    ax.scatter(x[inside], y[inside], s=10, color="tab:blue", label=f"inside ({inside.sum()})")
+    ax.scatter(x[ok & ~inside], y[ok & ~inside], s=10, color="tab:red", marker="x",
+               label=f"outside ({(ok & ~inside).sum()})")
+    ax.set_aspect("equal", adjustable="box")
+    reach = max(1.5 * s, float(np.nanmax(np.abs(np.r_[x[ok], y[ok]]))) * 1.1 if ok.any() else 0)
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"Landing points at tau = 10 s ({ok.sum()} of {table.num_rows} runs)")
+    ax.legend(loc="upper right", fontsize="small")
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def histogram_figure(values: np.ndarray, xlabel: str, title: str,
+                     marker: float | None = None) -> Figure:
+    """A histogram of the finite ``values``, with an optional vertical line at ``marker``."""
+    finite = values[np.isfinite(values)]
+    fig = Figure(figsize=(5.5, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    if finite.size:
+        ax.hist(finite, bins=min(50, max(5, int(np.sqrt(finite.size)) + 1)), color="tab:blue")
+    if marker is not None:
+        ax.axvline(marker, color="k", lw=1.0, ls="--")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("runs")
+    ax.set_title(f"{title} ({finite.size} runs)")
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def write_figures(table: pa.Table, out_dir: str | Path, target_half_side_m: float) -> list[Path]:
+    """Write ``landing_points.png``, ``landing_error_hist.png`` and ``min_h_hist.png``."""
+    out_dir = Path(out_dir)
+    figures = {
+        "landing_points.png": landing_points_figure(table, target_half_side_m),
+        "landing_error_hist.png": histogram_figure(
+            horizontal_landing_error(table), "horizontal landing-point error at 10 s (m)",
+            "Landing error", marker=target_half_side_m),
+        "min_h_hist.png": histogram_figure(
+            column(table, "min_h_m2"), "min h over the run (m^2)", "Visibility margin", 0.0),
+    }
+    paths = []
+    for name, fig in figures.items():
+        fig.savefig(out_dir / name, dpi=120)
+        paths.append(out_dir / name)
+    return paths
