@@ -116,13 +116,14 @@ def simulate(
     noise = step_noise(sim.seed, sim.noise, n_steps + 1, cfg.noise.feature_amplitude_m,
                        cfg.noise.attitude_amplitude_rad)
     x0 = initial_state(cfg, params, noise[0])
-    log = np.full((n_steps + 1, SIGNAL_SIZE), np.nan)
+    log = np.empty((n_steps + 1, SIGNAL_SIZE))  # rows past the last logged one are dropped
     if stop_at_contact is None:
         stop_at_contact = False
     n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact, log)
     log = log[:n_logged]
+    # named views into the one log array (no copies)
     signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
-                        else log[:, SIGNAL_SLICES[f.name].start]).copy()
+                        else log[:, SIGNAL_SLICES[f.name].start])
                for f in SIGNAL_FIELDS}
     from shipland.analysis.metrics import CONVERGED_RADIUS_M, landing_metrics
 
