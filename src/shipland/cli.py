@@ -124,10 +124,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     result.save_timeseries(out / "timeseries.npz")
     if result.prediction is not None:
         (out / "prediction.json").write_text(
-            json.dumps(result.prediction.to_dict(), indent=2) + "\n")
+            json.dumps(result.prediction.to_dict(include_forecasts=True), indent=2) + "\n")
     print_metrics_summary(result.metrics)
-    if not args.no_plots and result.signals["time"].size:
-        paths = result.plot_all(out)
+    if not args.no_plots:
+        paths = result.plot_all(out) if result.signals["time"].size else []
+        if result.prediction is not None:
+            from shipland.prediction.cli import save_prediction_figures
+
+            paths += save_prediction_figures(result.config, result.prediction, out)
         print(f"figures           {len(paths)} PNG files")
     print(f"written to        {out}")
     return 0

@@ -1,0 +1,80 @@
+"""``shipland predict``: the ship-motion predictor alone, with the paper's Figs. 4 and 5."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from shipland.cli import subcommand
+
+
+def save_prediction_figures(cfg, window, out: Path) -> list[Path]:
+    """Write Fig. 4 (forecast vs actual roll and pitch) and Fig. 5 (window means against the
+    thresholds, the switching time marked) for a predictor result."""
+    from shipland.analysis.prediction_plots import plot_prediction, plot_window
+    from shipland.prediction.schedule import measured_ship_attitude
+
+    pc = cfg.prediction
+    last = window.predictions[-1].t_pred_s if window.predictions else pc.first_prediction_s
+    time_s, roll, pitch, _, _ = measured_ship_attitude(cfg, last + pc.horizon_s)
+    paths = []
+    for name, fig in (
+        ("fig04_prediction.png", plot_prediction(window, time_s, roll, pitch)),
+        ("fig05_window.png", plot_window(window, math.radians(pc.roll_threshold_deg),
+                                         math.radians(pc.pitch_threshold_deg))),
+    ):
+        path = out / name
+        fig.savefig(path, dpi=110)
+        paths.append(path)
+    return paths
+
+
+@subcommand
+def _register_predict(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("predict", help="predict the ship's roll and pitch and pick the landing "
+                                       "window (Figs. 4, 5)")
+    p.add_argument("scenario", help="A, B or the path of a scenario TOML file")
+    p.add_argument("--noise", choices=["paper", "centered", "none"], default=None,
+                   help="noise on the measured roll and pitch (default: the scenario's, paper)")
+    p.add_argument("--seed", type=int, default=None, metavar="N")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any config field by dotted name (repeatable)")
+    p.add_argument("--all-cycles", action="store_true",
+                   help="keep predicting after the first window that passes, up to the limit")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default results/predict-SCENARIO)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=_cmd_predict)
+
+
+def _cmd_predict(args: argparse.Namespace) -> int:
+    from shipland.cli import _default_out
+    from shipland.config import load_scenario, parse_override
+    from shipland.prediction.schedule import predict_landing_window
+
+    overrides = dict(parse_override(text) for text in args.overrides)
+    if args.noise is not None:
+        overrides["simulation.noise"] = args.noise
+    if args.seed is not None:
+        overrides["simulation.seed"] = args.seed
+    cfg = load_scenario(args.scenario, overrides)
+    window = predict_landing_window(cfg, stop_at_first=not args.all_cycles)
+    out = args.out or _default_out(args.scenario, "predict")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "prediction.json").write_text(
+        json.dumps(window.to_dict(include_forecasts=True), indent=2) + "\n")
+    for cycle in window.predictions:
+        verdict = "pass" if cycle.passed else "    "
+        print(f"t_p = {cycle.t_pred_s:6.1f} s  orders roll {cycle.roll_order:3d} pitch "
+              f"{cycle.pitch_order:3d}  mean |roll| {math.degrees(cycle.mean_abs_roll_rad):5.2f}"
+              f" deg  mean |pitch| {math.degrees(cycle.mean_abs_pitch_rad):5.2f} deg  {verdict}")
+    if window.t0_s is None:
+        print(f"no landing window before t = {cfg.prediction.search_limit_s:g} s")
+    else:
+        print(f"landing window: t0 = {window.t0_s:g} s")
+    if not args.no_plots:
+        save_prediction_figures(cfg, window, out)
+    print(f"written to {out}")
+    return 0

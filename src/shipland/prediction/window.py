@@ -1,0 +1,328 @@
+"""Landing-window search: periodic AR forecasts of ship roll and pitch and rule (21).
+
+Schedule and sample alignment (SPEC section 5, [choice])
+--------------------------------------------------------
+Samples ``y[j]`` are taken at ``t_j = j Ts`` from ``t = 0``. A prediction at time ``t_p`` (with
+``p = t_p / Ts`` an integer) uses the history of every sample strictly before ``t_p``,
+``y[0..p-1]`` (``N = p`` samples: 800 at ``t_p = 80 s``), and forecasts ``M = horizon / Ts``
+samples ``y[p..p+M-1]``, at ``t_p, t_p + Ts, ..., t_p + horizon - Ts``: the window
+``[t_p, t_p + horizon)``. The sample at ``t_p`` is thus the first forecast (one step ahead), not
+a measurement; a decision at ``t_p`` uses nothing measured at or after ``t_p``.
+
+Window rule (21) [fix]: the window passes when the sample means of ``|phi_hat|`` and
+``|theta_hat|`` over its ``M`` forecast samples are at most the thresholds. The landing switches
+on at the first ``t_p = t_first, t_first + interval, ...`` that passes: ``t0 = t_p``
+(Remark 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from shipland.prediction.ar import Criterion, PredictionError, fit_ar
+
+__all__ = ["PredictionCycle", "WindowResult", "find_landing_window", "prediction_times"]
+
+
+@dataclass(frozen=True)
+class PredictionCycle:
+    """One prediction at ``t_p``: both AR fits, their forecasts and the window test (21).
+
+    Attributes
+    ----------
+    t_pred_s : float
+        Prediction time ``t_p`` (s).
+    n_history : int
+        Samples fitted, ``N = t_p / Ts`` (samples at ``0 .. t_p - Ts``).
+    roll_order, pitch_order : int
+        AR orders chosen for roll and pitch.
+    forecast_time_s : ndarray, shape (M,)
+        ``t_p + c Ts`` for ``c = 0..M-1`` (s).
+    roll_forecast_rad, pitch_forecast_rad : ndarray, shape (M,)
+        Forecasts (rad).
+    mean_abs_roll_rad, mean_abs_pitch_rad : float
+        Window means of ``|phi_hat|`` and ``|theta_hat|`` (rad), (21).
+    passed : bool
+        Both means at most their thresholds.
+    n_actual : int
+        Forecast samples for which the given arrays hold a measurement (0..M).
+    roll_rmse_rad, pitch_rmse_rad : float or None
+        RMS of forecast minus the given samples over those ``n_actual`` samples (rad); None when
+        ``n_actual = 0``. With noisy inputs the noise is part of this error.
+    """
+
+    t_pred_s: float
+    n_history: int
+    roll_order: int
+    pitch_order: int
+    forecast_time_s: np.ndarray = field(repr=False)
+    roll_forecast_rad: np.ndarray = field(repr=False)
+    pitch_forecast_rad: np.ndarray = field(repr=False)
+    mean_abs_roll_rad: float
+    mean_abs_pitch_rad: float
+    passed: bool
+    n_actual: int
+    roll_rmse_rad: float | None
+    pitch_rmse_rad: float | None
+
+    def to_dict(self, *, include_forecasts: bool = False) -> dict[str, Any]:
+        """JSON-serialisable summary (forecast arrays as lists when ``include_forecasts``)."""
+        out: dict[str, Any] = {
+            "t_pred_s": self.t_pred_s,
+            "n_history": self.n_history,
+            "roll_order": self.roll_order,
+            "pitch_order": self.pitch_order,
+            "mean_abs_roll_rad": self.mean_abs_roll_rad,
+            "mean_abs_pitch_rad": self.mean_abs_pitch_rad,
+            "passed": self.passed,
+            "n_actual": self.n_actual,
+            "roll_rmse_rad": self.roll_rmse_rad,
+            "pitch_rmse_rad": self.pitch_rmse_rad,
+        }
+        if include_forecasts:
+            out["forecast_time_s"] = self.forecast_time_s.tolist()
+            out["roll_forecast_rad"] = self.roll_forecast_rad.tolist()
+            out["pitch_forecast_rad"] = self.pitch_forecast_rad.tolist()
+        return out
+
+
+@dataclass(frozen=True)
+class WindowResult:
+    """Outcome of :func:`find_landing_window`.
+
+    Attributes
+    ----------
+    t0_s : float or None
+        Switching time ``t0`` (s): the first ``t_p`` whose window passes; None if none did.
+    predictions : list of PredictionCycle
+        Every cycle run, in time order (up to and including ``t0`` unless ``stop_at_first``
+        was False).
+    roll_threshold_rad, pitch_threshold_rad : float
+        Thresholds of (21) (rad).
+    sample_period_s, horizon_s : float
+        ``Ts`` and the window length ``Delta t`` (s).
+    criterion : str
+        Order-selection criterion used.
+    """
+
+    t0_s: float | None
+    predictions: list[PredictionCycle]
+    roll_threshold_rad: float
+    pitch_threshold_rad: float
+    sample_period_s: float
+    horizon_s: float
+    criterion: str
+
+    @property
+    def found(self) -> bool:
+        """Whether a landing window was found."""
+        return self.t0_s is not None
+
+    def summary(self) -> dict[str, Any]:
+        """Compact JSON-serialisable summary: ``t0_s``, the cycle count and the last window."""
+        last = self.predictions[-1] if self.predictions else None
+        return {
+            "t0_s": self.t0_s,
+            "found": self.found,
+            "n_cycles": len(self.predictions),
+            "first_prediction_s": self.predictions[0].t_pred_s if last else None,
+            "last_prediction_s": last.t_pred_s if last else None,
+            "last_mean_abs_roll_rad": last.mean_abs_roll_rad if last else None,
+            "last_mean_abs_pitch_rad": last.mean_abs_pitch_rad if last else None,
+            "criterion": self.criterion,
+        }
+
+    def to_dict(self, *, include_forecasts: bool = False) -> dict[str, Any]:
+        """JSON-serialisable summary of the search and of every cycle."""
+        return {
+            "t0_s": self.t0_s,
+            "found": self.found,
+            "roll_threshold_rad": self.roll_threshold_rad,
+            "pitch_threshold_rad": self.pitch_threshold_rad,
+            "sample_period_s": self.sample_period_s,
+            "horizon_s": self.horizon_s,
+            "criterion": self.criterion,
+            "predictions": [
+                cycle.to_dict(include_forecasts=include_forecasts) for cycle in self.predictions
+            ],
+        }
+
+
+def _steps(duration_s: float, sample_period_s: float, what: str) -> int:
+    """``duration / Ts`` as an integer, or PredictionError if it is not one."""
+    ratio = duration_s / sample_period_s
+    steps = int(round(ratio))
+    if abs(ratio - steps) > 1e-6 * max(1.0, abs(ratio)):
+        raise PredictionError(
+            f"{what} = {duration_s:g} s is not a multiple of the sample period "
+            f"{sample_period_s:g} s"
+        )
+    return steps
+
+
+def prediction_times(
+    first_prediction_s: float, prediction_interval_s: float, search_limit_s: float
+) -> np.ndarray:
+    """Prediction times ``t_p = first + i interval <= search_limit`` (s)."""
+    if prediction_interval_s <= 0:
+        raise PredictionError(f"prediction_interval_s must be > 0, got {prediction_interval_s}")
+    if search_limit_s < first_prediction_s:
+        return np.empty(0)
+    count = int(np.floor((search_limit_s - first_prediction_s) / prediction_interval_s + 1e-9)) + 1
+    return first_prediction_s + prediction_interval_s * np.arange(count)
+
+
+def _check_inputs(
+    time_s: np.ndarray, roll_rad: np.ndarray, pitch_rad: np.ndarray, sample_period_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    time = np.asarray(time_s, dtype=np.float64)
+    roll = np.asarray(roll_rad, dtype=np.float64)
+    pitch = np.asarray(pitch_rad, dtype=np.float64)
+    if sample_period_s <= 0:
+        raise PredictionError(f"sample_period_s must be > 0, got {sample_period_s}")
+    if not (time.ndim == roll.ndim == pitch.ndim == 1) or not (
+        time.size == roll.size == pitch.size
+    ):
+        raise PredictionError(
+            f"time, roll and pitch must be 1-D of one length, got shapes {time.shape}, "
+            f"{roll.shape}, {pitch.shape}"
+        )
+    expected = sample_period_s * np.arange(time.size)
+    if not np.allclose(time, expected, rtol=0.0, atol=1e-6 * sample_period_s):
+        raise PredictionError(
+            f"time_s must be uniform samples j * {sample_period_s:g} s from t = 0"
+        )
+    return roll, pitch
+
+
+def _rmse(forecast: np.ndarray, actual: np.ndarray) -> float | None:
+    if actual.size == 0:
+        return None
+    err = forecast[: actual.size] - actual
+    return float(np.sqrt(np.mean(err * err)))
+
+
+def _cycle(
+    t_pred_s: float,
+    p: int,
+    steps: int,
+    roll: np.ndarray,
+    pitch: np.ndarray,
+    sample_period_s: float,
+    thresholds: tuple[float, float],
+    criterion: Criterion,
+    max_order: int | None,
+) -> PredictionCycle:
+    """Fit roll and pitch on samples ``0..p-1`` and test the forecast window ``p..p+steps-1``."""
+    fits, forecasts = [], []
+    for name, series in (("roll", roll), ("pitch", pitch)):
+        history = series[:p]
+        model = fit_ar(history, max_order, criterion, name=name)
+        fits.append(model)
+        forecasts.append(model.forecast(history, steps))
+    mean_roll = float(np.mean(np.abs(forecasts[0])))
+    mean_pitch = float(np.mean(np.abs(forecasts[1])))
+    actual_roll = roll[p : p + steps]
+    actual_pitch = pitch[p : p + steps]
+    return PredictionCycle(
+        t_pred_s=float(t_pred_s),
+        n_history=p,
+        roll_order=fits[0].order,
+        pitch_order=fits[1].order,
+        forecast_time_s=(p + np.arange(steps)) * sample_period_s,
+        roll_forecast_rad=forecasts[0],
+        pitch_forecast_rad=forecasts[1],
+        mean_abs_roll_rad=mean_roll,
+        mean_abs_pitch_rad=mean_pitch,
+        passed=bool(mean_roll <= thresholds[0] and mean_pitch <= thresholds[1]),
+        n_actual=int(actual_roll.size),
+        roll_rmse_rad=_rmse(forecasts[0], actual_roll),
+        pitch_rmse_rad=_rmse(forecasts[1], actual_pitch),
+    )
+
+
+def find_landing_window(
+    time_s: np.ndarray,
+    roll_rad: np.ndarray,
+    pitch_rad: np.ndarray,
+    *,
+    sample_period_s: float = 0.1,
+    first_prediction_s: float = 80.0,
+    prediction_interval_s: float = 5.0,
+    horizon_s: float = 10.0,
+    roll_threshold_rad: float,
+    pitch_threshold_rad: float,
+    search_limit_s: float = 300.0,
+    criterion: Criterion = "aic",
+    max_order: int | None = None,
+    stop_at_first: bool = True,
+) -> WindowResult:
+    """Find the landing switching time ``t0`` by AR forecasts (16)-(20) and rule (21).
+
+    Parameters
+    ----------
+    time_s : ndarray, shape (S,)
+        Sample times ``j Ts`` (s), from 0.
+    roll_rad, pitch_rad : ndarray, shape (S,)
+        Measured (possibly noisy) ship roll ``phi_s`` and pitch ``theta_s`` (rad).
+    sample_period_s : float
+        ``Ts`` (s).
+    first_prediction_s, prediction_interval_s : float
+        First prediction time and the spacing of prediction times (s): 80 s and 5 s.
+    horizon_s : float
+        Forecast window ``Delta t`` (s): 10 s, i.e. ``horizon / Ts`` forecast samples.
+    roll_threshold_rad, pitch_threshold_rad : float
+        ``phi_bar`` and ``theta_bar`` of (21) (rad).
+    search_limit_s : float
+        Last prediction time considered (s); 300 s as in the scenario schema. Cycles also stop
+        where the arrays end (a prediction at ``t_p`` needs the samples before ``t_p``).
+    criterion : {"aic", "paper"}
+        Order-selection criterion, see :func:`shipland.prediction.fit_ar`.
+    max_order : int, optional
+        Largest AR order; default ``N // 3`` of each cycle's history.
+    stop_at_first : bool
+        Stop at the first passing window (online use). False runs every cycle up to the
+        limit (for plots); ``t0_s`` is the first pass either way.
+
+    Returns
+    -------
+    WindowResult
+        ``t0_s`` None when no window passed by ``search_limit_s``; the cycles run are kept.
+
+    Raises
+    ------
+    PredictionError
+        Inconsistent inputs, or a history that cannot be fitted (too short, non-finite,
+        constant).
+    """
+    roll, pitch = _check_inputs(time_s, roll_rad, pitch_rad, sample_period_s)
+    steps = _steps(horizon_s, sample_period_s, "horizon_s")
+    if steps < 1:
+        raise PredictionError(f"horizon_s must be at least one sample, got {horizon_s}")
+    thresholds = (float(roll_threshold_rad), float(pitch_threshold_rad))
+    cycles: list[PredictionCycle] = []
+    t0: float | None = None
+    for t_pred in prediction_times(first_prediction_s, prediction_interval_s, search_limit_s):
+        p = _steps(float(t_pred), sample_period_s, "prediction time")
+        if p > roll.size:
+            break
+        cycle = _cycle(
+            float(t_pred), p, steps, roll, pitch, sample_period_s, thresholds, criterion, max_order
+        )
+        cycles.append(cycle)
+        if cycle.passed and t0 is None:
+            t0 = cycle.t_pred_s
+            if stop_at_first:
+                break
+    return WindowResult(
+        t0_s=t0,
+        predictions=cycles,
+        roll_threshold_rad=thresholds[0],
+        pitch_threshold_rad=thresholds[1],
+        sample_period_s=float(sample_period_s),
+        horizon_s=float(horizon_s),
+        criterion=criterion,
+    )
