@@ -30,8 +30,9 @@ def main() -> None:
         print(f"| {scenario} | {'on' if vis else 'off'} | {noise} | {m['status']} | "
               f"{_fmt(m['time_to_5cm_s'], digits=2)} | {_fmt(m['error_at_10s_m'])} | "
               f"{_fmt(m['max_error_after_10s_m'])} | "
-              f"{_fmt(m['worst_image_radius_m'], 1e3, 2)} | {_fmt(m['time_h_negative_s'], digits=2)}"
-              f" | {ratio} | {vhat} | {_fmt(m['peak_thrust_demand_n'], digits=1)} |")
+              f"{_fmt(m['worst_image_radius_m'], 1e3, 2)} | "
+              f"{_fmt(m['time_h_negative_s'], digits=2)} | {ratio} | {vhat} | "
+              f"{_fmt(m['peak_thrust_demand_n'], digits=1)} |")
 
 
 if __name__ == "__main__":
