@@ -14,6 +14,7 @@ from typing import Any
 import tomli_w
 from pydantic import ValidationError
 
+from shipland.config.profiles import PROFILES, profile_defaults
 from shipland.config.schema import ScenarioConfig
 
 BUILTIN_SCENARIOS = ("A", "B")
@@ -120,11 +121,17 @@ def load_scenario(
         One line naming the field and what is allowed.
     """
     if isinstance(scenario, ScenarioConfig):
-        data = scenario.model_dump()
+        data = scenario.model_dump(exclude_unset=True)
     else:
         data = read_scenario_dict(scenario)
     if overrides:
         data = apply_overrides(data, overrides)
+    if isinstance(data.get("simulation"), dict) and data["simulation"].get("profile") not in (
+            None, *PROFILES):
+        return validate_scenario(data)  # let the schema name the bad profile
+    preset = profile_defaults(data)
+    if preset:
+        data = apply_overrides(data, preset)
     return validate_scenario(data)
 
 

@@ -33,8 +33,16 @@ class SimulationConfig(_Model):
         description="switching time of the landing phase; null: from the ship-motion predictor",
     )
     seed: Annotated[int, Field(ge=0)] = 0
-    profile: Profile = "paper"
+    profile: Profile = Field(
+        default="paper",
+        description="paper: as published; improved: the presets of shipland/config/profiles.py",
+    )
     noise: NoiseMode = "paper"
+    stop_at_contact: bool | None = Field(
+        default=None,
+        description="end the run when the gear meets the deck; null: the profile's rule "
+                    "(paper regulates for the whole duration, improved stops)",
+    )
     divergence_distance_m: PositiveFloat = 100.0
     divergence_rate_radps: PositiveFloat = 200.0
 
@@ -72,6 +80,11 @@ class CameraConfig(_Model):
     stop_when_target_lost: bool = Field(
         default=False,
         description="end the run as target_lost as soon as a point leaves the field of view",
+    )
+    feature_filter_time_constant_s: NonNegativeFloat = Field(
+        default=0.0,
+        description="first-order low-pass on the measured features before the controller and "
+                    "the observer; 0: off (paper)",
     )
 
 
@@ -166,6 +179,12 @@ class EstimatorConfig(_Model):
     freeze_rule: bool = Field(
         default=False, description="literal freeze branch of (30) (SPEC 6 [finding])"
     )
+    zeta1_scale_m: PositiveFloat = Field(
+        default=1.0, description="Phi takes zeta1 / zeta1_scale_m (1: unscaled, as the paper)"
+    )
+    zeta2_scale_m: PositiveFloat = Field(
+        default=1.0, description="Phi takes zeta2 / zeta2_scale_m (1: unscaled, as the paper)"
+    )
 
     @model_validator(mode="after")
     def _positive_bound(self) -> EstimatorConfig:
@@ -184,6 +203,11 @@ class AttitudeConfig(_Model):
     k_s: PositiveFloat = 25.0
     k_d: PositiveFloat = 0.85
     varpi: PositiveFloat = 0.01
+    track_filtered_command: bool = Field(
+        default=False,
+        description="track the filter output X1 (whose rates X2, X2_dot feed (47)-(48)) instead "
+                    "of the raw Q_c of (46)",
+    )
 
 
 class ObserverConfig(_Model):
@@ -199,6 +223,29 @@ class SafetyConfig(_Model):
     enabled: bool = True
     k1: PositiveFloat = 10.0
     k2: PositiveFloat = 10.0
+    margin_m: Annotated[float, Field(ge=0, lt=5e-3)] = Field(
+        default=0.0, description="the filter keeps points inside iota - margin (tightened barrier)"
+    )
+
+
+class LimitsConfig(_Model):
+    """Actuator-aware limits on the command the safety filter passes on."""
+
+    limit_command: bool = Field(
+        default=False,
+        description="clip the filtered U to the thrust limit and max_tilt_deg, keeping U_z",
+    )
+    max_tilt_deg: Annotated[float, Field(gt=0, lt=90)] = 35.0
+
+
+class DescentConfig(_Model):
+    """Gated final descent: the height set-point q_d,z starts at the initial height and comes down
+    only while the horizontal feature error is small, to z* - overshoot_m (contact)."""
+
+    enabled: bool = False
+    gate_radius_m: PositiveFloat = 0.6
+    rate_mps: PositiveFloat = 0.45
+    overshoot_m: NonNegativeFloat = 0.15
 
 
 class ControllerConfig(_Model):
@@ -207,6 +254,8 @@ class ControllerConfig(_Model):
     attitude: AttitudeConfig = AttitudeConfig()
     observer: ObserverConfig = ObserverConfig()
     safety: SafetyConfig = SafetyConfig()
+    limits: LimitsConfig = LimitsConfig()
+    descent: DescentConfig = DescentConfig()
 
 
 class PredictionConfig(_Model):

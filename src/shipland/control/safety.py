@@ -82,3 +82,22 @@ def project_halfspace_into(u_nominal: np.ndarray, l_row: np.ndarray, bound: floa
     for i in range(3):
         out[i] = u_nominal[i] - scale * l_row[i]
     return True
+
+
+@kernel
+def limit_thrust_tilt_into(u: np.ndarray, accel_max_mps2: float, max_tilt_tan: float) -> bool:
+    """Keep the thrust ``m ||U||`` within its limit and the tilt of ``U`` from the vertical within
+    ``atan(max_tilt_tan)``, by shortening the horizontal part of ``U`` (m/s^2) in place and
+    keeping its vertical part. Returns whether ``U`` changed."""
+    uz = min(u[2], accel_max_mps2)
+    changed = uz != u[2]
+    horizontal = np.sqrt(u[0] * u[0] + u[1] * u[1])
+    room = accel_max_mps2 * accel_max_mps2 - uz * uz
+    allowed = min(max(uz, 0.0) * max_tilt_tan, np.sqrt(room) if room > 0.0 else 0.0)
+    if horizontal > allowed:
+        scale = allowed / horizontal
+        u[0] *= scale
+        u[1] *= scale
+        changed = True
+    u[2] = uz
+    return changed

@@ -32,12 +32,14 @@ from shipland.control.chebyshev import (
     weight_estimate_into,
     weight_integral_rate_into,
 )
+from shipland.control.descent import descent_rate
 from shipland.control.observer import observer_rates_into, velocity_estimate_into
 from shipland.control.safety import (
     barrier_bound,
     barrier_gradient_into,
     barrier_gradient_rate_into,
     barrier_value,
+    limit_thrust_tilt_into,
     project_halfspace_into,
     worst_point,
 )
@@ -62,6 +64,8 @@ from shipland.sim.layout import (
     H_ATTITUDE_NOISE,
     H_FEATURE_NOISE,
     X_D_TAU_HAT,
+    X_DESCENT_REF,
+    X_FEATURE_FILTERED,
     X_FILTER_X1,
     X_FILTER_X2,
     X_OMEGA,
@@ -78,6 +82,7 @@ from shipland.sim.layout import (
     X_ZETA2,
     Y_BARRIER_BOUND,
     Y_BARRIER_LHS,
+    Y_COMMAND_LIMITED,
     Y_D_HAT,
     Y_D_HAT_RAW,
     Y_D_T,
@@ -86,6 +91,7 @@ from shipland.sim.layout import (
     Y_D_TRUE,
     Y_DELTA1,
     Y_FEATURE,
+    Y_FEATURE_CONTROL,
     Y_FEATURE_ERROR,
     Y_FEATURE_MEASURED,
     Y_FROZEN_ROWS,
@@ -98,6 +104,7 @@ from shipland.sim.layout import (
     Y_OMEGA,
     Y_OMEGA_CMD,
     Y_POSITION,
+    Y_Q_D,
     Y_QP_ACTIVE,
     Y_QUATERNION,
     Y_QUATERNION_CMD,
@@ -177,6 +184,13 @@ class Scratch(NamedTuple):
     s2: np.ndarray
     d_t: np.ndarray
     d_tau: np.ndarray
+    q_ctrl: np.ndarray  # features the controller uses (filtered or measured)
+    q_d_now: np.ndarray  # set-point q_d (moving z in the gated descent)
+    zeta1_n: np.ndarray  # Chebyshev inputs, scaled
+    zeta1_dot_n: np.ndarray
+    zeta2_n: np.ndarray
+    zeta2_dot_n: np.ndarray
+    q_c_used: np.ndarray  # (4,) attitude command the attitude loop tracks
 
 
 @njit(cache=True)
@@ -191,6 +205,7 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((4, 3)), np.empty((4, 3)),
         np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
         np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
     )
 
 
@@ -271,6 +286,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     q_hat = x[X_Q_HAT:X_Q_HAT + 3]
     v_o = x[X_V_O:X_V_O + 3]
+    q_filtered = x[X_FEATURE_FILTERED:X_FEATURE_FILTERED + 3]
 
     # --- ship, deck and disturbances (Section V): functions of time alone ---------------
     if tau != s.exo_time[0]:  # RK4 stages 2-3 and 4-1 share their times: compute once
@@ -291,11 +307,38 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     s.q_meas[1] = s.q_true[1] + held[H_FEATURE_NOISE + 1]
     s.q_meas[2] = s.q_true[2]
 
+    # --- feature low-pass (improved profile; paper: the measured features) ----------------
+    if p.feature_filter_tau_s > 0.0:
+        for i in range(3):
+            s.q_ctrl[i] = q_filtered[i]
+            xdot[X_FEATURE_FILTERED + i] = (s.q_meas[i] - q_filtered[i]) / p.feature_filter_tau_s
+    else:
+        for i in range(3):
+            s.q_ctrl[i] = s.q_meas[i]
+            xdot[X_FEATURE_FILTERED + i] = 0.0
+
+    # --- set-point q_d: fixed (paper) or gated descent (improved) -------------------------
+    s.q_d_now[0] = p.q_d[0]
+    s.q_d_now[1] = p.q_d[1]
+    if p.descent_enabled:
+        s.q_d_now[2] = x[X_DESCENT_REF]
+        xdot[X_DESCENT_REF] = -descent_rate(
+            np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), x[X_DESCENT_REF], p.desired_depth_m,
+            p.descent_gate_m, p.descent_rate_mps, p.descent_overshoot_m)
+    else:
+        s.q_d_now[2] = p.q_d[2]
+        xdot[X_DESCENT_REF] = 0.0
+
     # --- translational controller (23)-(28) and estimator (29)-(33) -----------------------
-    error_variable_into(s.q_meas, p.q_d, zeta1, zeta2, s.delta1)
+    error_variable_into(s.q_ctrl, s.q_d_now, zeta1, zeta2, s.delta1)
     zeta2_rate_into(rho, s.delta1, p.k_gamma, s.zeta2_dot)
-    chebyshev_basis_into(zeta1, zeta2, s.phi)
-    chebyshev_basis_rate_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, s.dphi)
+    for i in range(3):  # Chebyshev inputs, scaled to order one (1 m: unscaled, as the paper)
+        s.zeta1_n[i] = zeta1[i] / p.zeta1_scale
+        s.zeta1_dot_n[i] = zeta1_dot[i] / p.zeta1_scale
+        s.zeta2_n[i] = zeta2[i] / p.zeta2_scale
+        s.zeta2_dot_n[i] = s.zeta2_dot[i] / p.zeta2_scale
+    chebyshev_basis_into(s.zeta1_n, s.zeta2_n, s.phi)
+    chebyshev_basis_rate_into(s.zeta1_n, s.zeta1_dot_n, s.zeta2_n, s.zeta2_dot_n, s.dphi)
     weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.chi, p.k_gamma, p.sigma, s.w_hat)
     if p.freeze_rule:
         for r in range(3):
@@ -306,20 +349,22 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
                        s.u_nominal)
 
     # --- velocity observer (65) -----------------------------------------------------------
-    velocity_estimate_into(s.q_meas, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
+    velocity_estimate_into(s.q_ctrl, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
 
     # --- visibility safety filter (60)-(66) -----------------------------------------------
     worst = worst_point(s.image_u, s.image_n)
     u_w = s.image_u[worst]
     n_w = s.image_n[worst]
-    depth = s.q_meas[2]
+    depth = s.q_ctrl[2]
     h = barrier_value(u_w, n_w, p.fov_radius_m)
+    h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
     barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
     for i in range(3):
         s.v_a[i] = velocity[i] - ship_vel[i]
     if p.safety_enabled:
         barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
-        bound = barrier_bound(h, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1, p.k2)
+        bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity,
+                              p.k1, p.k2)
         qp_active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
         lhs = dot3(s.l_row, s.u_applied)
     else:
@@ -327,17 +372,29 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
         lhs = np.nan
         _put(s.u_applied, 0, s.u_nominal)
         qp_active = False
+    limited = False
+    if p.limit_command:
+        limited = limit_thrust_tilt_into(s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
     thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
 
     # --- attitude: extraction (46), filter (49), rates (47)-(48), torque (52), law (53) ----
     command_attitude_into(s.u_applied, s.q_c)
     command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.filter_damping,
                              p.filter_frequency_radps, s.q_c_ddot)
-    desired_rates_into(s.q_c, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c, s.omega_c_dot)
+    if p.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
+        norm_x1 = np.sqrt(filter_x1[0] ** 2 + filter_x1[1] ** 2 + filter_x1[2] ** 2
+                          + filter_x1[3] ** 2)
+        for i in range(4):
+            s.q_c_used[i] = filter_x1[i] / norm_x1
+    else:
+        for i in range(4):
+            s.q_c_used[i] = s.q_c[i]
+    desired_rates_into(s.q_c_used, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c,
+                       s.omega_c_dot)
     yaw, pitch, roll = euler_zyx_angles(quaternion)
     quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
                              roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
-    attitude_error_into(s.q_c, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
+    attitude_error_into(s.q_c_used, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
     attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat, p.inertia,
                          p.beta, p.k_s, p.varpi, s.torque_demand, s.s2)
 
@@ -392,7 +449,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     _put(y, Y_FEATURE, s.q_true)
     _put(y, Y_FEATURE_MEASURED, s.q_meas)
     for i in range(3):
-        y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]
+        y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]  # against the final q_d = [0, 0, z*]
         y[Y_D_TRUE + i] = ship_acc[i] - s.d_t[i]
     _put(y, Y_ZETA1, zeta1)
     _put(y, Y_ZETA1_DOT, zeta1_dot)
@@ -436,6 +493,9 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     y[Y_GEAR_HEIGHT] = gear_height
     y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
     y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]
+    _put(y, Y_FEATURE_CONTROL, s.q_ctrl)
+    _put(y, Y_Q_D, s.q_d_now)
+    y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
 
 
 @njit(cache=True)

@@ -35,6 +35,8 @@ STATE_FIELDS: tuple[Field, ...] = (
     Field("d_tau_hat", 3, "N m", "adaptive torque-disturbance bound (53)"),
     Field("q_hat", 3, "m", "observer feature estimate (65)"),
     Field("v_o", 3, "m/s", "observer internal state (65)"),
+    Field("feature_filtered", 3, "m", "low-passed features (improved profile; unused in paper)"),
+    Field("descent_ref", 1, "m", "height set-point q_d,z of the gated descent (improved)"),
 )
 
 SIGNAL_FIELDS: tuple[Field, ...] = (
@@ -85,6 +87,9 @@ SIGNAL_FIELDS: tuple[Field, ...] = (
     Field("gear_height", 1, "m", "landing gear above the deck plane, along the deck normal"),
     Field("min_depth", 1, "m", "smallest depth of the target points"),
     Field("frozen_rows", 1, "1", "rows of W_hat frozen by the literal rule of (30)"),
+    Field("feature_control", 3, "m", "features the controller and observer use"),
+    Field("q_d", 3, "m", "feature set-point q_d (its z moves in the gated descent)"),
+    Field("command_limited", 1, "1", "1 when the thrust/tilt limit changed the command"),
 )
 
 
@@ -119,6 +124,8 @@ X_FILTER_X2 = STATE_SLICES["filter_x2"].start
 X_D_TAU_HAT = STATE_SLICES["d_tau_hat"].start
 X_Q_HAT = STATE_SLICES["q_hat"].start
 X_V_O = STATE_SLICES["v_o"].start
+X_FEATURE_FILTERED = STATE_SLICES["feature_filtered"].start
+X_DESCENT_REF = STATE_SLICES["descent_ref"].start
 
 Y = {name: s.start for name, s in SIGNAL_SLICES.items()}
 Y_TIME = Y["time"]
@@ -168,6 +175,9 @@ Y_SATURATED = Y["saturated"]
 Y_GEAR_HEIGHT = Y["gear_height"]
 Y_MIN_DEPTH = Y["min_depth"]
 Y_FROZEN_ROWS = Y["frozen_rows"]
+Y_FEATURE_CONTROL = Y["feature_control"]
+Y_Q_D = Y["q_d"]
+Y_COMMAND_LIMITED = Y["command_limited"]
 
 # Per-step held inputs (noise samples), SPEC.md 2: held over the RK4 stages of one step.
 H_FEATURE_NOISE = 0  # 2 entries: added to q_x, q_y (m)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -66,6 +67,17 @@ class LoopParams(NamedTuple):
     safety_enabled: bool
     k1: float
     k2: float
+    safety_margin_m: float
+    feature_filter_tau_s: float
+    zeta1_scale: float
+    zeta2_scale: float
+    track_filtered_command: bool
+    limit_command: bool
+    max_tilt_tan: float
+    descent_enabled: bool
+    descent_gate_m: float
+    descent_rate_mps: float
+    descent_overshoot_m: float
     stop_when_target_lost: bool
     divergence_distance_m: float
     divergence_rate_radps: float
@@ -141,6 +153,17 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         safety_enabled=ctl.safety.enabled,
         k1=ctl.safety.k1,
         k2=ctl.safety.k2,
+        safety_margin_m=ctl.safety.margin_m,
+        feature_filter_tau_s=cam.feature_filter_time_constant_s,
+        zeta1_scale=ctl.estimator.zeta1_scale_m,
+        zeta2_scale=ctl.estimator.zeta2_scale_m,
+        track_filtered_command=ctl.attitude.track_filtered_command,
+        limit_command=ctl.limits.limit_command,
+        max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
+        descent_enabled=ctl.descent.enabled,
+        descent_gate_m=ctl.descent.gate_radius_m,
+        descent_rate_mps=ctl.descent.rate_mps,
+        descent_overshoot_m=ctl.descent.overshoot_m,
         stop_when_target_lost=cam.stop_when_target_lost,
         divergence_distance_m=cfg.simulation.divergence_distance_m,
         divergence_rate_radps=cfg.simulation.divergence_rate_radps,

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from shipland.config.loader import ConfigError, load_scenario
+from shipland.config.loader import load_scenario
 from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.sim.closed_loop import (
@@ -51,9 +51,17 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
     x[STATE_SLICES["omega"]] = heli.initial_angular_velocity_radps
     x[STATE_SLICES["filter_x1"]] = [1.0, 0.0, 0.0, 0.0]
+    # placeholders with a positive depth for the first evaluation, which only reads q(0)
+    x[STATE_SLICES["feature_filtered"]] = [0.0, 0.0, 1.0]
+    x[STATE_SLICES["descent_ref"]] = 1.0
     y = _evaluate(x, first_noise, params)
     q0 = y[SIGNAL_SLICES["feature_measured"]]
-    x[STATE_SLICES["zeta1"]] = q0 - params.q_d
+    x[STATE_SLICES["feature_filtered"]] = q0
+    q_d0 = params.q_d.copy()
+    if params.descent_enabled:  # the height set-point starts at the initial height
+        q_d0[2] = q0[2]
+        x[STATE_SLICES["descent_ref"]] = q0[2]
+    x[STATE_SLICES["zeta1"]] = q0 - q_d0
     x[STATE_SLICES["q_hat"]] = q0
     y = _evaluate(x, first_noise, params)
     x[STATE_SLICES["filter_x1"]] = y[SIGNAL_SLICES["quaternion_cmd"]]
@@ -103,10 +111,6 @@ def simulate(
     wall_start = _time.perf_counter()
     cfg = load_scenario(scenario, overrides)
     sim = cfg.simulation
-    if sim.profile != "paper":
-        raise ConfigError(
-            f"simulation.profile: {sim.profile!r} is not available in this version (allowed: paper)"
-        )
     t0_s, t0_source, prediction = resolve_t0(cfg)
     if t0_s is None:
         return _no_window_result(cfg, prediction, wall_start)
@@ -118,7 +122,8 @@ def simulate(
     x0 = initial_state(cfg, params, noise[0])
     log = np.empty((n_steps + 1, SIGNAL_SIZE))  # rows past the last logged one are dropped
     if stop_at_contact is None:
-        stop_at_contact = False
+        stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
+                           else sim.profile == "improved")
     n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact, log)
     log = log[:n_logged]
     # named views into the one log array (no copies)
