@@ -15,17 +15,33 @@ PROFILES: dict[str, dict[str, Any]] = {
         # command filter (49) fast and damped, so X2 is a real feed-forward of Q_c_dot
         "controller.attitude.filter_damping": 0.7,
         "controller.attitude.filter_frequency_radps": 25.0,
-        # Chebyshev inputs of order one instead of metres (T3(3.9) = 225 saturates D_hat)
+        # Chebyshev inputs of order one instead of metres (T3(3.9) = 225 saturates D_hat), and a
+        # slower, nearly leak-free update: sigma chi = 2.8 1/s pulled D_hat to about 0.7 D
         "controller.estimator.zeta1_scale_m": 5.0,
         "controller.estimator.zeta2_scale_m": 0.1,
+        "controller.estimator.bounded_inputs": True,
+        # B's lumped D reaches 1.4 m/s^2: a bound of 2 still keeps k_alpha + k_beta + Theta < g
+        "controller.estimator.theta_d": [2.0, 2.0, 2.0],
+        "controller.estimator.chi": 30.0,
+        "controller.estimator.sigma": 0.005,
+        # a stiffer position loop (Theorem 1 still holds: sqrt(k_beta k_m) <= k_alpha <=
+        # (k_beta + k_m) / 2 and k_alpha + k_beta + Theta_D3 < g)
+        "controller.translational.k_m": 4.0,
+        "controller.translational.k_alpha": 3.0,
         # features low-passed before the controller and the observer
-        "camera.feature_filter_time_constant_s": 0.02,
+        "camera.feature_filter_time_constant_s": 0.01,
+        # observer: faster, and fed the thrust along the measured body axis
+        "controller.observer.lambda1": 25.0,
+        "controller.observer.lambda2": 25.0,
+        "controller.observer.measured_thrust_direction": True,
         # barrier kept inside iota minus a margin for the estimation and attitude errors
         "controller.safety.margin_m": 0.5e-3,
         # the passed-on command respects thrust and tilt limits
         "controller.limits.limit_command": True,
         # descend only while aligned, then touch down and stop
         "controller.descent.enabled": True,
+        "controller.descent.gate_slope": 0.6,
+        "controller.descent.gate_min_m": 0.04,
         "simulation.stop_at_contact": True,
     },
 }

@@ -185,6 +185,10 @@ class EstimatorConfig(_Model):
     zeta2_scale_m: PositiveFloat = Field(
         default=1.0, description="Phi takes zeta2 / zeta2_scale_m (1: unscaled, as the paper)"
     )
+    bounded_inputs: bool = Field(
+        default=False,
+        description="Phi takes tanh(zeta / scale): inputs inside [-1, 1], the Chebyshev domain",
+    )
 
     @model_validator(mode="after")
     def _positive_bound(self) -> EstimatorConfig:
@@ -215,6 +219,15 @@ class ObserverConfig(_Model):
 
     lambda1: PositiveFloat = 15.0
     lambda2: PositiveFloat = 15.0
+    filtered_features: bool = Field(
+        default=True,
+        description="feed the observer the low-passed features when the feature filter is on "
+                    "(false: the measured ones)",
+    )
+    measured_thrust_direction: bool = Field(
+        default=False,
+        description="model input (T/m) R(Q_measured) e3 instead of U_con, which assumes R = R_c",
+    )
 
 
 class SafetyConfig(_Model):
@@ -243,8 +256,12 @@ class DescentConfig(_Model):
     only while the horizontal feature error is small, to z* - overshoot_m (contact)."""
 
     enabled: bool = False
-    gate_radius_m: PositiveFloat = 0.6
-    rate_mps: PositiveFloat = 0.45
+    gate_min_m: PositiveFloat = Field(default=0.03, description="alignment needed near the deck")
+    gate_slope: PositiveFloat = Field(
+        default=0.4, description="alignment allowed per metre of height (m/m)")
+    rate_min_mps: PositiveFloat = Field(default=0.15, description="touchdown descent rate")
+    rate_max_mps: PositiveFloat = 0.6
+    rate_gain: PositiveFloat = Field(default=0.5, description="1/s: rate per metre of height")
     overshoot_m: NonNegativeFloat = 0.15
 
 

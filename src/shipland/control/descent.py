@@ -3,9 +3,15 @@
 The paper regulates ``q`` to a fixed ``q_d = [0, 0, z*]`` from the start, so the helicopter
 descends while it is still far off to the side; the target then drifts to the edge of the image
 (Fig. 12) and the gear may meet the deck off centre. Here ``q_d,z`` starts at the initial height
-and comes down at ``rate * gate`` with ``gate = max(0, 1 - (e_h / r_gate)^2)`` of the horizontal
-feature error ``e_h`` (m), i.e. only while aligned, to ``z* - overshoot`` below the deck, so that
-the gear really touches down.
+and comes down only while the horizontal feature error ``e_h`` (m) is small for the height:
+
+    allowed = max(gate_min, gate_slope * (q_z - z*))       (m)
+    gate    = max(0, 1 - (e_h / allowed)^2)
+    rate    = gate * clip(rate_gain * (q_d,z - z*), rate_min, rate_max)     (m/s)
+
+so the image offset ``e_h / q_z`` stays bounded on the way down, the last centimetres wait for
+alignment within ``gate_min``, and the touchdown is slow. It stops at ``z* - overshoot`` below
+the deck, so that the gear really meets it.
 """
 
 from __future__ import annotations
@@ -14,13 +20,27 @@ from shipland.jit import kernel
 
 
 @kernel
-def descent_rate(horizontal_error_m: float, height_ref_m: float, desired_depth_m: float,
-                 gate_radius_m: float, rate_mps: float, overshoot_m: float) -> float:
-    """Rate of descent (m/s, >= 0) of the height set-point ``q_d,z`` (m)."""
+def descent_rate(horizontal_error_m: float, height_m: float, height_ref_m: float,
+                 desired_depth_m: float, gate_min_m: float, gate_slope: float,
+                 rate_min_mps: float, rate_max_mps: float, rate_gain: float,
+                 overshoot_m: float) -> float:
+    """Rate of descent (m/s, >= 0) of the height set-point ``q_d,z`` (m).
+
+    Parameters
+    ----------
+    horizontal_error_m : float
+        ``sqrt(q_x^2 + q_y^2)`` of the features the controller uses (m).
+    height_m : float
+        ``q_z`` (m), camera above the target.
+    height_ref_m : float
+        The set-point ``q_d,z`` (m).
+    """
     if height_ref_m <= desired_depth_m - overshoot_m:
         return 0.0
-    ratio = horizontal_error_m / gate_radius_m
+    allowed = max(gate_min_m, gate_slope * max(height_m - desired_depth_m, 0.0))
+    ratio = horizontal_error_m / allowed
     gate = 1.0 - ratio * ratio
     if gate <= 0.0:
         return 0.0
-    return rate_mps * gate
+    rate = min(max(rate_gain * (height_ref_m - desired_depth_m), rate_min_mps), rate_max_mps)
+    return gate * rate

@@ -52,7 +52,12 @@ from shipland.control.translational import (
     zeta2_rate_into,
 )
 from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
-from shipland.frames.quaternion import dot3, euler_zyx_angles, quat_from_euler_zyx_into
+from shipland.frames.quaternion import (
+    dot3,
+    euler_zyx_angles,
+    quat_from_euler_zyx_into,
+    rotation_matrix_into,
+)
 from shipland.jit import kernel
 from shipland.ship.motion import (
     deck_points_into,
@@ -191,6 +196,7 @@ class Scratch(NamedTuple):
     zeta2_n: np.ndarray
     zeta2_dot_n: np.ndarray
     q_c_used: np.ndarray  # (4,) attitude command the attitude loop tracks
+    u_observer: np.ndarray  # input of the observer's model
 
 
 @njit(cache=True)
@@ -206,6 +212,7 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
         np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
         np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
+        np.empty(3),
     )
 
 
@@ -323,8 +330,10 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     if p.descent_enabled:
         s.q_d_now[2] = x[X_DESCENT_REF]
         xdot[X_DESCENT_REF] = -descent_rate(
-            np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), x[X_DESCENT_REF], p.desired_depth_m,
-            p.descent_gate_m, p.descent_rate_mps, p.descent_overshoot_m)
+            np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],
+            p.desired_depth_m, p.descent_gate_min_m, p.descent_gate_slope,
+            p.descent_rate_min_mps, p.descent_rate_max_mps, p.descent_rate_gain,
+            p.descent_overshoot_m)
     else:
         s.q_d_now[2] = p.q_d[2]
         xdot[X_DESCENT_REF] = 0.0
@@ -337,6 +346,11 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
         s.zeta1_dot_n[i] = zeta1_dot[i] / p.zeta1_scale
         s.zeta2_n[i] = zeta2[i] / p.zeta2_scale
         s.zeta2_dot_n[i] = s.zeta2_dot[i] / p.zeta2_scale
+        if p.bounded_inputs:  # x = tanh(zeta / scale), x_dot = (1 - x^2) zeta_dot / scale
+            s.zeta1_n[i] = np.tanh(s.zeta1_n[i])
+            s.zeta1_dot_n[i] *= 1.0 - s.zeta1_n[i] ** 2
+            s.zeta2_n[i] = np.tanh(s.zeta2_n[i])
+            s.zeta2_dot_n[i] *= 1.0 - s.zeta2_n[i] ** 2
     chebyshev_basis_into(s.zeta1_n, s.zeta2_n, s.phi)
     chebyshev_basis_rate_into(s.zeta1_n, s.zeta1_dot_n, s.zeta2_n, s.zeta2_dot_n, s.dphi)
     weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.chi, p.k_gamma, p.sigma, s.w_hat)
@@ -349,7 +363,8 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
                        s.u_nominal)
 
     # --- velocity observer (65) -----------------------------------------------------------
-    velocity_estimate_into(s.q_ctrl, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
+    q_observed = s.q_ctrl if p.observer_filtered_features else s.q_meas
+    velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
 
     # --- visibility safety filter (60)-(66) -----------------------------------------------
     worst = worst_point(s.image_u, s.image_n)
@@ -429,7 +444,13 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     _put(xdot, X_FILTER_X2, s.q_c_ddot)
     adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
                              xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
-    observer_rates_into(s.q_tilde, s.v_a_hat, s.u_applied, s.d_hat, p.gravity, p.lambda1,
+    if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
+        rotation_matrix_into(s.q_meas_att, s.r)
+        for i in range(3):
+            s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
+    else:
+        _put(s.u_observer, 0, s.u_applied)
+    observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.gravity, p.lambda1,
                         p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
 
     if y.shape[0] == 0:

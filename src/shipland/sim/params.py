@@ -64,6 +64,8 @@ class LoopParams(NamedTuple):
     varpi: float
     lambda1: float
     lambda2: float
+    observer_filtered_features: bool
+    observer_measured_thrust: bool
     safety_enabled: bool
     k1: float
     k2: float
@@ -71,12 +73,16 @@ class LoopParams(NamedTuple):
     feature_filter_tau_s: float
     zeta1_scale: float
     zeta2_scale: float
+    bounded_inputs: bool
     track_filtered_command: bool
     limit_command: bool
     max_tilt_tan: float
     descent_enabled: bool
-    descent_gate_m: float
-    descent_rate_mps: float
+    descent_gate_min_m: float
+    descent_gate_slope: float
+    descent_rate_min_mps: float
+    descent_rate_max_mps: float
+    descent_rate_gain: float
     descent_overshoot_m: float
     stop_when_target_lost: bool
     divergence_distance_m: float
@@ -150,6 +156,8 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         varpi=ctl.attitude.varpi,
         lambda1=ctl.observer.lambda1,
         lambda2=ctl.observer.lambda2,
+        observer_filtered_features=ctl.observer.filtered_features,
+        observer_measured_thrust=ctl.observer.measured_thrust_direction,
         safety_enabled=ctl.safety.enabled,
         k1=ctl.safety.k1,
         k2=ctl.safety.k2,
@@ -157,12 +165,16 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         feature_filter_tau_s=cam.feature_filter_time_constant_s,
         zeta1_scale=ctl.estimator.zeta1_scale_m,
         zeta2_scale=ctl.estimator.zeta2_scale_m,
+        bounded_inputs=ctl.estimator.bounded_inputs,
         track_filtered_command=ctl.attitude.track_filtered_command,
         limit_command=ctl.limits.limit_command,
         max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
         descent_enabled=ctl.descent.enabled,
-        descent_gate_m=ctl.descent.gate_radius_m,
-        descent_rate_mps=ctl.descent.rate_mps,
+        descent_gate_min_m=ctl.descent.gate_min_m,
+        descent_gate_slope=ctl.descent.gate_slope,
+        descent_rate_min_mps=ctl.descent.rate_min_mps,
+        descent_rate_max_mps=ctl.descent.rate_max_mps,
+        descent_rate_gain=ctl.descent.rate_gain,
         descent_overshoot_m=ctl.descent.overshoot_m,
         stop_when_target_lost=cam.stop_when_target_lost,
         divergence_distance_m=cfg.simulation.divergence_distance_m,

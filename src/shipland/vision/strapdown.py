@@ -1,0 +1,616 @@
+"""Body-fixed (strapdown) camera: projection, image kinematics (13) and the visibility barrier of
+Remark 6, (67)-(69), derived afresh (SPEC.md 10).
+
+Frames and symbols
+------------------
+``R = R(Q)`` body to inertial (:func:`shipland.frames.quaternion.rotation_matrix_into`), ``Omega``
+and ``Omega_dot`` in body axes (rad/s, rad/s^2). The camera is fixed to the body: ``R_bc`` rotates
+camera axes into body axes (identity: camera axes = body axes, optical axis = body z, down for a
+level helicopter, as the paper) and ``r_c`` is the camera's position from the centre of mass
+(m, body axes). A point ``P`` (inertial, m) has camera coordinates and image point
+
+    (S1)  p_c = R_bc^T (R^T (P - xi) - r_c),   c_u = lambda x_c / z_c,   c_n = lambda y_c / z_c.
+
+Write ``w = R^T (P - xi) = R_bc p_c + r_c`` (the point from the centre of mass, body axes) and
+``V_a = V - V_P`` (inertial, m/s; the lumped model uses the deck velocity ``V_t`` for ``V_P``).
+
+Derivation (``d/dt R^T = -S(Omega) R^T``, ``R_bc`` and ``r_c`` constant)
+--------------------------------------------------------------------------
+(S2)  p_c_dot  = R_bc^T (-R^T V_a - Omega x w)
+             = -v_c - Omega_c x p_c,   v_c = R_bc^T (R^T V_a + Omega x r_c),  Omega_c = R_bc^T Omega
+(S3)  [c_u_dot, c_n_dot] = J p_c_dot,   J = (1/z_c) [[lambda, 0, -c_u], [0, lambda, -c_n]]
+      (from ``c_u_dot = (lambda x_c_dot - c_u z_c_dot) / z_c``). With (S2) this is
+      ``L_v v_c + L_w Omega_c`` with ``L_v = -J`` and ``L_w`` the Omega matrix of (13): (13) is the
+      case ``R_bc = I``, ``r_c = 0`` (its ``R^T (V - V_t)`` is ``R^T V_a``).
+(S4)  p_c_ddot = R_bc^T (-R^T V_a_dot + 2 Omega x (R^T V_a) - Omega_dot x w + Omega x (Omega x w))
+      (Coriolis, Euler and centripetal terms; with ``V_a_dot = -U + g e3 - D``, (15)).
+(S5)  c_u_ddot = (lambda x_c_ddot - c_u z_c_ddot - 2 c_u_dot z_c_dot) / z_c, likewise c_n.
+(S6)  For ``h = c0 - alpha c_u^2 - beta c_n^2``:
+      ``h_dot = -2 (alpha c_u c_u_dot + beta c_n c_n_dot)`` (67),
+      ``h_ddot = -2 (alpha c_u c_u_ddot + beta c_n c_n_ddot) - 2 (alpha c_u_dot^2
+      + beta c_n_dot^2)`` (68). Circle: ``c0 = iota^2``, alpha = beta = 1 (``h_c``); rectangular
+      sensor: ``h_u = a^2 - c_u^2`` (alpha = 1, beta = 0) and ``h_n = b^2 - c_n^2`` (0, 1).
+(S7)  ``U`` enters only through ``-R_bc^T R^T V_a_dot`` in (S4), so ``h_ddot = A . U + b`` with
+      ``A = R R_bc g_c``, ``g_c = -(2/z_c) [alpha lambda c_u, beta lambda c_n,
+      -(alpha c_u^2 + beta c_n^2)]`` and ``b`` = ``h_ddot`` evaluated with ``V_a_dot = g e3 - D``.
+(S8)  The condition (62) ``h_ddot + (k1+k2) h_dot + k1 k2 h >= 0`` is ``F U <= E`` with
+      ``F = -A = R R_bc L_c^T``, ``L_c = (2/z_c) [alpha lambda c_u, beta lambda c_n,
+      -(alpha c_u^2 + beta c_n^2)]`` (the ``L`` of (63) in camera coordinates) and
+      ``E = b + (k1+k2) h_dot + k1 k2 h``. For ``R = R_bc = I``, ``r_c = 0`` and
+      ``Omega = Omega_dot = 0`` this is exactly the virtual-plane row of
+      :mod:`shipland.control.safety`.
+
+What is wrong in the printed (69) [fix]
+---------------------------------------
+(67) and (68) are right (for ``R_bc = I``, ``r_c = 0``). (69) is ``d/dt`` of (13); its last matrix,
+``d/dt L_w``, must be ``[[(u_dot n + u n_dot)/lambda, -2 u u_dot/lambda, n_dot],
+[2 n n_dot/lambda, -(u_dot n + u n_dot)/lambda, -u_dot]]`` (entries in m/s, multiplying rad/s).
+The paper prints ``-1 - 2 u u_dot/lambda`` (a spurious dimensionless ``-1``: ``d/dt lambda = 0``),
+``1 + lambda n_dot n / lambda`` (spurious ``1`` and ``n n_dot`` in m^2/s instead of
+``2 n n_dot / lambda``) and ``+u_dot`` (the derivative of ``-u`` is ``-u_dot``). Its ``z_dot`` is
+the camera depth rate ``z_c_dot = -(R^T V_a)_3 - (Omega_1 c_n - Omega_2 c_u) z_c / lambda``, not the
+virtual ``-V_az`` of (64); it needs ``Omega_dot`` (a third line, right in the paper); and the
+paper neither treats a mounting offset (``R^T V_a -> R^T V_a + Omega x r_c``, whose derivative adds
+``Omega_dot x r_c`` and the centripetal term) nor gives the row: it is ``F = R L_c^T``, not ``L``.
+"t^2" in Remark 6 is ``iota^2``.
+
+How the closed loop calls this (one control evaluation)
+-------------------------------------------------------
+With ``R_bc`` from :func:`camera_tilt_rotation` and ``r_c`` from the parameters, scratch arrays
+``r_true, r_meas (3, 3)``, ``points_c (4, 3)``, ``cam_u, cam_n (4,)``, ``p_c, omega_dot_hat,
+f_row (3,)``:
+
+1. True image (what the camera sees): ``rotation_matrix_into(quaternion, r_true)``;
+   ``project_strapdown_into(s.corners, position, r_true, R_bc, r_c, lam, points_c, cam_u, cam_n)``.
+2. Worst point (Remark 5): ``k = worst_point(cam_u, cam_n)`` (:mod:`shipland.control.safety`).
+3. Its camera point as the controller knows it: ``rotation_matrix_into(s.q_meas_att, r_meas)``;
+   ``camera_point_from_ray_into(cam_u[k], cam_n[k], s.q_meas[2], r_meas, R_bc, r_c, lam, p_c)``
+   (ray through the measured image point meets the level deck ``q_z`` below the centre of mass;
+   SPEC 9's depth choice). ``p_c[:] = points_c[k]`` is the true-depth alternative.
+4. ``Omega`` = the state's ``omega`` (a gyro). ``Omega_dot`` is not measured by a real vehicle:
+   use the model, :func:`angular_acceleration_estimate_into` ``(omega, torque, d_tau_hat,
+   p.inertia, omega_dot_hat)`` (``J^-1 (tau + d_tau_hat - Omega x J Omega)``), or a filtered
+   derivative of the gyro. The torque of this evaluation is computed after the filter (it depends
+   on ``U_con`` through ``Q_c``), so take the applied torque held from the previous control step.
+5. ``bound, h, h_dot = fov_circle_constraint_into(p_c, r_meas, R_bc, r_c, omega, omega_dot_hat,
+   s.v_a_hat, s.d_hat, p.gravity, lam, p.fov_radius_m, p.k1, p.k2, f_row)`` then
+   ``project_halfspace_into(s.u_nominal, f_row, bound, s.u_applied)`` as today.
+   Rectangular sensor: ``k_u = worst_point_axis(cam_u)``, ``k_n = worst_point_axis(cam_n)``, one
+   :func:`fov_rectangle_constraint_into` each (axis 0 with ``a``, axis 1 with ``b``) into the rows
+   of ``f_rows (2, 3)``, ``bounds (2,)``, then :func:`project_two_halfspaces_into`.
+
+The filter treats ``R``, ``Omega`` and ``Omega_dot`` as given (they depend on ``U`` only through
+the attitude loop) and the thrust as along ``R_c e3 = R e3`` (``V_dot = -U + g e3 + d_t``), as
+the virtual filter does. Everything called in the loop is a ``@kernel`` (no allocation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shipland.jit import kernel
+
+# --- small scalar helpers (tuples, no arrays) -----------------------------------------------
+
+
+@kernel
+def _mat_vec(m, x0, x1, x2):
+    """``m @ x`` for a (3, 3) array and a vector given by its components."""
+    return (m[0, 0] * x0 + m[0, 1] * x1 + m[0, 2] * x2,
+            m[1, 0] * x0 + m[1, 1] * x1 + m[1, 2] * x2,
+            m[2, 0] * x0 + m[2, 1] * x1 + m[2, 2] * x2)
+
+
+@kernel
+def _mat_t_vec(m, x0, x1, x2):
+    """``m.T @ x``."""
+    return (m[0, 0] * x0 + m[1, 0] * x1 + m[2, 0] * x2,
+            m[0, 1] * x0 + m[1, 1] * x1 + m[2, 1] * x2,
+            m[0, 2] * x0 + m[1, 2] * x1 + m[2, 2] * x2)
+
+
+@kernel
+def _cross(a0, a1, a2, b0, b1, b2):
+    """``a x b``."""
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@kernel
+def _lever_arm(p_c, r_bc, r_c):
+    """``w = R_bc p_c + r_c``: the point from the centre of mass in body axes (m)."""
+    w0, w1, w2 = _mat_vec(r_bc, p_c[0], p_c[1], p_c[2])
+    return w0 + r_c[0], w1 + r_c[1], w2 + r_c[2]
+
+
+@kernel
+def _camera_point_velocity(p_c, r_bi, r_bc, r_c, omega, v_a):
+    """(S2) ``p_c_dot = R_bc^T (-R^T V_a - Omega x w)`` as a tuple (m/s, camera axes)."""
+    w0, w1, w2 = _lever_arm(p_c, r_bc, r_c)
+    s0, s1, s2 = _mat_t_vec(r_bi, v_a[0], v_a[1], v_a[2])
+    c0, c1, c2 = _cross(omega[0], omega[1], omega[2], w0, w1, w2)
+    return _mat_t_vec(r_bc, -s0 - c0, -s1 - c1, -s2 - c2)
+
+
+@kernel
+def _camera_point_acceleration(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a, a0, a1, a2):
+    """(S4) with ``V_a_dot = [a0, a1, a2]`` (m/s^2, inertial) as a tuple (m/s^2, camera axes)."""
+    o0, o1, o2 = omega[0], omega[1], omega[2]
+    w0, w1, w2 = _lever_arm(p_c, r_bc, r_c)
+    s0, s1, s2 = _mat_t_vec(r_bi, v_a[0], v_a[1], v_a[2])  # R^T V_a
+    b0, b1, b2 = _mat_t_vec(r_bi, a0, a1, a2)  # R^T V_a_dot
+    c0, c1, c2 = _cross(o0, o1, o2, s0, s1, s2)  # Omega x R^T V_a
+    e0, e1, e2 = _cross(omega_dot[0], omega_dot[1], omega_dot[2], w0, w1, w2)  # Omega_dot x w
+    t0, t1, t2 = _cross(o0, o1, o2, w0, w1, w2)
+    f0, f1, f2 = _cross(o0, o1, o2, t0, t1, t2)  # Omega x (Omega x w)
+    return _mat_t_vec(r_bc, -b0 + 2.0 * c0 - e0 + f0, -b1 + 2.0 * c1 - e1 + f1,
+                      -b2 + 2.0 * c2 - e2 + f2)
+
+
+@kernel
+def _image_rates(p_c, pd0, pd1, pd2, focal_length_m):
+    """(S1), (S3): ``c_u, c_n, c_u_dot, c_n_dot`` from the camera point and its velocity."""
+    lam = focal_length_m
+    z = p_c[2]
+    u = lam * p_c[0] / z
+    n = lam * p_c[1] / z
+    return u, n, (lam * pd0 - u * pd2) / z, (lam * pd1 - n * pd2) / z
+
+
+# --- geometry ---------------------------------------------------------------------------------
+
+
+@kernel
+def camera_tilt_rotation_into(tilt_rad: float, out: np.ndarray) -> None:
+    """Mounting rotation ``R_bc`` (camera to body) of a camera tilted about the body y axis.
+
+    ``R_bc = R_y(tilt) = [[c, 0, s], [0, 1, 0], [-s, 0, c]]``: the optical axis (camera z) is
+    ``R_bc e3 = [sin(tilt), 0, cos(tilt)]`` in body axes, so a positive tilt turns it from straight
+    down (tilt 0, the paper) towards the nose (body +x). Written into ``out`` (3, 3).
+    """
+    c, s = np.cos(tilt_rad), np.sin(tilt_rad)
+    out[0, 0] = c
+    out[0, 1] = 0.0
+    out[0, 2] = s
+    out[1, 0] = 0.0
+    out[1, 1] = 1.0
+    out[1, 2] = 0.0
+    out[2, 0] = -s
+    out[2, 1] = 0.0
+    out[2, 2] = c
+
+
+def camera_tilt_rotation(tilt_rad: float) -> np.ndarray:
+    """``R_bc`` of :func:`camera_tilt_rotation_into` as a new (3, 3) array."""
+    out = np.empty((3, 3))
+    camera_tilt_rotation_into(float(tilt_rad), out)
+    return out
+
+
+@kernel
+def camera_point_into(point_inertial: np.ndarray, position: np.ndarray, r_bi: np.ndarray,
+                      r_bc: np.ndarray, r_c: np.ndarray, out: np.ndarray) -> None:
+    """Camera coordinates (S1) ``p_c = R_bc^T (R^T (P - xi) - r_c)`` of one point.
+
+    Parameters
+    ----------
+    point_inertial, position : ndarray, shape (3,)
+        ``P`` and the centre of mass ``xi`` (m, inertial NED).
+    r_bi : ndarray, shape (3, 3)
+        ``R(Q)``, body to inertial.
+    r_bc : ndarray, shape (3, 3)
+        ``R_bc``, camera to body.
+    r_c : ndarray, shape (3,)
+        Camera position from the centre of mass (m, body axes).
+    out : ndarray, shape (3,)
+        ``p_c`` (m, camera axes); ``z_c > 0`` in front of the camera.
+    """
+    b0, b1, b2 = _mat_t_vec(r_bi, point_inertial[0] - position[0],
+                            point_inertial[1] - position[1], point_inertial[2] - position[2])
+    out[0], out[1], out[2] = _mat_t_vec(r_bc, b0 - r_c[0], b1 - r_c[1], b2 - r_c[2])
+
+
+@kernel
+def project_strapdown_into(points_inertial: np.ndarray, position: np.ndarray, r_bi: np.ndarray,
+                           r_bc: np.ndarray, r_c: np.ndarray, focal_length_m: float,
+                           points_camera: np.ndarray, u: np.ndarray, n: np.ndarray) -> None:
+    """Image of a strapdown camera: (S1) for each point, ``c_u = lambda x_c/z_c``,
+    ``c_n = lambda y_c/z_c`` (Section III.C, actual image plane).
+
+    Parameters
+    ----------
+    points_inertial : ndarray, shape (k, 3)
+        Points (m, inertial).
+    position, r_bi, r_bc, r_c
+        As :func:`camera_point_into`.
+    focal_length_m : float
+    points_camera : ndarray, shape (k, 3)
+        Output camera coordinates (m).
+    u, n : ndarray, shape (k,)
+        Output image coordinates (m).
+    """
+    for i in range(points_inertial.shape[0]):
+        camera_point_into(points_inertial[i], position, r_bi, r_bc, r_c, points_camera[i])
+        z = points_camera[i, 2]
+        u[i] = focal_length_m * points_camera[i, 0] / z
+        n[i] = focal_length_m * points_camera[i, 1] / z
+
+
+def project_strapdown(points_inertial, position, r_bi, r_bc, r_c, focal_length_m):
+    """Allocating form of :func:`project_strapdown_into`: returns ``(points_camera, u, n)``."""
+    pts = np.ascontiguousarray(points_inertial, dtype=float).reshape(-1, 3)
+    pc = np.empty_like(pts)
+    u = np.empty(pts.shape[0])
+    n = np.empty(pts.shape[0])
+    project_strapdown_into(pts, np.asarray(position, float), np.asarray(r_bi, float),
+                           np.asarray(r_bc, float), np.asarray(r_c, float),
+                           float(focal_length_m), pc, u, n)
+    return pc, u, n
+
+
+@kernel
+def camera_point_from_image_into(c_u: float, c_n: float, c_z: float, focal_length_m: float,
+                                 out: np.ndarray) -> None:
+    """Invert the projection for a known camera depth: ``p_c = [c_u z_c/lambda, c_n z_c/lambda,
+    z_c]`` (m)."""
+    out[0] = c_u * c_z / focal_length_m
+    out[1] = c_n * c_z / focal_length_m
+    out[2] = c_z
+
+
+@kernel
+def camera_point_from_ray_into(c_u: float, c_n: float, plane_depth_m: float, r_bi: np.ndarray,
+                               r_bc: np.ndarray, r_c: np.ndarray, focal_length_m: float,
+                               out: np.ndarray) -> float:
+    """Camera point where the ray through the image point meets a level plane (Assumption 2).
+
+    The ray is ``s d`` with ``d = [c_u/lambda, c_n/lambda, 1]`` (camera axes, so ``s = z_c``); the
+    plane lies ``plane_depth_m`` below the centre of mass (inertial z, e.g. the feature ``q_z``
+    of (14) for a level deck). ``e3^T (R r_c + s R R_bc d) = plane_depth_m`` gives ``s``.
+
+    Returns ``z_c`` (m), written with ``p_c`` into ``out`` (3,); it is negative (and ``out`` then
+    meaningless) when the ray does not point down to the plane.
+    """
+    lam = focal_length_m
+    d0, d1, d2 = _mat_vec(r_bc, c_u / lam, c_n / lam, 1.0)
+    down = r_bi[2, 0] * d0 + r_bi[2, 1] * d1 + r_bi[2, 2] * d2
+    offset = r_bi[2, 0] * r_c[0] + r_bi[2, 1] * r_c[1] + r_bi[2, 2] * r_c[2]
+    z_c = (plane_depth_m - offset) / down
+    camera_point_from_image_into(c_u, c_n, z_c, lam, out)
+    return z_c
+
+
+# --- kinematics -------------------------------------------------------------------------------
+
+
+@kernel
+def angular_acceleration_estimate_into(omega: np.ndarray, torque_nm: np.ndarray,
+                                       d_tau_nm: np.ndarray, inertia: np.ndarray,
+                                       out: np.ndarray) -> None:
+    """Model-based ``Omega_dot = J^-1 (tau + d_tau - Omega x J Omega)`` of (11) (rad/s^2).
+
+    No sensor measures ``Omega_dot``; a real vehicle uses this estimate (``d_tau`` from the
+    adaptive bound / a disturbance estimate, or zero) or a low-pass filtered gyro derivative.
+
+    Parameters
+    ----------
+    omega : ndarray, shape (3,)
+        Body rates (rad/s).
+    torque_nm, d_tau_nm : ndarray, shape (3,)
+        Applied torque and torque disturbance estimate (N m).
+    inertia : ndarray, shape (3,)
+        Diagonal of ``J`` (kg m^2).
+    out : ndarray, shape (3,)
+    """
+    p, q, r = omega[0], omega[1], omega[2]
+    j0, j1, j2 = inertia[0] * p, inertia[1] * q, inertia[2] * r
+    out[0] = (-(q * j2 - r * j1) + torque_nm[0] + d_tau_nm[0]) / inertia[0]
+    out[1] = (-(r * j0 - p * j2) + torque_nm[1] + d_tau_nm[1]) / inertia[1]
+    out[2] = (-(p * j1 - q * j0) + torque_nm[2] + d_tau_nm[2]) / inertia[2]
+
+
+@kernel
+def camera_point_velocity_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                               r_c: np.ndarray, omega: np.ndarray, v_a: np.ndarray,
+                               out: np.ndarray) -> None:
+    """(S2) ``p_c_dot = R_bc^T (-R^T V_a - Omega x (R_bc p_c + r_c))`` (m/s, camera axes).
+
+    ``v_a`` is ``V - V_P`` (m/s, inertial): the helicopter's velocity relative to the point.
+    """
+    out[0], out[1], out[2] = _camera_point_velocity(p_c, r_bi, r_bc, r_c, omega, v_a)
+
+
+@kernel
+def camera_point_acceleration_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                                   r_c: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
+                                   v_a: np.ndarray, v_a_dot: np.ndarray,
+                                   out: np.ndarray) -> None:
+    """(S4) ``p_c_ddot = R_bc^T (-R^T V_a_dot + 2 Omega x R^T V_a - Omega_dot x w
+    + Omega x (Omega x w))``, ``w = R_bc p_c + r_c`` (m/s^2, camera axes).
+
+    ``v_a_dot = V_dot - A_P`` (m/s^2, inertial); in the controller's model ``-U + g e3 - D``.
+    """
+    out[0], out[1], out[2] = _camera_point_acceleration(p_c, r_bi, r_bc, r_c, omega, omega_dot,
+                                                        v_a, v_a_dot[0], v_a_dot[1], v_a_dot[2])
+
+
+@kernel
+def interaction_matrix_into(u: float, n: float, z: float, focal_length_m: float,
+                            out: np.ndarray) -> None:
+    """Image Jacobian of (13), ``[L_v | L_w]`` (2, 6), for a camera with velocity ``v_c`` and
+    rate ``Omega_c`` (camera axes): ``[c_u_dot, c_n_dot] = L_v v_c + L_w Omega_c``.
+
+    ``L_v = [[-lambda/z, 0, u/z], [0, -lambda/z, n/z]]`` (1/s, m/s per m/s),
+    ``L_w = [[u n/lambda, -lambda - u^2/lambda, n], [lambda + n^2/lambda, -u n/lambda, -u]]`` (m).
+    For a strapdown camera ``v_c = R_bc^T (R^T V_a + Omega x r_c)``, ``Omega_c = R_bc^T Omega``.
+    """
+    lam = focal_length_m
+    out[0, 0] = -lam / z
+    out[0, 1] = 0.0
+    out[0, 2] = u / z
+    out[1, 0] = 0.0
+    out[1, 1] = -lam / z
+    out[1, 2] = n / z
+    out[0, 3] = u * n / lam
+    out[0, 4] = -lam - u * u / lam
+    out[0, 5] = n
+    out[1, 3] = lam + n * n / lam
+    out[1, 4] = -u * n / lam
+    out[1, 5] = -u
+
+
+@kernel
+def strapdown_image_velocity(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                             r_c: np.ndarray, omega: np.ndarray, v_a: np.ndarray,
+                             focal_length_m: float):
+    """Real-image velocity (13) generalised to a mounting ``R_bc, r_c``: (S2)-(S3).
+
+    Parameters
+    ----------
+    p_c : ndarray, shape (3,)
+        Camera coordinates of the point (m).
+    r_bi, r_bc, r_c
+        As :func:`camera_point_into`.
+    omega : ndarray, shape (3,)
+        Body rates (rad/s).
+    v_a : ndarray, shape (3,)
+        ``V - V_P`` (m/s, inertial).
+    focal_length_m : float
+
+    Returns
+    -------
+    c_u_dot, c_n_dot : float
+        m/s on the image plane.
+    """
+    pd0, pd1, pd2 = _camera_point_velocity(p_c, r_bi, r_bc, r_c, omega, v_a)
+    _, _, ud, nd = _image_rates(p_c, pd0, pd1, pd2, focal_length_m)
+    return ud, nd
+
+
+@kernel
+def strapdown_image_acceleration(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                                 r_c: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
+                                 v_a: np.ndarray, v_a_dot: np.ndarray, focal_length_m: float):
+    """Real-image acceleration, the corrected (69) with mounting: (S4)-(S5).
+
+    Arguments as :func:`strapdown_image_velocity`, plus ``omega_dot`` (rad/s^2, body axes) and
+    ``v_a_dot = V_dot - A_P`` (m/s^2, inertial). Returns ``c_u_ddot, c_n_ddot`` (m/s^2).
+    """
+    lam = focal_length_m
+    pd0, pd1, pd2 = _camera_point_velocity(p_c, r_bi, r_bc, r_c, omega, v_a)
+    u, n, ud, nd = _image_rates(p_c, pd0, pd1, pd2, lam)
+    pa0, pa1, pa2 = _camera_point_acceleration(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a,
+                                               v_a_dot[0], v_a_dot[1], v_a_dot[2])
+    z = p_c[2]
+    udd = (lam * pa0 - u * pa2 - 2.0 * ud * pd2) / z
+    ndd = (lam * pa1 - n * pa2 - 2.0 * nd * pd2) / z
+    return udd, ndd
+
+
+# --- barriers and constraint rows ---------------------------------------------------------------
+
+
+@kernel
+def image_barrier_terms_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                             r_c: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
+                             v_a: np.ndarray, d: np.ndarray, gravity: float,
+                             focal_length_m: float, c0: float, alpha: float, beta: float,
+                             a_row: np.ndarray):
+    """``h = c0 - alpha c_u^2 - beta c_n^2``, ``h_dot`` (67) and ``h_ddot = A . U + b`` (68)-(69).
+
+    Steps (S2)-(S7) of the module docstring, with the controller's model
+    ``V_a_dot = -U + g e3 - D`` (15): ``b`` is ``h_ddot`` at ``U = 0`` and ``A`` the gradient in
+    ``U``, ``A = R R_bc g_c``, ``g_c = -(2/z_c) [alpha lambda c_u, beta lambda c_n,
+    -(alpha c_u^2 + beta c_n^2)]``.
+
+    Parameters
+    ----------
+    p_c : ndarray, shape (3,)
+        Camera coordinates of the image point (m), ``z_c > 0``.
+    r_bi : ndarray, shape (3, 3)
+        ``R(Q)`` body to inertial.
+    r_bc : ndarray, shape (3, 3)
+        Mounting rotation, camera to body.
+    r_c : ndarray, shape (3,)
+        Mounting offset from the centre of mass (m, body axes).
+    omega, omega_dot : ndarray, shape (3,)
+        Body rates (rad/s) and angular acceleration (rad/s^2), body axes.
+    v_a : ndarray, shape (3,)
+        ``V_a = V - V_t`` (m/s, inertial), e.g. the observer's ``V_a_hat``.
+    d : ndarray, shape (3,)
+        Lumped ``D = V_t_dot - d_t`` (m/s^2), e.g. ``D_hat``: the point accelerates with the deck.
+    gravity : float
+        ``g`` (m/s^2).
+    focal_length_m : float
+    c0 : float
+        ``iota^2``, ``a^2`` or ``b^2`` (m^2).
+    alpha, beta : float
+        Weights of ``c_u^2`` and ``c_n^2`` (1, 1: circle; 1, 0 or 0, 1: rectangle).
+    a_row : ndarray, shape (3,)
+        Output ``A`` (m s^2 / (m/s^2), inertial axes).
+
+    Returns
+    -------
+    h : float
+        m^2.
+    h_dot : float
+        m^2/s.
+    b : float
+        m^2/s^2.
+    """
+    lam = focal_length_m
+    z = p_c[2]
+    pd0, pd1, pd2 = _camera_point_velocity(p_c, r_bi, r_bc, r_c, omega, v_a)
+    u, n, ud, nd = _image_rates(p_c, pd0, pd1, pd2, lam)
+    # (S4) without U: V_a_dot = g e3 - D
+    pa0, pa1, pa2 = _camera_point_acceleration(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a,
+                                               -d[0], -d[1], gravity - d[2])
+    udd = (lam * pa0 - u * pa2 - 2.0 * ud * pd2) / z  # (S5)
+    ndd = (lam * pa1 - n * pa2 - 2.0 * nd * pd2) / z
+    h = c0 - alpha * u * u - beta * n * n
+    h_dot = -2.0 * (alpha * u * ud + beta * n * nd)
+    b = -2.0 * (alpha * u * udd + beta * n * ndd) - 2.0 * (alpha * ud * ud + beta * nd * nd)
+    # (S7): p_c_ddot contains R_bc^T R^T U, so A = R R_bc g_c
+    g0 = -2.0 * alpha * lam * u / z
+    g1 = -2.0 * beta * lam * n / z
+    g2 = 2.0 * (alpha * u * u + beta * n * n) / z
+    t0, t1, t2 = _mat_vec(r_bc, g0, g1, g2)
+    a_row[0], a_row[1], a_row[2] = _mat_vec(r_bi, t0, t1, t2)
+    return h, h_dot, b
+
+
+@kernel
+def _constraint_row_into(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a_hat, d_hat, gravity,
+                         focal_length_m, c0, alpha, beta, k1, k2, f_row):
+    """(S8) from :func:`image_barrier_terms_into`: ``F = -A``,
+    ``E = b + (k1+k2) h_dot + k1 k2 h``."""
+    h, h_dot, b = image_barrier_terms_into(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a_hat, d_hat,
+                                           gravity, focal_length_m, c0, alpha, beta, f_row)
+    for i in range(3):
+        f_row[i] = -f_row[i]
+    return b + (k1 + k2) * h_dot + k1 * k2 * h, h, h_dot
+
+
+@kernel
+def fov_circle_constraint_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                               r_c: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
+                               v_a_hat: np.ndarray, d_hat: np.ndarray, gravity: float,
+                               focal_length_m: float, fov_radius_m: float, k1: float, k2: float,
+                               f_row: np.ndarray):
+    """Row of the strapdown visibility constraint ``F U <= E`` for ``h_c = iota^2 - c_u^2 -
+    c_n^2`` (Remark 6) and the condition (62) ``h_ddot + (k1+k2) h_dot + k1 k2 h >= 0``.
+
+    ``F = R R_bc L_c^T`` with ``L_c = (2/z_c) [lambda c_u, lambda c_n, -(c_u^2 + c_n^2)]`` and
+    ``E = b + (k1+k2) h_dot + k1 k2 h`` (module docstring, (S8)). Arguments as
+    :func:`image_barrier_terms_into` (``v_a_hat``: ``V_a_hat`` of (65); ``d_hat``: ``D_hat`` of
+    (29)); ``fov_radius_m`` is ``iota`` (m). ``F`` (inertial, m s^2) is written into ``f_row`` (3,);
+    use it with ``U`` (m/s^2) in :func:`shipland.control.safety.project_halfspace_into`.
+
+    Returns
+    -------
+    bound : float
+        ``E`` (m^2/s^2).
+    h, h_dot : float
+        The barrier (m^2) and its rate (m^2/s), for logging.
+    """
+    return _constraint_row_into(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a_hat, d_hat, gravity,
+                                focal_length_m, fov_radius_m * fov_radius_m, 1.0, 1.0, k1, k2,
+                                f_row)
+
+
+@kernel
+def fov_rectangle_constraint_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
+                                  r_c: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
+                                  v_a_hat: np.ndarray, d_hat: np.ndarray, gravity: float,
+                                  focal_length_m: float, axis: int, half_width_m: float,
+                                  k1: float, k2: float, f_row: np.ndarray):
+    """One row ``F U <= E`` of a rectangular sensor: ``h_u = a^2 - c_u^2`` (``axis`` 0,
+    ``half_width_m`` = a) or ``h_n = b^2 - c_n^2`` (``axis`` 1, b), both in m on the image plane.
+
+    ``F = R R_bc (2/z_c) [lambda c_u, 0, -c_u^2]^T`` for ``h_u`` (``[0, lambda c_n, -c_n^2]`` for
+    ``h_n``), ``E = b + (k1+k2) h_dot + k1 k2 h``; other arguments and the returns ``(bound, h,
+    h_dot)`` as :func:`fov_circle_constraint_into`.
+    """
+    alpha = 1.0 if axis == 0 else 0.0
+    return _constraint_row_into(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a_hat, d_hat, gravity,
+                                focal_length_m, half_width_m * half_width_m, alpha, 1.0 - alpha,
+                                k1, k2, f_row)
+
+
+def fov_circle_constraint(p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a_hat, d_hat, gravity,
+                          focal_length_m, fov_radius_m, k1, k2):
+    """Allocating form of :func:`fov_circle_constraint_into`: returns ``(F, E, h, h_dot)``."""
+    f = np.empty(3)
+    arrays = [np.asarray(x, float) for x in (p_c, r_bi, r_bc, r_c, omega, omega_dot, v_a_hat,
+                                             d_hat)]
+    e, h, h_dot = fov_circle_constraint_into(*arrays, float(gravity), float(focal_length_m),
+                                             float(fov_radius_m), float(k1), float(k2), f)
+    return f, e, h, h_dot
+
+
+@kernel
+def worst_point_axis(c: np.ndarray) -> int:
+    """Index of the point with the largest ``|c_i|`` (Remark 5 for one side of a rectangle)."""
+    best = 0
+    best_abs = -1.0
+    for i in range(c.shape[0]):
+        if abs(c[i]) > best_abs:
+            best_abs = abs(c[i])
+            best = i
+    return best
+
+
+@kernel
+def project_two_halfspaces_into(u_nominal: np.ndarray, f_rows: np.ndarray, bounds: np.ndarray,
+                                out: np.ndarray) -> int:
+    """The QP (66) with two rows: ``argmin ||U_con - U||^2`` s.t. ``F_i U_con <= E_i``, i = 0, 1.
+
+    Exact active-set enumeration (the KKT point of a strictly convex QP is unique): none, row 0,
+    row 1, both (2x2 Gram system with non-negative multipliers). ``out`` (3,) gets ``U_con``
+    (m/s^2). Returns the active set as a bit mask (0, 1, 2 or 3), or -1 if the two half-spaces
+    do not intersect (antiparallel rows); ``out`` is then the projection onto the more violated
+    row.
+    """
+    r0 = 0.0
+    r1 = 0.0
+    g00 = 0.0
+    g11 = 0.0
+    g01 = 0.0
+    for i in range(3):
+        r0 += f_rows[0, i] * u_nominal[i]
+        r1 += f_rows[1, i] * u_nominal[i]
+        g00 += f_rows[0, i] * f_rows[0, i]
+        g11 += f_rows[1, i] * f_rows[1, i]
+        g01 += f_rows[0, i] * f_rows[1, i]
+    r0 -= bounds[0]
+    r1 -= bounds[1]
+    if r0 <= 0.0 and r1 <= 0.0:
+        for i in range(3):
+            out[i] = u_nominal[i]
+        return 0
+    tol0 = 1e-12 * (abs(bounds[0]) + np.sqrt(g00) * (abs(u_nominal[0]) + abs(u_nominal[1])
+                                                   + abs(u_nominal[2])))
+    tol1 = 1e-12 * (abs(bounds[1]) + np.sqrt(g11) * (abs(u_nominal[0]) + abs(u_nominal[1])
+                                                   + abs(u_nominal[2])))
+    if r0 > 0.0 and r1 - r0 / g00 * g01 <= tol1:  # row 0 alone
+        mu = r0 / g00
+        for i in range(3):
+            out[i] = u_nominal[i] - mu * f_rows[0, i]
+        return 1
+    if r1 > 0.0 and r0 - r1 / g11 * g01 <= tol0:  # row 1 alone
+        mu = r1 / g11
+        for i in range(3):
+            out[i] = u_nominal[i] - mu * f_rows[1, i]
+        return 2
+    det = g00 * g11 - g01 * g01
+    if det > 1e-12 * g00 * g11:
+        mu0 = (g11 * r0 - g01 * r1) / det
+        mu1 = (g00 * r1 - g01 * r0) / det
+        if mu0 >= 0.0 and mu1 >= 0.0:
+            for i in range(3):
+                out[i] = u_nominal[i] - mu0 * f_rows[0, i] - mu0 * f_rows[1, i]
+            return 3
+    k = 0 if r0 / np.sqrt(g00) >= r1 / np.sqrt(g11) else 1
+    mu = (r0 if k == 0 else r1) / (g00 if k == 0 else g11)
+    for i in range(3):
+        out[i] = u_nominal[i] - mu * f_rows[k, i]
+    return -1
