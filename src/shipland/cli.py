@@ -138,6 +138,67 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 @subcommand
+def _register_compare(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("compare", help="profiles side by side: a table of every metric and "
+                                       "overlaid figures")
+    add_run_options(p)
+    p.add_argument("--profiles", default="paper,improved",
+                   help="comma-separated profiles (default paper,improved)")
+    p.add_argument("--runs", type=int, default=0, metavar="N",
+                   help="also run an N-landing campaign per profile (same seeds) and compare "
+                        "their summaries and landing points")
+    p.add_argument("--workers", type=int, default=None, metavar="K")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output folder (default results/compare-SCENARIO)")
+    p.set_defaults(func=_cmd_compare)
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from shipland.analysis import compare
+    from shipland.config import ConfigError
+    from shipland.sim.simulate import simulate
+
+    profiles = [name.strip() for name in args.profiles.split(",") if name.strip()]
+    bad = [name for name in profiles if name not in ("paper", "improved")]
+    if bad or not profiles:
+        raise ConfigError(f"--profiles: {','.join(bad) or 'empty'} is not a profile "
+                          "(allowed: paper, improved)")
+    base = overrides_from_args(args)
+    out = args.out or _default_out(args.scenario, "compare")
+    results = {}
+    for name in profiles:
+        results[name] = simulate(args.scenario,
+                                 overrides={**base, "simulation.profile": name})
+    columns = {name: compare.flatten_metrics(r.metrics) for name, r in results.items()}
+    figures = {"image_plane": compare.overlay_image_plane(results),
+               "barrier": compare.overlay_barrier(results)}
+    if args.runs > 0:
+        from shipland.campaign import run_campaign
+
+        points = {}
+        for name in profiles:
+            over = {k: v for k, v in base.items() if k != "simulation.seed"}
+            camp = run_campaign(args.scenario, args.runs, out_dir=out / f"campaign-{name}",
+                                overrides={**over, "simulation.profile": name},
+                                master_seed=args.seed or 0, workers=args.workers,
+                                plots=False, resume=(out / f"campaign-{name}").exists())
+            columns[f"{name} ({args.runs} runs)"] = compare.flatten_metrics(camp.summary)
+            table = camp.table
+            x = np.asarray(table.column("landing_point_10s_m_x").to_pylist(), dtype=float)
+            y = np.asarray(table.column("landing_point_10s_m_y").to_pylist(), dtype=float)
+            keep = np.isfinite(x) & np.isfinite(y)
+            points[name] = np.column_stack([x[keep], y[keep]])
+        figures["landing_points"] = compare.overlay_landing_points(points)
+    paths = compare.write_comparison(out, columns, figures,
+                                     f"Scenario {args.scenario}: {', '.join(profiles)}")
+    print(compare.comparison_table({k: v for k, v in columns.items() if "runs)" not in k}))
+    print(f"written to {out} ({len(paths)} files)")
+    return 0
+
+
+@subcommand
 def _register_validate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("validate", help="check a scenario TOML file against the schema")
     p.add_argument("file", help="scenario TOML file (or A, B)")

@@ -29,7 +29,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "controller.translational.k_m": 4.0,
         "controller.translational.k_alpha": 3.0,
         # features low-passed before the controller and the observer
-        "camera.feature_filter_time_constant_s": 0.01,
+        "camera.feature_filter_time_constant_s": 0.012,
         # observer: faster, and fed the thrust along the measured body axis
         "controller.observer.lambda1": 25.0,
         "controller.observer.lambda2": 25.0,

@@ -49,7 +49,7 @@ The paper prints ``-1 - 2 u u_dot/lambda`` (a spurious dimensionless ``-1``: ``d
 ``1 + lambda n_dot n / lambda`` (spurious ``1`` and ``n n_dot`` in m^2/s instead of
 ``2 n n_dot / lambda``) and ``+u_dot`` (the derivative of ``-u`` is ``-u_dot``). Its ``z_dot`` is
 the camera depth rate ``z_c_dot = -(R^T V_a)_3 - (Omega_1 c_n - Omega_2 c_u) z_c / lambda``, not the
-virtual ``-V_az`` of (64); it needs ``Omega_dot`` (a third line, right in the paper); and the
+virtual ``-V_az`` of (64) (the paper leaves it undefined); its ``Omega_dot`` line is right; the
 paper neither treats a mounting offset (``R^T V_a -> R^T V_a + Omega x r_c``, whose derivative adds
 ``Omega_dot x r_c`` and the centripetal term) nor gives the row: it is ``F = R L_c^T``, not ``L``.
 "t^2" in Remark 6 is ``iota^2``.
@@ -66,7 +66,7 @@ f_row (3,)``:
 3. Its camera point as the controller knows it: ``rotation_matrix_into(s.q_meas_att, r_meas)``;
    ``camera_point_from_ray_into(cam_u[k], cam_n[k], s.q_meas[2], r_meas, R_bc, r_c, lam, p_c)``
    (ray through the measured image point meets the level deck ``q_z`` below the centre of mass;
-   SPEC 9's depth choice). ``p_c[:] = points_c[k]`` is the true-depth alternative.
+   SPEC 9's depth choice). Passing ``points_c[k]`` itself is the true-depth alternative.
 4. ``Omega`` = the state's ``omega`` (a gyro). ``Omega_dot`` is not measured by a real vehicle:
    use the model, :func:`angular_acceleration_estimate_into` ``(omega, torque, d_tau_hat,
    p.inertia, omega_dot_hat)`` (``J^-1 (tau + d_tau_hat - Omega x J Omega)``), or a filtered
@@ -607,7 +607,7 @@ def project_two_halfspaces_into(u_nominal: np.ndarray, f_rows: np.ndarray, bound
         mu1 = (g00 * r1 - g01 * r0) / det
         if mu0 >= 0.0 and mu1 >= 0.0:
             for i in range(3):
-                out[i] = u_nominal[i] - mu0 * f_rows[0, i] - mu0 * f_rows[1, i]
+                out[i] = u_nominal[i] - mu0 * f_rows[0, i] - mu1 * f_rows[1, i]
             return 3
     k = 0 if r0 / np.sqrt(g00) >= r1 / np.sqrt(g11) else 1
     mu = (r0 if k == 0 else r1) / (g00 if k == 0 else g11)

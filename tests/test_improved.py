@@ -1,0 +1,100 @@
+"""The improved profile: its goals on Scenarios A and B at fixed seeds (paper noise), its options,
+and the command limit it adds after the visibility filter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipland.config import load_scenario
+from shipland.config.profiles import PROFILES
+from shipland.control.safety import limit_thrust_tilt_into
+from shipland.sim.simulate import simulate
+
+CASES = [("A", 95.0, 0), ("A", 95.0, 1), ("B", 130.0, 0), ("B", 130.0, 1), ("A", None, 0)]
+
+
+@pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[0]}-t0={c[1]}-seed{c[2]}")
+def improved_run(request):
+    scenario, t0, seed = request.param
+    over = {"simulation.profile": "improved", "simulation.seed": seed}
+    if t0 is not None:
+        over["simulation.t0_s"] = t0
+    return simulate(scenario, overrides=over)
+
+
+def test_target_stays_in_view(improved_run):
+    assert improved_run.metrics["min_h_m2"] >= 0.0
+    assert (improved_run["h"] >= 0.0).all()
+
+
+def test_lands_on_the_spot_softly_in_time(improved_run):
+    m = improved_run.metrics
+    assert m["status"] == "landed"
+    contact = m["contact"]
+    assert contact["position_error_m"] <= 0.05
+    assert abs(contact["vertical_speed_mps"]) <= 0.5
+    assert contact["time_s"] <= 15.0
+    # the run ends at contact
+    assert improved_run["time"][-1] == pytest.approx(contact["time_s"],
+                                                     abs=2 * improved_run.config.simulation.dt_s)
+
+
+def test_estimates_are_good(improved_run):
+    m = improved_run.metrics
+    ratio = np.array(m["d_hat_rmse_after_3s"]) / np.array(m["d_rms_after_3s"])
+    assert (ratio <= 0.3).all(), ratio
+    assert max(m["v_hat_rmse_after_1s"]) <= 0.03
+
+
+def test_passed_on_command_respects_thrust_and_tilt(improved_run):
+    cfg = improved_run.config
+    assert improved_run.metrics["peak_thrust_demand_n"] <= cfg.helicopter.thrust_max_n + 1e-9
+    u = improved_run["u_applied"]
+    tilt = np.degrees(np.arctan2(np.hypot(u[:, 0], u[:, 1]), u[:, 2]))
+    assert tilt.max() <= cfg.controller.limits.max_tilt_deg + 1e-9
+
+
+def test_profile_preset_sits_under_file_and_overrides():
+    cfg = load_scenario("A", {"simulation.profile": "improved"})
+    for key, value in PROFILES["improved"].items():
+        node = cfg
+        for part in key.split("."):
+            node = getattr(node, part)
+        assert node == value, key
+    over = load_scenario("A", {"simulation.profile": "improved",
+                               "controller.descent.enabled": False})
+    assert over.controller.descent.enabled is False
+    assert load_scenario("A").controller.descent.enabled is False  # paper untouched
+
+
+def test_switching_the_gated_descent_off_shows_why_it_is_there():
+    """Without the gate the stiffer loop heads for q_d = [0, 0, z*] at once, diagonally: the
+    camera reaches the deck's plane off the target within seconds (the target is lost)."""
+    r = simulate("A", overrides={"simulation.profile": "improved", "simulation.t0_s": 95.0,
+                                 "controller.descent.enabled": False})
+    np.testing.assert_allclose(r["q_d"][:, 2], 0.1)
+    assert r.metrics["status"] in {"target_lost", "landed"}
+    assert r.metrics["status"] == "target_lost" or r.metrics["contact"]["position_error_m"] > 0.05
+
+
+@pytest.mark.parametrize("trial", range(200))
+def test_thrust_tilt_limit_property(trial):
+    rng = np.random.default_rng(trial)
+    accel_max = 85.0 / 7.4
+    tan_max = np.tan(np.radians(35.0))
+    u = rng.normal(size=3) * 6 + np.array([0, 0, 9.81])
+    if trial % 5 == 0:
+        u[2] = 14.0  # above the thrust limit on its own
+    before = u.copy()
+    changed = limit_thrust_tilt_into(u, accel_max, tan_max)
+    assert np.linalg.norm(u) <= accel_max + 1e-12
+    assert np.hypot(u[0], u[1]) <= max(u[2], 0.0) * tan_max + 1e-12
+    if not changed:
+        np.testing.assert_array_equal(u, before)  # a command already inside passes untouched
+    else:
+        assert u[2] == min(before[2], accel_max)  # the vertical part is kept when it fits
+        h0, h1 = np.hypot(*before[:2]), np.hypot(*u[:2])
+        assert h1 <= h0 + 1e-12
+        if h0 > 0 and h1 > 0:  # direction of the horizontal part kept
+            np.testing.assert_allclose(u[:2] / h1, before[:2] / h0, atol=1e-12)
