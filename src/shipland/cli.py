@@ -38,6 +38,9 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                      help="visibility safety filter off")
     parser.add_argument("--noise", choices=["paper", "centered", "none"], default=None,
                         help="measurement-noise model (default: the scenario's, paper)")
+    parser.add_argument("--camera", choices=["gimbal", "strapdown"], default=None,
+                        help="gimbal (virtual plane, the paper's case) or a camera fixed to the "
+                             "body (default: the scenario's, gimbal)")
     parser.add_argument("--t0", type=float, default=None, metavar="SECONDS",
                         help="fixed switching time (95 for A, 130 for B reproduce the paper's "
                              "figures); default: from the ship-motion predictor")
@@ -60,6 +63,7 @@ def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
         "simulation.profile": args.profile,
         "controller.safety.enabled": args.visibility,
         "simulation.noise": args.noise,
+        "camera.model": args.camera,
         "simulation.t0_s": args.t0,
         "simulation.seed": args.seed,
         "simulation.duration_s": args.duration,

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Rectangle
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -349,8 +349,12 @@ def control_inputs(result: SimResult) -> Figure:
 
 
 def image_plane(result: SimResult) -> Figure:
-    """Figs. 12 / 15: tracks of the 4 target points on the virtual image plane, FoV circle."""
-    title = "Projections of the visual points on the virtual image plane (Figs. 12, 15)"
+    """Figs. 12 / 15: tracks of the 4 target points on the image plane with the field of view:
+    the virtual plane for the gimbal camera, the real image for the strapdown camera."""
+    cam = result.config.camera
+    plane = "real image of the body-fixed camera" if cam.model == "strapdown" else (
+        "virtual image plane")
+    title = f"Projections of the visual points on the {plane} (Figs. 12, 15)"
     if not _has_data(result, "image_u", "image_n"):
         return _no_data(result, title)
     iota_mm = 1e3 * result.config.camera.fov_radius_m
@@ -364,8 +368,13 @@ def image_plane(result: SimResult) -> Figure:
         ax.plot(u[idx, k], n[idx, k], color=color, lw=1.0, label=f"point {k + 1}")
         ax.plot(u[0, k], n[0, k], "s", ms=8, color=color, mec="k")
         ax.plot(u[-1, k], n[-1, k], "*", ms=14, color=color, mec="k")
-    ax.add_patch(Circle((0.0, 0.0), iota_mm, fill=False, color="green", lw=2.0,
-                        label=rf"FoV $\iota$ = {iota_mm:g} mm"))
+    if cam.model == "strapdown" and cam.fov_shape == "rectangle":
+        a_mm, b_mm = (1e3 * w for w in cam.fov_half_widths_m)
+        ax.add_patch(Rectangle((-a_mm, -b_mm), 2 * a_mm, 2 * b_mm, fill=False, color="green",
+                               lw=2.0, label=f"sensor {2 * a_mm:g} x {2 * b_mm:g} mm"))
+    else:
+        ax.add_patch(Circle((0.0, 0.0), iota_mm, fill=False, color="green", lw=2.0,
+                            label=rf"FoV $\iota$ = {iota_mm:g} mm"))
     ax.plot([], [], "s", color="gray", mec="k", label="initial")
     ax.plot([], [], "*", ms=12, color="gray", mec="k", label="final")
     radius = np.hypot(u, n)

@@ -70,8 +70,23 @@ class HelicopterConfig(_Model):
 
 
 class CameraConfig(_Model):
-    """Pinhole camera on the virtual image plane (Section III.C) and its field of view (60)."""
+    """Pinhole camera (Section III.C) and its field of view (60).
 
+    ``gimbal``: the image plane is the virtual plane (a pan-tilt camera, Remark 6, the paper's
+    case). ``strapdown``: the camera is fixed to the body, mounted at ``mount_offset_m`` from the
+    centre of mass with its axis tilted by ``tilt_deg`` about the body y axis; the controller
+    uses features derotated with the measured attitude, the visibility filter constrains the real
+    image (``shipland/vision/strapdown.py``).
+    """
+
+    model: Literal["gimbal", "strapdown"] = "gimbal"
+    mount_offset_m: Vec3 = [0.0, 0.0, 0.0]
+    tilt_deg: Annotated[float, Field(ge=-60, le=60)] = 0.0
+    fov_shape: Literal["circle", "rectangle"] = "circle"
+    fov_half_widths_m: Annotated[
+        list[PositiveFloat], Field(min_length=2, max_length=2,
+                                   description="rectangular sensor: half-widths [a, b] (m)")
+    ] = [6e-3, 4.5e-3]
     focal_length_m: PositiveFloat = 3.2e-3
     fov_radius_m: Annotated[PositiveFloat, Field(description="iota, visible radius (60)")] = 7e-3
     desired_depth_m: Annotated[

@@ -137,6 +137,15 @@ from shipland.sim.layout import (
     Y_ZETA2_DOT,
 )
 from shipland.vision.camera import image_features_into, project_points_into
+from shipland.vision.strapdown import (
+    angular_acceleration_estimate_into,
+    camera_point_from_ray_into,
+    fov_circle_constraint_into,
+    fov_rectangle_constraint_into,
+    project_strapdown_into,
+    project_two_halfspaces_into,
+    worst_point_axis,
+)
 
 # How a run ended (codes of the compiled loop; the Python side maps them to RunStatus).
 RUN_COMPLETED = 0
@@ -197,6 +206,17 @@ class Scratch(NamedTuple):
     zeta2_dot_n: np.ndarray
     q_c_used: np.ndarray  # (4,) attitude command the attitude loop tracks
     u_observer: np.ndarray  # input of the observer's model
+    cam_points: np.ndarray  # (4, 3) target points in the body-fixed camera frame (strapdown)
+    cam_u: np.ndarray  # (4,) real image (strapdown)
+    cam_n: np.ndarray  # (4,)
+    virt_u: np.ndarray  # (4,) virtual-plane points the features are made of
+    virt_n: np.ndarray  # (4,)
+    r_true: np.ndarray  # (3, 3) R(Q)
+    r_meas: np.ndarray  # (3, 3) R(Q measured)
+    p_c: np.ndarray  # (3,) worst point in camera axes as the filter reconstructs it
+    omega_dot_hat: np.ndarray  # (3,) model-based angular acceleration
+    f_rows: np.ndarray  # (2, 3) constraint rows (rectangular sensor)
+    bounds: np.ndarray  # (2,)
 
 
 @njit(cache=True)
@@ -212,7 +232,9 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
         np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
         np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
-        np.empty(3),
+        np.empty(3), np.empty((4, 3)), np.empty(4), np.empty(4), np.empty(4), np.empty(4),
+        np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty((2, 3)),
+        np.empty(2),
     )
 
 
@@ -253,7 +275,106 @@ def exogenous_into(tau: float, p, s) -> None:
 
 
 @kernel
-def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> None:
+def _derotate_into(cam_u, cam_n, r_meas, r_bc, focal_length_m, virt_u, virt_n) -> None:
+    """Real-image points of the body-fixed camera onto the virtual plane with the measured
+    attitude: the ray ``[u/lambda, n/lambda, 1]`` turned by ``R R_bc`` into inertial axes."""
+    lam = focal_length_m
+    for i in range(cam_u.shape[0]):
+        c0, c1, c2 = cam_u[i] / lam, cam_n[i] / lam, 1.0
+        b0 = r_bc[0, 0] * c0 + r_bc[0, 1] * c1 + r_bc[0, 2] * c2
+        b1 = r_bc[1, 0] * c0 + r_bc[1, 1] * c1 + r_bc[1, 2] * c2
+        b2 = r_bc[2, 0] * c0 + r_bc[2, 1] * c1 + r_bc[2, 2] * c2
+        d0 = r_meas[0, 0] * b0 + r_meas[0, 1] * b1 + r_meas[0, 2] * b2
+        d1 = r_meas[1, 0] * b0 + r_meas[1, 1] * b1 + r_meas[1, 2] * b2
+        d2 = r_meas[2, 0] * b0 + r_meas[2, 1] * b1 + r_meas[2, 2] * b2
+        virt_u[i] = lam * d0 / d2
+        virt_n[i] = lam * d1 / d2
+
+
+@kernel
+def _gimbal_filter(p, s):
+    """Visibility filter (60)-(66) of the virtual-plane (gimbal) camera, worst point only.
+
+    Returns the worst point, ``h`` (against ``iota``), the true ``h_dot = L V_a``, ``E``,
+    ``L U_con`` and whether the filter acted; ``s.u_applied`` gets ``U_con``.
+    """
+    worst = worst_point(s.image_u, s.image_n)
+    u_w = s.image_u[worst]
+    n_w = s.image_n[worst]
+    depth = s.q_ctrl[2]
+    h = barrier_value(u_w, n_w, p.fov_radius_m)
+    barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
+    h_true_dot = dot3(s.l_row, s.v_a)
+    if not p.safety_enabled:
+        _put(s.u_applied, 0, s.u_nominal)
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
+    barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
+    bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1,
+                          p.k2)
+    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
+    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+
+
+@kernel
+def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
+    """Visibility filter of the body-fixed camera on its real image (Remark 6, SPEC.md 10):
+    ``h_c = iota^2 - c_u^2 - c_n^2`` of the worst point (or the two sides of a rectangular
+    sensor), rows from :mod:`shipland.vision.strapdown` with ``R`` measured, the worst point's
+    depth from the ray meeting the deck plane at ``q_z``, ``Omega`` from the gyro and
+    ``Omega_dot`` from the model with the previous step's torque. Returns as
+    :func:`_gimbal_filter` (``h_dot`` from the true image motion)."""
+    if p.fov_rectangle:
+        ku = worst_point_axis(s.cam_u)
+        kn = worst_point_axis(s.cam_n)
+        a, b = p.fov_half_widths_m[0], p.fov_half_widths_m[1]
+        hu = a * a - s.cam_u[ku] ** 2
+        hn = b * b - s.cam_n[kn] ** 2
+        worst = ku if hu <= hn else kn
+        h = min(hu, hn)
+    else:
+        worst = worst_point(s.cam_u, s.cam_n)
+        h = barrier_value(s.cam_u[worst], s.cam_n[worst], p.fov_radius_m)
+    # true h_dot (logging) from the true camera point and velocity
+    angular_acceleration_estimate_into(omega, torque_held, d_tau_hat, p.inertia, s.omega_dot_hat)
+    if p.fov_rectangle:
+        axis = 0 if worst == ku and hu <= hn else 1
+        _, _, h_true_dot = fov_rectangle_constraint_into(
+            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
+            s.d_hat, p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis], p.k1, p.k2,
+            s.l_row)
+    else:
+        _, _, h_true_dot = fov_circle_constraint_into(
+            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
+            s.d_hat, p.gravity, p.focal_length_m, p.fov_radius_m, p.k1, p.k2, s.l_row)
+    if not p.safety_enabled:
+        _put(s.u_applied, 0, s.u_nominal)
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    if p.fov_rectangle:
+        for row, (k, axis) in enumerate(((ku, 0), (kn, 1))):
+            camera_point_from_ray_into(s.cam_u[k], s.cam_n[k], s.q_ctrl[2], s.r_meas, p.r_bc,
+                                       p.r_c_m, p.focal_length_m, s.p_c)
+            bound, _, _ = fov_rectangle_constraint_into(
+                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
+                p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis] - p.safety_margin_m,
+                p.k1, p.k2, s.l_row)
+            _put(s.f_rows[row], 0, s.l_row)
+            s.bounds[row] = bound
+        mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
+        lhs = dot3(s.f_rows[0], s.u_applied) - s.bounds[0]
+        return worst, h, h_true_dot, s.bounds[0], lhs + s.bounds[0], mask != 0
+    camera_point_from_ray_into(s.cam_u[worst], s.cam_n[worst], s.q_ctrl[2], s.r_meas, p.r_bc,
+                               p.r_c_m, p.focal_length_m, s.p_c)
+    bound, _, _ = fov_circle_constraint_into(
+        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, p.gravity,
+        p.focal_length_m, p.fov_radius_m - p.safety_margin_m, p.k1, p.k2, s.l_row)
+    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
+    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+
+
+@kernel
+def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
+                      torque_held) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).
 
     Parameters
@@ -276,6 +397,10 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
         Output: the derivative.
     y : ndarray, shape (SIGNAL_SIZE,)
         Output: the logged signals at this state.
+    torque_held : ndarray, shape (3,)
+        Applied torque of the previous step (N m), for the strapdown filter's model-based
+        angular acceleration (nothing measures it; the torque of this evaluation depends on the
+        filter's output).
     """
     # --- state -----------------------------------------------------------------------------
     position = x[X_POSITION:X_POSITION + 3]
@@ -310,9 +435,24 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
     image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
                         p.desired_area_m2, s.q_true)
-    s.q_meas[0] = s.q_true[0] + held[H_FEATURE_NOISE]
-    s.q_meas[1] = s.q_true[1] + held[H_FEATURE_NOISE + 1]
-    s.q_meas[2] = s.q_true[2]
+    yaw, pitch, roll = euler_zyx_angles(quaternion)
+    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
+                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
+    if p.strapdown:
+        # real image of the body-fixed camera; the features are made of its points derotated
+        # onto the virtual plane with the measured attitude
+        rotation_matrix_into(quaternion, s.r_true)
+        rotation_matrix_into(s.q_meas_att, s.r_meas)
+        project_strapdown_into(s.corners, position, s.r_true, p.r_bc, p.r_c_m, p.focal_length_m,
+                               s.cam_points, s.cam_u, s.cam_n)
+        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
+        image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
+                            p.desired_area_m2, s.q_meas)
+    else:
+        for i in range(3):
+            s.q_meas[i] = s.q_true[i]
+    s.q_meas[0] += held[H_FEATURE_NOISE]
+    s.q_meas[1] += held[H_FEATURE_NOISE + 1]
 
     # --- feature low-pass (improved profile; paper: the measured features) ----------------
     if p.feature_filter_tau_s > 0.0:
@@ -367,26 +507,13 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
 
     # --- visibility safety filter (60)-(66) -----------------------------------------------
-    worst = worst_point(s.image_u, s.image_n)
-    u_w = s.image_u[worst]
-    n_w = s.image_n[worst]
-    depth = s.q_ctrl[2]
-    h = barrier_value(u_w, n_w, p.fov_radius_m)
-    h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
-    barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
     for i in range(3):
         s.v_a[i] = velocity[i] - ship_vel[i]
-    if p.safety_enabled:
-        barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
-        bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity,
-                              p.k1, p.k2)
-        qp_active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
-        lhs = dot3(s.l_row, s.u_applied)
+    if p.strapdown:
+        worst, h, h_true_dot, bound, lhs, qp_active = _strapdown_filter(
+            p, s, omega, d_tau_hat, torque_held)
     else:
-        bound = np.nan
-        lhs = np.nan
-        _put(s.u_applied, 0, s.u_nominal)
-        qp_active = False
+        worst, h, h_true_dot, bound, lhs, qp_active = _gimbal_filter(p, s)
     limited = False
     if p.limit_command:
         limited = limit_thrust_tilt_into(s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
@@ -406,9 +533,6 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
             s.q_c_used[i] = s.q_c[i]
     desired_rates_into(s.q_c_used, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c,
                        s.omega_c_dot)
-    yaw, pitch, roll = euler_zyx_angles(quaternion)
-    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
-                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
     attitude_error_into(s.q_c_used, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
     attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat, p.inertia,
                          p.beta, p.k_s, p.varpi, s.torque_demand, s.s2)
@@ -494,10 +618,10 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y) -> 
     _put(y, Y_D_TAU_HAT, d_tau_hat)
     _put(y, Y_D_T, s.d_t)
     _put(y, Y_D_TAU, s.d_tau)
-    _put(y, Y_IMAGE_U, s.image_u)
-    _put(y, Y_IMAGE_N, s.image_n)
+    _put(y, Y_IMAGE_U, s.cam_u if p.strapdown else s.image_u)
+    _put(y, Y_IMAGE_N, s.cam_n if p.strapdown else s.image_n)
     y[Y_H] = h
-    y[Y_H_DOT] = dot3(s.l_row, s.v_a)
+    y[Y_H_DOT] = h_true_dot
     y[Y_WORST_POINT] = worst
     y[Y_BARRIER_BOUND] = bound
     y[Y_BARRIER_LHS] = lhs
@@ -593,19 +717,25 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
     no_freeze = np.zeros(3)
     w_hold = np.zeros((3, N_BASIS))
     w_offset = np.zeros((3, N_BASIS))
+    torque_held = np.zeros(3)  # applied torque of the previous step (strapdown filter)
     code = RUN_COMPLETED
     gear_prev = np.inf
     for k in range(n_steps + 1):
         tau = k * dt
         held = noise[k]
         y = log[k]
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y)
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
+                          torque_held)
         if p.freeze_rule:
             frozen_before[:] = frozen
             if _update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3], p.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, no_log)
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, no_log,
+                          torque_held)
                 _release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y)
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
+                          torque_held)
+        for i in range(3):
+            torque_held[i] = y[Y_TORQUE + i]
         # outcomes, judged on the state just logged
         if not (_finite(x) and _finite(k1)):
             return k + 1, RUN_DIVERGED, x
@@ -626,13 +756,16 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
         # RK4 stages, noise and discrete logic held
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k1[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, no_log)
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, no_log,
+                          torque_held)
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k2[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, no_log)
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, no_log,
+                          torque_held)
         for i in range(n_x):
             stage[i] = x[i] + dt * k3[i]
-        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, no_log)
+        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, no_log,
+                          torque_held)
         for i in range(n_x):
             x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         qn = np.sqrt(x[X_QUATERNION] ** 2 + x[X_QUATERNION + 1] ** 2

@@ -10,6 +10,7 @@ import numpy as np
 from shipland.config.schema import ScenarioConfig
 from shipland.ship.motion import sinusoid_tables, square_corners
 from shipland.vision.camera import desired_area
+from shipland.vision.strapdown import camera_tilt_rotation
 
 
 class LoopParams(NamedTuple):
@@ -70,6 +71,11 @@ class LoopParams(NamedTuple):
     k1: float
     k2: float
     safety_margin_m: float
+    strapdown: bool
+    r_bc: np.ndarray  # (3, 3) camera to body
+    r_c_m: np.ndarray  # (3,) camera position in body axes
+    fov_rectangle: bool
+    fov_half_widths_m: np.ndarray  # (2,)
     feature_filter_tau_s: float
     zeta1_scale: float
     zeta2_scale: float
@@ -162,6 +168,11 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         k1=ctl.safety.k1,
         k2=ctl.safety.k2,
         safety_margin_m=ctl.safety.margin_m,
+        strapdown=cam.model == "strapdown",
+        r_bc=camera_tilt_rotation(math.radians(cam.tilt_deg)),
+        r_c_m=_vec(cam.mount_offset_m),
+        fov_rectangle=cam.fov_shape == "rectangle",
+        fov_half_widths_m=_vec(cam.fov_half_widths_m),
         feature_filter_tau_s=cam.feature_filter_time_constant_s,
         zeta1_scale=ctl.estimator.zeta1_scale_m,
         zeta2_scale=ctl.estimator.zeta2_scale_m,

@@ -71,7 +71,7 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
 def _evaluate(x: np.ndarray, held: np.ndarray, params: LoopParams) -> np.ndarray:
     y = np.empty(SIGNAL_SIZE)
     closed_loop_rates(0.0, x, held, np.zeros(3), np.zeros((3, 19)), np.zeros((3, 19)), params,
-                      make_scratch(), np.empty(STATE_SIZE), y)
+                      make_scratch(), np.empty(STATE_SIZE), y, np.zeros(3))
     return y
 
 
