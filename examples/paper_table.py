@@ -1,10 +1,12 @@
 """Scenarios A and B at the paper's switching times, with and without noise and the visibility
 filter: prints the Markdown table that the README reports.
 
-    python examples/paper_table.py
+    python examples/paper_table.py [--profile paper|improved] [--camera gimbal|strapdown]
 """
 
 from __future__ import annotations
+
+import argparse
 
 from shipland import simulate
 
@@ -17,13 +19,19 @@ def _fmt(v, scale=1.0, digits=3):
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--profile", default="paper", choices=["paper", "improved"])
+    ap.add_argument("--camera", default="gimbal", choices=["gimbal", "strapdown"])
+    args = ap.parse_args()
     print("| scenario | filter | noise | status | time to 5 cm (s) | error at 10 s (m) | "
           "max error after 10 s (m) | worst radius (mm) | time h < 0 (s) | "
           "D_hat RMSE / RMS(D), x y z | V_hat RMSE (m/s), x y z | peak thrust (N) |")
     print("|" + "---|" * 12)
     for scenario, t0, vis, noise in ROWS:
         m = simulate(scenario, overrides={"simulation.t0_s": t0, "simulation.noise": noise,
-                                          "controller.safety.enabled": vis}).metrics
+                                          "controller.safety.enabled": vis,
+                                          "simulation.profile": args.profile,
+                                          "camera.model": args.camera}).metrics
         ratio = " ".join(f"{a / b:.2f}" for a, b in zip(m["d_hat_rmse_after_3s"],
                                                         m["d_rms_after_3s"], strict=True))
         vhat = " ".join(f"{v:.3f}" for v in m["v_hat_rmse_after_1s"])
