@@ -8,7 +8,12 @@ import pytest
 
 from shipland.config import load_scenario
 from shipland.config.profiles import PROFILES
-from shipland.control.safety import limit_thrust_tilt_into
+from shipland.control.safety import (
+    limit_thrust_tilt_into,
+    project_halfspace_into,
+    relax_toward_nominal_into,
+    within_thrust_tilt,
+)
 from shipland.sim.simulate import simulate
 
 CASES = [("A", 95.0, 0), ("A", 95.0, 1), ("B", 130.0, 0), ("B", 130.0, 1), ("A", None, 0)]
@@ -98,3 +103,39 @@ def test_thrust_tilt_limit_property(trial):
         assert h1 <= h0 + 1e-12
         if h0 > 0 and h1 > 0:  # direction of the horizontal part kept
             np.testing.assert_allclose(u[:2] / h1, before[:2] / h0, atol=1e-12)
+
+
+@pytest.mark.parametrize("trial", range(200))
+def test_filter_then_limits_property(trial):
+    """The filter followed by the hard limits: the result is always inside the thrust and tilt
+    limits; a safe nominal command passes untouched; when the limits had to win, the barrier
+    row may be violated and the loop flags it (``barrier_relaxed``); otherwise it holds."""
+    rng = np.random.default_rng(1000 + trial)
+    accel_max, tan_max = 85.0 / 7.4, np.tan(np.radians(35.0))
+    u_nom = np.array([0, 0, 9.81]) + rng.normal(size=3) * 2
+    row = rng.normal(size=3) * 1e-5
+    bound = row @ u_nom + rng.normal() * 3e-4
+    u = np.empty(3)
+    active = project_halfspace_into(u_nom, row, bound, u)
+    filtered = u.copy()
+    changed = relax_toward_nominal_into(u_nom, u, accel_max, tan_max)
+    assert within_thrust_tilt(u, accel_max, tan_max) or not within_thrust_tilt(
+        u_nom, accel_max, tan_max) and np.linalg.norm(u) <= accel_max + 1e-12
+    if not active and within_thrust_tilt(u_nom, accel_max, tan_max):
+        np.testing.assert_array_equal(u, u_nom)
+    if not changed:
+        np.testing.assert_array_equal(u, filtered)
+        assert row @ u <= bound + 1e-9 * abs(bound) + 1e-18
+    elif within_thrust_tilt(u_nom, accel_max, tan_max):
+        # moved back along the segment from the filtered towards the nominal command
+        d = filtered - u_nom
+        s = (u - u_nom) @ d / (d @ d)
+        np.testing.assert_allclose(u, u_nom + s * d, atol=1e-9)
+        assert 0.0 <= s < 1.0
+
+
+def test_improved_runs_report_the_barrier_bookkeeping(improved_run):
+    m = improved_run.metrics
+    assert m["barrier_at_start"]["admissible"] is True
+    assert m["time_barrier_relaxed_s"] == 0.0
+    assert m["time_command_limited_s"] >= 0.0

@@ -63,7 +63,7 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
 
 
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
-                    desired_depth_m: float) -> dict:
+                    desired_depth_m: float, barrier_k1: float = 10.0) -> dict:
     """Metrics of SPEC.md 12 from the logged signals of one run.
 
     Parameters
@@ -76,6 +76,9 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         ``iota`` (m).
     desired_depth_m : float
         ``z*`` (m).
+    barrier_k1 : float
+        ``k1`` of (61): the barrier's guarantee needs ``h >= 0`` and ``h_dot + k1 h >= 0`` when
+        the filter switches on (at tau = 0), reported as ``barrier_at_start``.
     """
     time = signals["time"]
     err = signals["feature_error"]
@@ -107,6 +110,13 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         "peak_torque_demand_nm": float(np.abs(signals["torque_demand"]).max()),
         "time_saturated_s": float(np.count_nonzero(signals["saturated"] > 0) * dt_s),
         "time_qp_active_s": float(np.count_nonzero(signals["qp_active"] > 0) * dt_s),
+        "time_command_limited_s": float(np.count_nonzero(signals["command_limited"] > 0) * dt_s),
+        "time_barrier_relaxed_s": float(np.count_nonzero(signals["barrier_relaxed"] > 0) * dt_s),
+        "barrier_at_start": {
+            "h_m2": float(h[0]),
+            "h_dot_plus_k1_h": float(signals["h_dot"][0] + barrier_k1 * h[0]),
+            "admissible": bool(h[0] >= 0.0 and signals["h_dot"][0] + barrier_k1 * h[0] >= 0.0),
+        },
         "d_hat_rmse_after_3s": _rmse_after(signals["d_hat"], signals["d_true"], time, 3.0),
         "d_rms_after_3s": _rmse_after(np.zeros_like(signals["d_true"]), signals["d_true"], time,
                                       3.0),

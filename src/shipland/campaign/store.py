@@ -37,7 +37,8 @@ _FLOAT_METRICS = (
     "t0_s", "time_to_5cm_s", "error_at_10s_m", "max_error_after_10s_m", "final_error_m",
     "min_h_m2", "worst_image_radius_m", "time_h_negative_s", "peak_thrust_demand_n",
     "peak_torque_demand_nm", "time_saturated_s", "time_qp_active_s", "dt_s", "duration_s",
-    "wall_time_s",
+    "wall_time_s", "time_command_limited_s", "time_barrier_relaxed_s", "barrier_at_start_h_m2",
+    "barrier_at_start_h_dot_plus_k1_h",
     *(f"{k}_{c}" for k in ("landing_point_10s_m", "d_hat_rmse_after_3s", "d_rms_after_3s",
                            "v_hat_rmse_after_1s") for c in "xyz"),
     *(f"contact_{k}" for k in ("time_s", "position_error_m", "vertical_speed_mps",
@@ -47,6 +48,7 @@ _FLOAT_METRICS = (
 KNOWN_TYPES: dict[str, pa.DataType] = {
     "index": pa.int64(), "seed_entropy": pa.int64(), "noise_seed": pa.int64(),
     "seed": pa.int64(), "visibility": pa.bool_(), "contact": pa.bool_(),
+    "barrier_at_start_admissible": pa.bool_(),
     **{k: pa.string() for k in ("status", "message", "error", "scenario", "t0_source", "profile",
                                 "noise")},
     **{k: pa.float64() for k in _FLOAT_METRICS},

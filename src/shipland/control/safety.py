@@ -101,3 +101,43 @@ def limit_thrust_tilt_into(u: np.ndarray, accel_max_mps2: float, max_tilt_tan: f
         changed = True
     u[2] = uz
     return changed
+
+
+@kernel
+def _inside(u0: float, u1: float, u2: float, accel_max_mps2: float, max_tilt_tan: float) -> bool:
+    horizontal = np.sqrt(u0 * u0 + u1 * u1)
+    return (u0 * u0 + u1 * u1 + u2 * u2 <= accel_max_mps2 * accel_max_mps2
+            and horizontal <= max(u2, 0.0) * max_tilt_tan)
+
+
+@kernel
+def within_thrust_tilt(u: np.ndarray, accel_max_mps2: float, max_tilt_tan: float) -> bool:
+    """Whether ``U`` (m/s^2) is inside the thrust ball and the tilt cone."""
+    return _inside(u[0], u[1], u[2], accel_max_mps2, max_tilt_tan)
+
+
+@kernel
+def relax_toward_nominal_into(u_nominal: np.ndarray, u: np.ndarray, accel_max_mps2: float,
+                              max_tilt_tan: float) -> bool:
+    """Hard thrust and tilt limits over the barrier: when the filtered ``U`` (in ``u``) leaves
+    them but the nominal one is inside, move ``u`` back towards the nominal command just enough
+    (bisection on the segment; the feasible set is convex), which relaxes the barrier row the
+    least along that segment; otherwise shorten the horizontal part
+    (:func:`limit_thrust_tilt_into`). Returns whether ``u`` changed."""
+    if within_thrust_tilt(u, accel_max_mps2, max_tilt_tan):
+        return False
+    if not within_thrust_tilt(u_nominal, accel_max_mps2, max_tilt_tan):
+        return limit_thrust_tilt_into(u, accel_max_mps2, max_tilt_tan)
+    lo, hi = 0.0, 1.0  # lo: feasible fraction of the filter's correction
+    d0, d1, d2 = u[0] - u_nominal[0], u[1] - u_nominal[1], u[2] - u_nominal[2]
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if _inside(u_nominal[0] + mid * d0, u_nominal[1] + mid * d1, u_nominal[2] + mid * d2,
+                   accel_max_mps2, max_tilt_tan):
+            lo = mid
+        else:
+            hi = mid
+    u[0] = u_nominal[0] + lo * d0
+    u[1] = u_nominal[1] + lo * d1
+    u[2] = u_nominal[2] + lo * d2
+    return True

@@ -39,8 +39,8 @@ from shipland.control.safety import (
     barrier_gradient_into,
     barrier_gradient_rate_into,
     barrier_value,
-    limit_thrust_tilt_into,
     project_halfspace_into,
+    relax_toward_nominal_into,
     worst_point,
 )
 from shipland.control.translational import (
@@ -87,6 +87,7 @@ from shipland.sim.layout import (
     X_ZETA2,
     Y_BARRIER_BOUND,
     Y_BARRIER_LHS,
+    Y_BARRIER_RELAXED,
     Y_COMMAND_LIMITED,
     Y_D_HAT,
     Y_D_HAT_RAW,
@@ -289,6 +290,19 @@ def _derotate_into(cam_u, cam_n, r_meas, r_bc, focal_length_m, virt_u, virt_n) -
         d2 = r_meas[2, 0] * b0 + r_meas[2, 1] * b1 + r_meas[2, 2] * b2
         virt_u[i] = lam * d0 / d2
         virt_n[i] = lam * d1 / d2
+
+
+@kernel
+def _rows_violated(p, s, bound) -> bool:
+    """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
+    row's scale (checked after every solve)."""
+    if p.strapdown and p.fov_rectangle:
+        for row in range(2):
+            scale = 1e-9 * (abs(s.bounds[row]) + 1e-300)
+            if dot3(s.f_rows[row], s.u_applied) > s.bounds[row] + scale:
+                return True
+        return False
+    return dot3(s.l_row, s.u_applied) > bound + 1e-9 * (abs(bound) + 1e-300)
 
 
 @kernel
@@ -515,8 +529,12 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     else:
         worst, h, h_true_dot, bound, lhs, qp_active = _gimbal_filter(p, s)
     limited = False
+    relaxed = False
     if p.limit_command:
-        limited = limit_thrust_tilt_into(s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        limited = relax_toward_nominal_into(s.u_nominal, s.u_applied, p.thrust_max_n / p.mass_kg,
+                                            p.max_tilt_tan)
+        if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
+            relaxed = _rows_violated(p, s, bound)
     thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
 
     # --- attitude: extraction (46), filter (49), rates (47)-(48), torque (52), law (53) ----
@@ -641,6 +659,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     _put(y, Y_FEATURE_CONTROL, s.q_ctrl)
     _put(y, Y_Q_D, s.q_d_now)
     y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
+    y[Y_BARRIER_RELAXED] = 1.0 if relaxed else 0.0
 
 
 @njit(cache=True)

@@ -90,6 +90,8 @@ SIGNAL_FIELDS: tuple[Field, ...] = (
     Field("feature_control", 3, "m", "features the controller and observer use"),
     Field("q_d", 3, "m", "feature set-point q_d (its z moves in the gated descent)"),
     Field("command_limited", 1, "1", "1 when the thrust/tilt limit changed the command"),
+    Field("barrier_relaxed", 1, "1",
+          "1 when the thrust/tilt limit left the barrier row violated (the hard limits win)"),
 )
 
 
@@ -178,6 +180,7 @@ Y_FROZEN_ROWS = Y["frozen_rows"]
 Y_FEATURE_CONTROL = Y["feature_control"]
 Y_Q_D = Y["q_d"]
 Y_COMMAND_LIMITED = Y["command_limited"]
+Y_BARRIER_RELAXED = Y["barrier_relaxed"]
 
 # Per-step held inputs (noise samples), SPEC.md 2: held over the RK4 stages of one step.
 H_FEATURE_NOISE = 0  # 2 entries: added to q_x, q_y (m)
