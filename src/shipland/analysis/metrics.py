@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from shipland.frames.quaternion import rotation_zyx
+
 CONVERGED_RADIUS_M = 0.05
 
 
@@ -43,9 +45,7 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         return a[k] + frac * (a[k + 1] - a[k])
 
     roll, pitch, yaw = at(ship_euler)
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
-    normal = np.array([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr])  # R_ship e3
+    normal = rotation_zyx(yaw, pitch, roll)[:, 2]  # deck normal R_ship e3
     gear = at(position) + desired_depth_m * at(quaternion_r3)
     offset = gear - at(ship_position)
     in_plane = offset - (offset @ normal) * normal
