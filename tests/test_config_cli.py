@@ -129,3 +129,44 @@ def test_cli_entry_point_in_a_subprocess(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "shipland: error: helicopter.mass_kg: Input should be greater than 0 (got -1)"]
+
+
+def test_cli_predict_writes_predictions_and_figures(tmp_path, capsys):
+    out = tmp_path / "pred"
+    assert main(["predict", "A", "--noise", "none", "--out", str(out)]) == 0
+    data = json.loads((out / "prediction.json").read_text())
+    assert data["t0_s"] == 95.0 and data["found"] is True
+    assert [c["t_pred_s"] for c in data["predictions"]] == [80.0, 85.0, 90.0, 95.0]
+    assert len(data["predictions"][-1]["roll_forecast_rad"]) == 100
+    for name in ("fig04_prediction.png", "fig05_window.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "landing window: t0 = 95 s" in capsys.readouterr().out
+
+
+def test_cli_run_without_window_ends_as_no_window(tmp_path, capsys):
+    out = tmp_path / "nw"
+    assert main(["run", "B", "--noise", "none", "--no-plots", "--out", str(out),
+                 "--set", "prediction.search_limit_s=90"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "no_window" and metrics["t0_s"] is None
+    assert len(metrics["prediction"]["predictions"]) == 3  # 80, 85, 90 s kept
+    assert "no_window" in capsys.readouterr().out
+
+
+def test_cli_compare_writes_table_and_overlays(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare", "A", "--t0", "95", "--duration", "6", "--runs", "2", "--workers", "0",
+                 "--out", str(out)]) == 0
+    table = (out / "comparison.md").read_text()
+    assert "| metric | paper | improved | paper (2 runs) | improved (2 runs) |" in table
+    data = json.loads((out / "comparison.json").read_text())
+    assert data["paper"]["profile"] == "paper" and data["improved"]["profile"] == "improved"
+    assert data["improved"]["min_h_m2"] is not None
+    for name in ("image_plane.png", "barrier.png", "landing_points.png"):
+        assert (out / name).stat().st_size > 1000
+    assert "| min_h_m2 |" in capsys.readouterr().out
+
+
+def test_cli_compare_rejects_unknown_profile(tmp_path, capsys):
+    assert main(["compare", "A", "--profiles", "paper,fancy", "--out", str(tmp_path)]) == 2
+    assert "--profiles: fancy is not a profile" in capsys.readouterr().err
