@@ -40,8 +40,8 @@ PROFILES: dict[str, dict[str, Any]] = {
         "controller.limits.limit_command": True,
         # descend only while aligned, then touch down and stop
         "controller.descent.enabled": True,
-        "controller.descent.gate_slope": 0.6,
-        "controller.descent.gate_min_m": 0.04,
+        "controller.descent.gate_slope": 1.0,
+        "controller.descent.gate_min_m": 0.03,
         "simulation.stop_at_contact": True,
     },
 }
