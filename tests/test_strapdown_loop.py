@@ -45,7 +45,7 @@ def test_logged_image_is_the_real_image(strapdown_clean):
 @pytest.mark.parametrize("scenario,t0", [("A", 95.0), ("B", 130.0)])
 def test_improved_profile_lands_with_the_body_fixed_camera(scenario, t0):
     """It lands in both scenarios. The real image does not stay inside the circle (A: 13.4 mm
-    for 0.33 s, B: 8.4 mm for 0.12 s): the filter acts on U while the image moves with the
+    for 0.33 s, B: 8.1 mm for 0.09 s): the filter acts on U while the image moves with the
     attitude, and the hard thrust and tilt limits relax it; the bound here is what holds."""
     r = simulate(scenario, overrides={"simulation.t0_s": t0, "simulation.profile": "improved",
                                       "camera.model": "strapdown"})
