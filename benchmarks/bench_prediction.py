@@ -6,7 +6,8 @@ Run ``python benchmarks/bench_prediction.py`` (``--repeat`` to change the repeat
    100-step forecast, for shipland and for statsmodels doing the same
    (``ar_select_order(..., ic="aic", trend="n")``, ``.model.fit()``, ``.forecast(100)``);
 2. the whole landing-window schedule of scenarios A and B (every cycle from 80 s, roll and
-   pitch, up to the switching time or the 300 s search limit), with and without noise.
+   pitch, up to the switching time or the 150 s search limit; B also to 300 s), with and
+   without noise.
 
 Times are ``time.perf_counter`` medians and minima over the repeats. The machine's BLAS
 threading matters (``OPENBLAS_NUM_THREADS=1`` is often faster for these small factorizations).
@@ -93,22 +94,23 @@ def bench_cycle(repeat: int, sm_repeat: int) -> None:
 
 
 def bench_schedules(repeat: int) -> None:
-    print("whole schedule (t_p = 80, 85, ... s until t0 or 300 s; roll and pitch each cycle):")
-    for scenario in ("A", "B"):
+    print("whole schedule (t_p = 80, 85, ... s until t0 or the limit; roll and pitch each cycle):")
+    for scenario, limit in (("A", 150.0), ("B", 150.0), ("B", 300.0)):
         for noise in ("paper", "none"):
             t, roll, pitch = ship_signals(scenario, 3101, noise, seed=2)
             threshold = THRESHOLD_DEG[scenario] * DEG
 
-            def run(t=t, roll=roll, pitch=pitch, threshold=threshold):
+            def run(t=t, roll=roll, pitch=pitch, threshold=threshold, limit=limit):
                 return find_landing_window(
-                    t, roll, pitch, roll_threshold_rad=threshold, pitch_threshold_rad=threshold
+                    t, roll, pitch, roll_threshold_rad=threshold, pitch_threshold_rad=threshold,
+                    search_limit_s=limit,
                 )
 
             result = run()
             med, low = timed(run, repeat)
             t0 = "none" if result.t0_s is None else f"{result.t0_s:g} s"
             print(
-                f"  scenario {scenario}, noise {noise:5s}: t0 = {t0:7s} "
+                f"  scenario {scenario}, limit {limit:3.0f} s, noise {noise:5s}: t0 = {t0:7s} "
                 f"{len(result.predictions):2d} cycles   median {med:8.1f} ms   min {low:8.1f} ms"
             )
 

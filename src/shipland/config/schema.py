@@ -299,7 +299,12 @@ class PredictionConfig(_Model):
     horizon_s: PositiveFloat = 10.0
     roll_threshold_deg: PositiveFloat = 1.0
     pitch_threshold_deg: PositiveFloat = 1.0
-    search_limit_s: PositiveFloat = 300.0
+    search_limit_s: PositiveFloat = Field(
+        default=150.0,
+        description="last prediction time (s): past the paper's 130 s for B; each cycle costs "
+                    "O((t/Ts)^3) with the history from t = 0 (B without noise: 0.7 s to 150 s, "
+                    "5 s to 300 s)",
+    )
     criterion: Literal["aic", "paper"] = "aic"
 
 

@@ -255,7 +255,7 @@ def find_landing_window(
     horizon_s: float = 10.0,
     roll_threshold_rad: float,
     pitch_threshold_rad: float,
-    search_limit_s: float = 300.0,
+    search_limit_s: float = 150.0,
     criterion: Criterion = "aic",
     max_order: int | None = None,
     stop_at_first: bool = True,
@@ -277,7 +277,7 @@ def find_landing_window(
     roll_threshold_rad, pitch_threshold_rad : float
         ``phi_bar`` and ``theta_bar`` of (21) (rad).
     search_limit_s : float
-        Last prediction time considered (s); 300 s as in the scenario schema. Cycles also stop
+        Last prediction time considered (s); 150 s as in the scenario schema. Cycles also stop
         where the arrays end (a prediction at ``t_p`` needs the samples before ``t_p``).
     criterion : {"aic", "paper"}
         Order-selection criterion, see :func:`shipland.prediction.fit_ar`.
