@@ -42,16 +42,72 @@ def test_logged_image_is_the_real_image(strapdown_clean):
     np.testing.assert_allclose(r["h"][0], iota**2 - radius.max() ** 2, rtol=1e-12)
 
 
-@pytest.mark.parametrize("scenario,t0", [("A", 95.0), ("B", 130.0)])
-def test_improved_profile_lands_with_the_body_fixed_camera(scenario, t0):
-    """It lands in both scenarios. The real image does not stay inside the circle (A: 13.4 mm
-    for 0.33 s, B: 8.1 mm for 0.09 s): the filter acts on U while the image moves with the
-    attitude, and the hard thrust and tilt limits relax it; the bound here is what holds."""
-    r = simulate(scenario, overrides={"simulation.t0_s": t0, "simulation.profile": "improved",
-                                      "camera.model": "strapdown"})
+@pytest.mark.parametrize("scenario,t0,seed", [("A", 95.0, 0), ("B", 130.0, 0), ("A", 95.0, 3),
+                                             ("B", 130.0, 3), ("A", None, 0)])
+def test_improved_profile_keeps_the_real_image_in_view(scenario, t0, seed):
+    """h_c >= 0 at every step with the body-fixed camera, and the landing on the spot."""
+    over = {"simulation.profile": "improved", "camera.model": "strapdown", "simulation.seed": seed}
+    if t0 is not None:
+        over["simulation.t0_s"] = t0
+    r = simulate(scenario, overrides=over)
+    assert (r["h"] >= 0.0).all()
     assert r.metrics["status"] == "landed"
     assert r.metrics["contact"]["position_error_m"] <= 0.05
-    assert r.metrics["worst_image_radius_m"] <= r.config.camera.fov_radius_m + 7e-3
+    assert r.config.controller.limits.max_tilt_deg == 20.0  # the strapdown preset
+
+
+def test_strapdown_preset_only_with_the_body_fixed_camera():
+    from shipland.config import load_scenario
+
+    assert load_scenario("A", {"simulation.profile": "improved"}).controller.limits.max_tilt_deg \
+        == 35.0
+    assert load_scenario("A", {"simulation.profile": "improved", "camera.model": "strapdown",
+                               "controller.limits.max_tilt_deg": 30.0}
+                         ).controller.limits.max_tilt_deg == 30.0
+
+
+def test_real_image_rates_match_the_simulated_signals():
+    """Image velocity (13) with the Omega terms and h_c_dot, from the logged state, against
+    finite differences of the logged real image and h_c (level deck that does not turn, smooth
+    loop, 0.1 ms sampling), with a mounting offset and tilt."""
+    from conftest import LEVEL_DECK, SMOOTH_LOOP
+
+    from shipland.frames.quaternion import rotation_matrix
+    from shipland.vision.strapdown import (
+        camera_point_into,
+        camera_tilt_rotation,
+        strapdown_image_velocity,
+    )
+
+    r = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.noise": "none",
+                                 "simulation.duration_s": 1.5, "simulation.dt_s": 1e-4,
+                                 "camera.model": "strapdown", "camera.tilt_deg": 5.0,
+                                 "camera.mount_offset_m": [0.1, -0.05, 0.08],
+                                 **LEVEL_DECK, **SMOOTH_LOOP})
+    dt, lam = r.config.simulation.dt_s, r.config.camera.focal_length_m
+    r_bc = camera_tilt_rotation(np.radians(5.0))
+    r_c = np.array([0.1, -0.05, 0.08])
+    corners = r["ship_position"][:, None, :] + np.array(
+        [[0.1, 0.1, 0.0], [-0.1, 0.1, 0.0], [-0.1, -0.1, 0.0], [0.1, -0.1, 0.0]])[None]
+    du = (r["image_u"][2:] - r["image_u"][:-2]) / (2 * dt)
+    dn = (r["image_n"][2:] - r["image_n"][:-2]) / (2 * dt)
+    dh = (r["h"][2:] - r["h"][:-2]) / (2 * dt)
+    scale = np.abs(du).max()
+    checked = 0
+    p_c = np.empty(3)
+    worst = r["worst_point"].astype(int)
+    for k in range(500, len(r["time"]) - 1, 397):
+        rot = rotation_matrix(r["quaternion"][k])
+        v_a = r["v_a"][k]
+        for i in range(4):
+            camera_point_into(corners[k, i], r["position"][k], rot, r_bc, r_c, p_c)
+            ud, nd = strapdown_image_velocity(p_c, rot, r_bc, r_c, r["omega"][k], v_a, lam)
+            assert ud == pytest.approx(du[k - 1, i], abs=2e-5 * scale)
+            assert nd == pytest.approx(dn[k - 1, i], abs=2e-5 * scale)
+        if worst[k - 1] == worst[k] == worst[k + 1]:
+            assert r["h_dot"][k] == pytest.approx(dh[k - 1], abs=2e-5 * np.abs(dh).max())
+            checked += 1
+    assert checked > 5
 
 
 def test_filter_reduces_the_excursion_for_the_paper_profile():

@@ -47,6 +47,15 @@ PROFILES: dict[str, dict[str, Any]] = {
 }
 
 
+# Extra presets of a profile for one camera model. A body-fixed camera turns with the body, so its
+# image moves by about lambda tan(tilt) when the helicopter tilts (2.2 mm at 35 deg, against a
+# 7 mm field of view): the improved profile keeps the tilt within 20 deg (1.2 mm) there, which
+# keeps h_c >= 0 in both scenarios where 35 deg does not (README, "The body-fixed camera").
+CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
+    ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0},
+}
+
+
 def _has(data: dict[str, Any], dotted: str) -> bool:
     node: Any = data
     for part in dotted.split("."):
@@ -59,5 +68,6 @@ def _has(data: dict[str, Any], dotted: str) -> bool:
 def profile_defaults(data: dict[str, Any]) -> dict[str, Any]:
     """The preset entries of ``data``'s profile that ``data`` does not set itself."""
     profile = data.get("simulation", {}).get("profile", "paper")
-    preset = PROFILES.get(profile, {})
+    camera = data.get("camera", {}).get("model", "gimbal")
+    preset = {**PROFILES.get(profile, {}), **CAMERA_PRESETS.get((profile, camera), {})}
     return {key: value for key, value in preset.items() if not _has(data, key)}
