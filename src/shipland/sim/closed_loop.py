@@ -375,8 +375,7 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
             _put(s.f_rows[row], 0, s.l_row)
             s.bounds[row] = bound
         mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
-        lhs = dot3(s.f_rows[0], s.u_applied) - s.bounds[0]
-        return worst, h, h_true_dot, s.bounds[0], lhs + s.bounds[0], mask != 0
+        return worst, h, h_true_dot, s.bounds[0], dot3(s.f_rows[0], s.u_applied), mask != 0
     camera_point_from_ray_into(s.cam_u[worst], s.cam_n[worst], s.q_ctrl[2], s.r_meas, p.r_bc,
                                p.r_c_m, p.focal_length_m, s.p_c)
     bound, _, _ = fov_circle_constraint_into(
