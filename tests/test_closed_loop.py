@@ -143,7 +143,9 @@ def test_runaway_run_ends_as_diverged_and_keeps_its_signals():
     assert r.metrics["status"] == "diverged"
     assert 1 < len(r["time"]) < 20001
     assert np.isfinite(r["position"]).all()
-    assert r.metrics["min_h_m2"] is not None
+    # it ended because it ran away: the last row is past the divergence distance
+    distance = np.linalg.norm(r["position"][-1] - r["ship_position"][-1])
+    assert distance > r.config.simulation.divergence_distance_m
 
 
 def test_falling_onto_the_deck_ends_as_target_lost():
@@ -170,3 +172,23 @@ def test_freeze_rule_option_dead_locks():
     assert r["frozen_rows"][5] == 3
     assert (r["frozen_rows"][5:] == 3).all()
     assert r.metrics["time_to_5cm_s"] is None
+
+
+def test_durations_count_steps_not_rows():
+    """A condition that holds for a whole 1 s run lasts 1 s (1000 steps, 1001 rows)."""
+    r = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.duration_s": 1.0,
+                                 "controller.safety.enabled": False,
+                                 "helicopter.torque_max_nm": 0.001})
+    assert r["saturated"].all()
+    assert r.metrics["time_saturated_s"] == pytest.approx(1.0, abs=1e-12)
+
+
+def test_start_below_the_deck_is_not_a_landing():
+    """Contact needs the gear to come down through the deck; a run that starts with the gear
+    below it (here with stop-at-contact on) neither crashes nor reports a touchdown."""
+    r = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.duration_s": 0.5,
+                                 "helicopter.initial_position_m": [0.0, 0.0, -0.05],
+                                 "simulation.stop_at_contact": True})
+    assert r["gear_height"][0] < 0
+    assert r.metrics["contact"] is None or r.metrics["contact"]["time_s"] > 0
+    assert r.metrics["status"] != "landed" or r.metrics["contact"] is not None

@@ -161,7 +161,7 @@ def test_cli_compare_writes_table_and_overlays(tmp_path, capsys):
     assert "| metric | paper | improved | paper (2 runs) | improved (2 runs) |" in table
     data = json.loads((out / "comparison.json").read_text())
     assert data["paper"]["profile"] == "paper" and data["improved"]["profile"] == "improved"
-    assert data["improved"]["min_h_m2"] is not None
+    assert data["improved"]["min_h_m2"] > data["paper"]["min_h_m2"]  # the improved keeps h up
     for name in ("image_plane.png", "barrier.png", "landing_points.png"):
         assert (out / name).stat().st_size > 1000
     assert "| min_h_m2 |" in capsys.readouterr().out
@@ -170,3 +170,21 @@ def test_cli_compare_writes_table_and_overlays(tmp_path, capsys):
 def test_cli_compare_rejects_unknown_profile(tmp_path, capsys):
     assert main(["compare", "A", "--profiles", "paper,fancy", "--out", str(tmp_path)]) == 2
     assert "--profiles: fancy is not a profile" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "A", "--set", "simulation=5", "--no-plots"],
+    ["run", "A", "--set", "camera=1", "--no-plots"],
+])
+def test_cli_section_replaced_by_a_value_is_one_line(argv, tmp_path, capsys):
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("shipland: error: ")
+
+
+def test_cli_binary_file_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff\xfe\x00binary")
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a UTF-8 text file" in err

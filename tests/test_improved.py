@@ -73,6 +73,24 @@ def test_profile_preset_sits_under_file_and_overrides():
     assert load_scenario("A").controller.descent.enabled is False  # paper untouched
 
 
+def test_scenario_file_beats_the_preset(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('[simulation]\nprofile = "improved"\n[controller.estimator]\nchi = 77.0\n')
+    cfg = load_scenario(path)
+    assert cfg.controller.estimator.chi == 77.0  # the file's value, not the preset's 30
+    assert cfg.controller.descent.enabled is True  # the rest of the preset applies
+
+
+def test_reloading_under_another_profile_drops_the_old_presets():
+    improved = load_scenario("A", {"simulation.profile": "improved",
+                                   "controller.estimator.chi": 77.0})
+    paper = load_scenario(improved, {"simulation.profile": "paper"})
+    assert paper.controller.descent.enabled is False
+    assert paper.controller.attitude.filter_damping == 25.0
+    assert paper.controller.estimator.chi == 77.0  # the user's own setting stays
+    assert load_scenario(improved) == improved
+
+
 def test_switching_the_gated_descent_off_shows_why_it_is_there():
     """Without the gate the stiffer loop heads for q_d = [0, 0, z*] at once, diagonally: the
     camera reaches the deck's plane off the target within seconds (the target is lost)."""
@@ -138,4 +156,3 @@ def test_improved_runs_report_the_barrier_bookkeeping(improved_run):
     m = improved_run.metrics
     assert m["barrier_at_start"]["admissible"] is True
     assert m["time_barrier_relaxed_s"] == 0.0
-    assert m["time_command_limited_s"] >= 0.0

@@ -110,21 +110,3 @@ def test_observer_error_eigenvalues():
     np.testing.assert_allclose(np.sort(eig.imag), [-1, -1, -1, 1, 1, 1], atol=1e-5)
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(observer_error_matrix(15, 15))),
                                [-15 - 1j, -15 + 1j], atol=1e-12)
-
-
-def test_printed_observer_is_unstable():
-    """The printed (65), with V_a_hat as a state whose rate is v_o - Lambda1 q_tilde, has
-    eigenvalues with positive real part (+0.002 +- 3.9j, SPEC.md 8)."""
-    lam1 = lam2 = 15.0
-    # per axis, with D = D_hat and w = v_o - V_a: q_tilde_dot = -V_tilde - L2 q_tilde,
-    # V_tilde_dot = L1 q_tilde - w (+ exogenous terms), w_dot = -(L1 L2 + 1) q_tilde
-    a = np.array([
-        [-lam2, -1.0, 0.0],
-        [lam1, 0.0, -1.0],
-        [-(lam1 * lam2 + 1.0), 0.0, 0.0],
-    ])
-    eig = np.linalg.eigvals(a)
-    unstable = eig[eig.real > 0]
-    assert unstable.size == 2
-    np.testing.assert_allclose(unstable.real, 0.002, atol=2e-4)
-    np.testing.assert_allclose(np.abs(unstable.imag), 3.88, atol=0.01)

@@ -19,6 +19,12 @@ def _rmse_after(estimate: np.ndarray, truth: np.ndarray, time: np.ndarray, after
     return [float(v) for v in np.sqrt(np.mean(err**2, axis=0))]
 
 
+def _duration(mask: np.ndarray, dt_s: float) -> float:
+    """Time (s) a condition held: one step per logged row that starts a step (the last row of a
+    run starts none)."""
+    return float(np.count_nonzero(mask[:-1]) * dt_s)
+
+
 def _value_at(signal: np.ndarray, time: np.ndarray, at_s: float):
     if time.size == 0 or time[-1] < at_s - 1e-12:
         return None
@@ -104,14 +110,15 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         "final_error_m": float(err_norm[-1]),
         "contact": contact,
         "min_h_m2": min_h,
+        # radius of the worst point for a circular field of view (iota^2 - min h)
         "worst_image_radius_m": float(math.sqrt(max(fov_radius_m**2 - min_h, 0.0))),
-        "time_h_negative_s": float(np.count_nonzero(h < 0.0) * dt_s),
+        "time_h_negative_s": _duration(h < 0.0, dt_s),
         "peak_thrust_demand_n": float(signals["thrust_demand"].max()),
         "peak_torque_demand_nm": float(np.abs(signals["torque_demand"]).max()),
-        "time_saturated_s": float(np.count_nonzero(signals["saturated"] > 0) * dt_s),
-        "time_qp_active_s": float(np.count_nonzero(signals["qp_active"] > 0) * dt_s),
-        "time_command_limited_s": float(np.count_nonzero(signals["command_limited"] > 0) * dt_s),
-        "time_barrier_relaxed_s": float(np.count_nonzero(signals["barrier_relaxed"] > 0) * dt_s),
+        "time_saturated_s": _duration(signals["saturated"] > 0, dt_s),
+        "time_qp_active_s": _duration(signals["qp_active"] > 0, dt_s),
+        "time_command_limited_s": _duration(signals["command_limited"] > 0, dt_s),
+        "time_barrier_relaxed_s": _duration(signals["barrier_relaxed"] > 0, dt_s),
         "barrier_at_start": {
             "h_m2": float(h[0]),
             "h_dot_plus_k1_h": float(signals["h_dot"][0] + barrier_k1 * h[0]),

@@ -14,7 +14,7 @@ from typing import Any
 import tomli_w
 from pydantic import ValidationError
 
-from shipland.config.profiles import PROFILES, profile_defaults
+from shipland.config.profiles import PROFILES, profile_defaults, strip_preset
 from shipland.config.schema import ScenarioConfig
 
 BUILTIN_SCENARIOS = ("A", "B")
@@ -55,9 +55,13 @@ def read_scenario_dict(scenario: str | Path) -> dict[str, Any]:
             f"scenario: no such file {str(path)!r} (give A, B or the path of a TOML file)"
         )
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file (a scenario is TOML text)") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot be read: {exc.strerror}") from None
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -126,6 +130,13 @@ def load_scenario(
         data = read_scenario_dict(scenario)
     if overrides:
         data = apply_overrides(data, overrides)
+    if isinstance(scenario, ScenarioConfig):
+        old = (scenario.simulation.profile, scenario.camera.model)
+        sim, cam = data.get("simulation", {}), data.get("camera", {})
+        new = (sim.get("profile", "paper") if isinstance(sim, dict) else old[0],
+               cam.get("model", "gimbal") if isinstance(cam, dict) else old[1])
+        if new != old:  # the old presets are not the user's settings
+            data = strip_preset(data, *old)
     if isinstance(data.get("simulation"), dict) and data["simulation"].get("profile") not in (
             None, *PROFILES):
         return validate_scenario(data)  # let the schema name the bad profile

@@ -65,9 +65,34 @@ def _has(data: dict[str, Any], dotted: str) -> bool:
     return True
 
 
+def preset_for(profile: str, camera: str) -> dict[str, Any]:
+    """Every preset entry of a profile with a camera model."""
+    return {**PROFILES.get(profile, {}), **CAMERA_PRESETS.get((profile, camera), {})}
+
+
+def strip_preset(data: dict[str, Any], profile: str, camera: str) -> dict[str, Any]:
+    """``data`` without the entries that still hold the preset values of ``profile`` with
+    ``camera`` (used when a resolved configuration is loaded again under another profile or
+    camera, so the old presets do not pass for the user's own settings)."""
+    import copy
+
+    out = copy.deepcopy(data)
+    for dotted, value in preset_for(profile, camera).items():
+        node: Any = out
+        parts = dotted.split(".")
+        for part in parts[:-1]:
+            node = node.get(part) if isinstance(node, dict) else None
+        if isinstance(node, dict) and node.get(parts[-1]) == value:
+            del node[parts[-1]]
+    return out
+
+
 def profile_defaults(data: dict[str, Any]) -> dict[str, Any]:
     """The preset entries of ``data``'s profile that ``data`` does not set itself."""
-    profile = data.get("simulation", {}).get("profile", "paper")
-    camera = data.get("camera", {}).get("model", "gimbal")
-    preset = {**PROFILES.get(profile, {}), **CAMERA_PRESETS.get((profile, camera), {})}
+    simulation, camera_section = data.get("simulation", {}), data.get("camera", {})
+    if not isinstance(simulation, dict) or not isinstance(camera_section, dict):
+        return {}  # the schema names the malformed section
+    profile = simulation.get("profile", "paper")
+    camera = camera_section.get("model", "gimbal")
+    preset = preset_for(profile, camera)
     return {key: value for key, value in preset.items() if not _has(data, key)}

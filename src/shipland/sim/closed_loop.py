@@ -317,8 +317,9 @@ def _gimbal_filter(p, s):
     n_w = s.image_n[worst]
     depth = s.q_ctrl[2]
     h = barrier_value(u_w, n_w, p.fov_radius_m)
+    barrier_gradient_into(u_w, n_w, s.q_true[2], p.focal_length_m, s.l_dot_row)
+    h_true_dot = dot3(s.l_dot_row, s.v_a)  # logged: true depth and velocity (63)
     barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
-    h_true_dot = dot3(s.l_row, s.v_a)
     if not p.safety_enabled:
         _put(s.u_applied, 0, s.u_nominal)
         return worst, h, h_true_dot, np.nan, np.nan, False
@@ -737,7 +738,7 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
     w_offset = np.zeros((3, N_BASIS))
     torque_held = np.zeros(3)  # applied torque of the previous step (strapdown filter)
     code = RUN_COMPLETED
-    gear_prev = np.inf
+    gear_prev = -np.inf  # contact needs a crossing from above, as the contact record does
     for k in range(n_steps + 1):
         tau = k * dt
         held = noise[k]

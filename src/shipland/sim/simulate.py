@@ -13,7 +13,6 @@ from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.sim.closed_loop import (
     RUN_DIVERGED,
-    RUN_LANDED,
     RUN_TARGET_LOST,
     closed_loop_rates,
     integrate,
@@ -137,7 +136,7 @@ def simulate(
     if code in _CODE_MESSAGES:
         status, message = _CODE_MESSAGES[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
-    elif code == RUN_LANDED or metrics["contact"] is not None:
+    elif metrics["contact"] is not None:
         status = RunStatus.LANDED
         c = metrics["contact"]
         message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
