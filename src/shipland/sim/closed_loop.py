@@ -173,7 +173,6 @@ class Scratch(NamedTuple):
     phi: np.ndarray  # (19,)
     dphi: np.ndarray  # (19,)
     w_hat: np.ndarray  # (3, 19)
-    m_dot: np.ndarray  # (3, 19)
     d_hat: np.ndarray
     d_hat_raw: np.ndarray
     u_nominal: np.ndarray
@@ -227,7 +226,7 @@ def make_scratch() -> Scratch:
         np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)),
         np.empty((4, 3)), np.empty(4),
         np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(N_BASIS),
-        np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty((3, N_BASIS)), np.empty(3),
+        np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty(3),
         np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
         np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((4, 3)), np.empty((4, 3)),
         np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
