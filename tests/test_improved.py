@@ -156,3 +156,35 @@ def test_improved_runs_report_the_barrier_bookkeeping(improved_run):
     m = improved_run.metrics
     assert m["barrier_at_start"]["admissible"] is True
     assert m["time_barrier_relaxed_s"] == 0.0
+
+
+def test_command_compensation_changes_nothing_when_nothing_is_corrected():
+    over = {"simulation.t0_s": 95.0, "controller.safety.enabled": False,
+            "simulation.duration_s": 4.0}
+    plain = simulate("A", overrides=over)
+    compensated = simulate(
+        "A", overrides={**over, "controller.translational.command_compensation": True})
+    np.testing.assert_array_equal(plain["u_applied"], plain["u_nominal"])
+    np.testing.assert_array_equal(plain["position"], compensated["position"])
+    np.testing.assert_array_equal(plain["d_hat"], compensated["d_hat"])
+
+
+def test_command_compensation_stops_d_hat_winding_up_at_the_thrust_limit():
+    """Run 128 of B's campaign (master seed 0) starts with the command at the thrust limit for
+    about 2 s. Without the compensation D_hat learns the limit's correction as a disturbance and
+    sits at its bound Theta = 2 while D is about 0.7 m/s^2."""
+    from shipland.campaign.sampling import sample_run
+
+    over = sample_run(128, 0, load_scenario("B"))
+    over.update({"simulation.t0_s": 130.0, "simulation.profile": "improved"})
+    ratios, worst = {}, {}
+    for on in (True, False):
+        run = simulate("B", overrides={**over,
+                                       "controller.translational.command_compensation": on})
+        assert run.metrics["time_command_limited_s"] > 1.0  # the case this is about
+        m = run.metrics
+        ratios[on] = np.array(m["d_hat_rmse_after_3s"]) / np.array(m["d_rms_after_3s"])
+        late = run["time"] > 3.0
+        worst[on] = np.abs(run["d_hat"] - run["d_true"])[late, :2].max()
+    assert ratios[False][:2].min() > 1.0 and ratios[True][:2].max() < 0.5, ratios
+    assert worst[True] < 0.5 * worst[False]

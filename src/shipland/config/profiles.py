@@ -22,12 +22,19 @@ PROFILES: dict[str, dict[str, Any]] = {
         "controller.estimator.bounded_inputs": True,
         # B's lumped D reaches 1.4 m/s^2: a bound of 2 still keeps k_alpha + k_beta + Theta < g
         "controller.estimator.theta_d": [2.0, 2.0, 2.0],
-        "controller.estimator.chi": 30.0,
+        # D_hat follows D at about chi |Phi|^2 / (k_gamma - alpha) rad/s (|Phi|^2 ~ 3 near the
+        # target), while its feature noise grows with chi |Phi|^2 alone: a lower k_gamma buys
+        # bandwidth without noise, so chi can come down (Theorem 1 needs k_gamma - alpha > 1/2)
+        "controller.estimator.chi": 20.0,
         "controller.estimator.sigma": 0.005,
+        "controller.translational.k_gamma": 40.0,
         # a stiffer position loop (Theorem 1 still holds: sqrt(k_beta k_m) <= k_alpha <=
         # (k_beta + k_m) / 2 and k_alpha + k_beta + Theta_D3 < g)
         "controller.translational.k_m": 4.0,
         "controller.translational.k_alpha": 3.0,
+        # zeta1 takes the filter's and the limits' correction, so D_hat does not wind up while
+        # the thrust limit holds the command back
+        "controller.translational.command_compensation": True,
         # features low-passed before the controller and the observer
         "camera.feature_filter_time_constant_s": 0.012,
         # observer: faster, and fed the thrust along the measured body axis

@@ -183,6 +183,12 @@ class TranslationalConfig(_Model):
     k_gamma: PositiveFloat = 95.0
     l1: PositiveFloat = 10.0
     l2: PositiveFloat = 22.0
+    command_compensation: bool = Field(
+        default=False,
+        description="(23) also takes U_con - U, the safety filter's and the limits' correction, "
+        "so zeta1 follows what the helicopter is really asked to do and D_hat does not learn "
+        "the correction as a disturbance (false: (23) as printed)",
+    )
 
 
 class EstimatorConfig(_Model):

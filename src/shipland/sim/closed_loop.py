@@ -567,6 +567,9 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     _put(xdot, X_ZETA1, zeta1_dot)
     zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
                             p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
+    if p.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
+        for i in range(3):
+            xdot[X_ZETA1_DOT + i] += s.u_applied[i] - s.u_nominal[i]
     _put(xdot, X_ZETA2, s.zeta2_dot)
     rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
                   xdot[X_RHO:X_RHO + 3])

@@ -50,6 +50,7 @@ class LoopParams(NamedTuple):
     k_m: float
     k_n: float
     k_gamma: float
+    command_compensation: bool
     l1: float
     l2: float
     chi: float
@@ -147,6 +148,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         k_m=ctl.translational.k_m,
         k_n=ctl.translational.k_n,
         k_gamma=ctl.translational.k_gamma,
+        command_compensation=ctl.translational.command_compensation,
         l1=ctl.translational.l1,
         l2=ctl.translational.l2,
         chi=ctl.estimator.chi,
