@@ -171,8 +171,8 @@ def test_command_compensation_changes_nothing_when_nothing_is_corrected():
 
 def test_command_compensation_stops_d_hat_winding_up_at_the_thrust_limit():
     """Run 128 of B's campaign (master seed 0) starts with the command at the thrust limit for
-    about 2 s. Without the compensation D_hat learns the limit's correction as a disturbance and
-    sits at its bound Theta = 2 while D is about 0.7 m/s^2."""
+    about 2 s. Without the compensation D_hat learns the limit's correction as a disturbance
+    (its error ratio passes 1 in one axis) and runs to its bound."""
     from shipland.campaign.sampling import sample_run
 
     over = sample_run(128, 0, load_scenario("B"))
@@ -185,6 +185,49 @@ def test_command_compensation_stops_d_hat_winding_up_at_the_thrust_limit():
         m = run.metrics
         ratios[on] = np.array(m["d_hat_rmse_after_3s"]) / np.array(m["d_rms_after_3s"])
         late = run["time"] > 3.0
-        worst[on] = np.abs(run["d_hat"] - run["d_true"])[late, :2].max()
-    assert ratios[False][:2].min() > 1.0 and ratios[True][:2].max() < 0.5, ratios
+        worst[on] = np.abs(run["d_hat"] - run["d_true"])[late].max()
+    assert ratios[False].max() > 1.0 and ratios[True].max() < 0.5, ratios
     assert worst[True] < 0.5 * worst[False]
+
+
+def test_descent_feed_forward_is_the_set_points_acceleration():
+    """With the gate open (no horizontal error) the set-point obeys q_dot = -rate(q); the
+    feed-forward must be its second derivative, including the zero where the rate is clipped."""
+    from shipland.control.descent import descent_acceleration, descent_rate
+
+    args = dict(desired_depth_m=0.1, gate_min_m=0.03, gate_slope=1.0, rate_min_mps=0.15,
+                rate_max_mps=0.6, rate_gain=0.5, overshoot_m=0.15)
+
+    def rate(q):
+        return descent_rate(0.0, q, q, args["desired_depth_m"], args["gate_min_m"],
+                            args["gate_slope"], args["rate_min_mps"], args["rate_max_mps"],
+                            args["rate_gain"], args["overshoot_m"])
+
+    dt = 1e-4
+    q = np.empty(80001)
+    q[0] = 3.0
+    for k in range(q.size - 1):  # RK4 of q_dot = -rate(q)
+        k1 = -rate(q[k])
+        k2 = -rate(q[k] + 0.5 * dt * k1)
+        k3 = -rate(q[k] + 0.5 * dt * k2)
+        k4 = -rate(q[k] + dt * k3)
+        q[k + 1] = q[k] + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    accel_fd = (q[2:] - 2 * q[1:-1] + q[:-2]) / dt**2
+    accel = np.array([descent_acceleration(rate(v), v, args["desired_depth_m"],
+                                           args["rate_min_mps"], args["rate_max_mps"],
+                                           args["rate_gain"]) for v in q[1:-1]])
+    proportional = args["rate_gain"] * (q[1:-1] - args["desired_depth_m"])
+    smooth = (np.abs(proportional - 0.6) > 1e-3) & (np.abs(proportional - 0.15) > 1e-3)
+    assert (accel[smooth] > 0).any() and (accel[smooth] == 0).any()  # both regimes seen
+    np.testing.assert_allclose(accel[smooth], accel_fd[smooth], atol=1e-5)
+
+
+def test_descent_feed_forward_takes_the_descent_out_of_d_hat():
+    """Scenario A: without it D_hat z learns the set-point's deceleration (0.3 m/s^2 when the
+    rate leaves its 0.6 m/s cap), and its error ratio in z is about twice as large."""
+    over = {"simulation.profile": "improved", "simulation.t0_s": 95.0}
+    ratios = {}
+    for on in (True, False):
+        m = simulate("A", overrides={**over, "controller.descent.feed_forward": on}).metrics
+        ratios[on] = m["d_hat_rmse_after_3s"][2] / m["d_rms_after_3s"][2]
+    assert ratios[True] < 0.2 < 0.25 < ratios[False]

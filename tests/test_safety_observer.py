@@ -110,3 +110,56 @@ def test_observer_error_eigenvalues():
     np.testing.assert_allclose(np.sort(eig.imag), [-1, -1, -1, 1, 1, 1], atol=1e-5)
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(observer_error_matrix(15, 15))),
                                [-15 - 1j, -15 + 1j], atol=1e-12)
+
+
+@pytest.mark.parametrize("lam, tau", [(15.0, 0.012), (50.0, 0.012), (25.0, 0.05)])
+def test_filter_aware_observer_poles(lam, tau):
+    from shipland.control.observer import filtered_observer_error_matrix, filtered_observer_gains
+
+    gains = filtered_observer_gains(lam, tau)
+    eig = np.sort_complex(np.linalg.eigvals(filtered_observer_error_matrix(tau, *gains)))
+    expected = np.sort_complex(np.array([-lam + 1j, -lam - 1j, -1.0 / tau]))
+    np.testing.assert_allclose(eig, expected, rtol=1e-9)
+
+
+def test_filter_aware_observer_error_dynamics_match_its_rates():
+    """The matrix is the error dynamics of the rates: for a true system driven by the same
+    input, d/dt (true - estimate) = A (true - estimate) - [0, 0, D - D_hat]."""
+    from shipland.control.observer import (
+        filtered_observer_error_matrix,
+        filtered_observer_gains,
+        filtered_observer_rates_into,
+    )
+
+    tau, lam = 0.012, 50.0
+    gains = filtered_observer_gains(lam, tau)
+    a = filtered_observer_error_matrix(tau, *gains)
+    for _ in range(20):
+        q_f, q, v = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=3)
+        q_f_hat, q_hat, v_hat = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=3)
+        u, d, d_hat = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=3)
+        rates = [np.empty(3) for _ in range(3)]
+        filtered_observer_rates_into(q_f, q_f_hat, q_hat, v_hat, u, d_hat, 9.81, tau, *gains,
+                                     *rates)
+        true_rates = [(q - q_f) / tau, -v, -u + np.array([0, 0, 9.81]) - d]
+        for axis in range(3):
+            err = np.array([q_f[axis] - q_f_hat[axis], q[axis] - q_hat[axis],
+                            v[axis] - v_hat[axis]])
+            err_dot = np.array([true_rates[k][axis] - rates[k][axis] for k in range(3)])
+            expected = a @ err - np.array([0.0, 0.0, d[axis] - d_hat[axis]])
+            np.testing.assert_allclose(err_dot, expected, rtol=1e-10, atol=1e-10)
+
+
+def test_filter_aware_observer_beats_reading_the_filter_output_as_q():
+    """Scenario A, paper noise, improved profile (lambda1 = 50): reading the low-passed
+    features as q, the observer lags by about tau times the acceleration; with the filter in
+    its model the horizontal V_hat error after 1 s is about a third smaller."""
+    from shipland.sim.simulate import simulate
+
+    base = {"simulation.profile": "improved", "simulation.t0_s": 95.0}
+    errors = {}
+    for aware in (True, False):
+        run = simulate("A", overrides={**base,
+                                       "controller.observer.models_feature_filter": aware})
+        errors[aware] = np.array(run.metrics["v_hat_rmse_after_1s"])
+    assert (errors[True][:2] < 0.85 * errors[False][:2]).all(), errors

@@ -37,18 +37,26 @@ PROFILES: dict[str, dict[str, Any]] = {
         "controller.translational.command_compensation": True,
         # features low-passed before the controller and the observer
         "camera.feature_filter_time_constant_s": 0.012,
-        # observer: faster, and fed the thrust along the measured body axis
-        "controller.observer.lambda1": 25.0,
+        # observer: faster, fed the thrust along the measured body axis, and with the feature
+        # low-pass in its model (reading the low-passed features as q lags V_a_hat by about
+        # tau times the acceleration); lambda1 = 50 puts its poles at -50 +- 1j and -1/tau
+        # (lambda2 is then unused)
+        "controller.observer.lambda1": 50.0,
         "controller.observer.lambda2": 25.0,
         "controller.observer.measured_thrust_direction": True,
+        "controller.observer.models_feature_filter": True,
         # barrier kept inside iota minus a margin for the estimation and attitude errors
         "controller.safety.margin_m": 0.5e-3,
-        # the passed-on command respects thrust and tilt limits
+        # the passed-on command respects thrust and tilt limits: a QP with a barrier row per
+        # point (slack only when they cannot all hold) and the limits as hard polyhedral rows
         "controller.limits.limit_command": True,
+        "controller.safety.rows": "every_point",
         # descend only while aligned, then touch down and stop
         "controller.descent.enabled": True,
         "controller.descent.gate_slope": 1.0,
         "controller.descent.gate_min_m": 0.03,
+        # the set-point's own acceleration as feed-forward: D_hat z then tracks D, not q_d_ddot
+        "controller.descent.feed_forward": True,
         "simulation.stop_at_contact": True,
     },
 }
@@ -58,8 +66,15 @@ PROFILES: dict[str, dict[str, Any]] = {
 # image moves by about lambda tan(tilt) when the helicopter tilts (2.2 mm at 35 deg, against a
 # 7 mm field of view): the improved profile keeps the tilt within 20 deg (1.2 mm) there, which
 # keeps h_c >= 0 in both scenarios where 35 deg does not (README, "The body-fixed camera").
+#
+# The QP with a row per point does worse there: at the start and while the body turns, the
+# attitude motion drives h_c_ddot of every point, points deep inside the view included, and
+# their rows cannot all hold; one shared slack then trades the worst point's row for those
+# (h_c < 0 for 0.64 s in A, slack up to 180 m/s^2). The worst point's row alone, with the
+# exact limits after it, keeps h_c >= 0 in A and B, so this camera keeps it.
 CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
-    ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0},
+    ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0,
+                                "controller.safety.rows": "worst_point"},
 }
 
 

@@ -249,6 +249,11 @@ class ObserverConfig(_Model):
         default=False,
         description="model input (T/m) R(Q_measured) e3 instead of U_con, which assumes R = R_c",
     )
+    models_feature_filter: bool = Field(
+        default=False,
+        description="with the feature low-pass on: the observer has the low-pass in its model "
+        "(poles -lambda1 +- 1j and -1/tau) instead of reading its lagged output as q",
+    )
 
 
 class SafetyConfig(_Model):
@@ -260,6 +265,17 @@ class SafetyConfig(_Model):
     margin_m: Annotated[float, Field(ge=0, lt=5e-3)] = Field(
         default=0.0, description="the filter keeps points inside iota - margin (tightened barrier)"
     )
+    rows: Literal["worst_point", "every_point"] = Field(
+        default="worst_point",
+        description="worst_point: (66) with the row of the worst point, a projection (Remark 5); "
+        "every_point: one row per point (two per point for a rectangular sensor) in a QP, with "
+        "the thrust and tilt limits as hard rows when limits.limit_command is on",
+    )
+    slack_weight: PositiveFloat = Field(
+        default=1e4,
+        description="every_point: weight of the barrier slack s^2 (s in m/s^2) against "
+        "||U_con - U||^2 when the rows cannot all hold; the slack is exactly 0 when they can",
+    )
 
 
 class LimitsConfig(_Model):
@@ -270,6 +286,13 @@ class LimitsConfig(_Model):
         description="clip the filtered U to the thrust limit and max_tilt_deg, keeping U_z",
     )
     max_tilt_deg: Annotated[float, Field(gt=0, lt=90)] = 35.0
+    polytope_azimuths: Annotated[int, Field(ge=3, le=64)] = Field(
+        default=16,
+        description="safety.rows = every_point: azimuth facets of the polyhedron inside the "
+        "thrust ball and tilt cone (16 keeps 98.4 % of the thrust and 34.5 of 35 deg)",
+    )
+    polytope_elevations: Annotated[int, Field(ge=1, le=8)] = Field(
+        default=2, description="elevation bands of the polyhedron's thrust facets")
 
 
 class DescentConfig(_Model):
@@ -284,6 +307,11 @@ class DescentConfig(_Model):
     rate_max_mps: PositiveFloat = 0.6
     rate_gain: PositiveFloat = Field(default=0.5, description="1/s: rate per metre of height")
     overshoot_m: NonNegativeFloat = 0.15
+    feed_forward: bool = Field(
+        default=False,
+        description="add the set-point's acceleration q_d,z_ddot to U (else D_hat has to learn "
+        "it as a disturbance)",
+    )
 
 
 class ControllerConfig(_Model):

@@ -32,13 +32,19 @@ from shipland.control.chebyshev import (
     weight_estimate_into,
     weight_integral_rate_into,
 )
-from shipland.control.descent import descent_rate
-from shipland.control.observer import observer_rates_into, velocity_estimate_into
+from shipland.control.descent import descent_acceleration, descent_rate
+from shipland.control.observer import (
+    filtered_observer_rates_into,
+    observer_rates_into,
+    velocity_estimate_into,
+)
+from shipland.control.qp import QP_OPTIMAL, QPWork, filter_with_slack_into, make_qp_work
 from shipland.control.safety import (
     barrier_bound,
     barrier_gradient_into,
     barrier_gradient_rate_into,
     barrier_value,
+    limit_thrust_tilt_into,
     project_halfspace_into,
     relax_toward_nominal_into,
     worst_point,
@@ -75,6 +81,7 @@ from shipland.sim.layout import (
     X_FILTER_X2,
     X_OMEGA,
     X_POSITION,
+    X_Q_F_HAT,
     X_Q_HAT,
     X_QUATERNION,
     X_RHO,
@@ -88,6 +95,7 @@ from shipland.sim.layout import (
     Y_BARRIER_BOUND,
     Y_BARRIER_LHS,
     Y_BARRIER_RELAXED,
+    Y_BARRIER_SLACK,
     Y_COMMAND_LIMITED,
     Y_D_HAT,
     Y_D_HAT_RAW,
@@ -155,6 +163,11 @@ RUN_DIVERGED = 2
 RUN_TARGET_LOST = 3
 
 
+MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
+_make_qp_work = njit(cache=True)(make_qp_work)  # make_scratch is compiled
+MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
+
+
 class Scratch(NamedTuple):
     """Work arrays of one evaluation of the closed loop, allocated once per run."""
 
@@ -217,6 +230,9 @@ class Scratch(NamedTuple):
     omega_dot_hat: np.ndarray  # (3,) model-based angular acceleration
     f_rows: np.ndarray  # (2, 3) constraint rows (rectangular sensor)
     bounds: np.ndarray  # (2,)
+    soft_rows: np.ndarray  # (8, 3) barrier rows of the QP filter, one or two per point
+    soft_bounds: np.ndarray  # (8,)
+    qp: QPWork  # work arrays of the QP filter
 
 
 @njit(cache=True)
@@ -234,7 +250,8 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
         np.empty(3), np.empty((4, 3)), np.empty(4), np.empty(4), np.empty(4), np.empty(4),
         np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty((2, 3)),
-        np.empty(2),
+        np.empty(2), np.empty((MAX_SOFT_ROWS, 3)), np.empty(MAX_SOFT_ROWS),
+        _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
     )
 
 
@@ -386,6 +403,93 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
 
 
 @kernel
+def _soft_rows(p, s, omega) -> int:
+    """Barrier rows ``F_i U <= E_i`` of every point for the QP filter (``s.soft_rows``,
+    ``s.soft_bounds``): (62)-(66) per point for the gimbal camera, the real-image rows of
+    :mod:`shipland.vision.strapdown` per point (and per side of a rectangular sensor) for a
+    body-fixed one. Uses what the filter of the worst point left in ``s`` (``Omega_dot``).
+    Returns the number of rows."""
+    iota = p.fov_radius_m - p.safety_margin_m
+    depth = s.q_ctrl[2]
+    count = 0
+    for k in range(4):
+        if p.strapdown:
+            camera_point_from_ray_into(s.cam_u[k], s.cam_n[k], depth, s.r_meas, p.r_bc,
+                                       p.r_c_m, p.focal_length_m, s.p_c)
+            if p.fov_rectangle:
+                for axis in range(2):
+                    bound, _, _ = fov_rectangle_constraint_into(
+                        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat,
+                        s.d_hat, p.gravity, p.focal_length_m, axis,
+                        p.fov_half_widths_m[axis] - p.safety_margin_m, p.k1, p.k2, s.l_row)
+                    _put(s.soft_rows[count], 0, s.l_row)
+                    s.soft_bounds[count] = bound
+                    count += 1
+                continue
+            bound, _, _ = fov_circle_constraint_into(
+                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
+                p.gravity, p.focal_length_m, iota, p.k1, p.k2, s.l_row)
+        else:
+            u_k, n_k = s.image_u[k], s.image_n[k]
+            barrier_gradient_into(u_k, n_k, depth, p.focal_length_m, s.l_row)
+            barrier_gradient_rate_into(u_k, n_k, depth, s.v_a_hat, p.focal_length_m,
+                                       s.l_dot_row)
+            bound = barrier_bound(barrier_value(u_k, n_k, iota), s.l_row, s.l_dot_row,
+                                  s.v_a_hat, s.d_hat, p.gravity, p.k1, p.k2)
+        _put(s.soft_rows[count], 0, s.l_row)
+        s.soft_bounds[count] = bound
+        count += 1
+    return count
+
+
+@kernel
+def _qp_filter(p, s, omega):
+    """QP filter (``safety.rows = "every_point"``): ``U_con`` closest to ``U`` under every
+    point's barrier row and, with ``limits.limit_command``, the polyhedral thrust and tilt rows
+    (hard), solved by :func:`shipland.control.qp.filter_with_slack_into`. When the rows cannot
+    all hold, the barrier rows are relaxed by a penalised slack; when the solver fails (or its
+    answer does not check out), the hard limits are applied to ``U`` alone. Both are reported
+    as a relaxed barrier.
+
+    Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
+    whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
+    """
+    n_soft = _soft_rows(p, s, omega)
+    n_hard = p.limit_rows.shape[0]
+    status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
+                                           p.limit_rows, p.limit_bounds, n_hard,
+                                           p.slack_weight, s.qp, s.u_applied)
+    # check the answer: hard rows hold, barrier rows hold within the slack
+    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
+    sound = status == QP_OPTIMAL
+    limited = False
+    for i in range(n_hard):
+        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+        sound = sound and margin >= -scale
+        limited = limited or margin <= scale
+    best = 0
+    best_margin = np.inf
+    for i in range(n_soft):
+        norm = np.sqrt(dot3(s.soft_rows[i], s.soft_rows[i]))
+        margin = (s.soft_bounds[i] - dot3(s.soft_rows[i], s.u_applied)) / norm
+        if margin < best_margin:
+            best_margin = margin
+            best = i
+    relaxed = slack > 0.0
+    if not sound or best_margin < -(slack + scale):
+        _put(s.u_applied, 0, s.u_nominal)
+        if p.limit_command:
+            limit_thrust_tilt_into(s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        relaxed = True
+        slack = np.nan
+    acted = False
+    for i in range(3):
+        acted = acted or s.u_applied[i] != s.u_nominal[i]
+    return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
+            relaxed, slack)
+
+
+@kernel
 def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
                       torque_held) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).
@@ -432,6 +536,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     q_hat = x[X_Q_HAT:X_Q_HAT + 3]
     v_o = x[X_V_O:X_V_O + 3]
     q_filtered = x[X_FEATURE_FILTERED:X_FEATURE_FILTERED + 3]
+    q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
 
     # --- ship, deck and disturbances (Section V): functions of time alone ---------------
     if tau != s.exo_time[0]:  # RK4 stages 2-3 and 4-1 share their times: compute once
@@ -480,13 +585,19 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     # --- set-point q_d: fixed (paper) or gated descent (improved) -------------------------
     s.q_d_now[0] = p.q_d[0]
     s.q_d_now[1] = p.q_d[1]
+    set_point_accel = 0.0
     if p.descent_enabled:
         s.q_d_now[2] = x[X_DESCENT_REF]
-        xdot[X_DESCENT_REF] = -descent_rate(
+        rate = descent_rate(
             np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],
             p.desired_depth_m, p.descent_gate_min_m, p.descent_gate_slope,
             p.descent_rate_min_mps, p.descent_rate_max_mps, p.descent_rate_gain,
             p.descent_overshoot_m)
+        xdot[X_DESCENT_REF] = -rate
+        if p.descent_feed_forward:
+            set_point_accel = descent_acceleration(
+                rate, x[X_DESCENT_REF], p.desired_depth_m, p.descent_rate_min_mps,
+                p.descent_rate_max_mps, p.descent_rate_gain)
     else:
         s.q_d_now[2] = p.q_d[2]
         xdot[X_DESCENT_REF] = 0.0
@@ -514,10 +625,16 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     disturbance_estimate_into(s.w_hat, s.phi, p.theta_d, s.d_hat, s.d_hat_raw)
     control_input_into(zeta1, zeta1_dot, s.d_hat, p.gravity, p.k_alpha, p.k_beta, p.k_m, p.k_n,
                        s.u_nominal)
+    s.u_nominal[2] += set_point_accel  # q_ddot = U - g e3 + D must also follow q_d_ddot
 
     # --- velocity observer (65) -----------------------------------------------------------
-    q_observed = s.q_ctrl if p.observer_filtered_features else s.q_meas
-    velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
+    if p.observer_models_filter:  # V_a_hat is a state; q_tilde is the innovation on q_f
+        for i in range(3):
+            s.v_a_hat[i] = v_o[i]
+            s.q_tilde[i] = s.q_ctrl[i] - q_f_hat[i]
+    else:
+        q_observed = s.q_ctrl if p.observer_filtered_features else s.q_meas
+        velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
 
     # --- visibility safety filter (60)-(66) -----------------------------------------------
     for i in range(3):
@@ -529,7 +646,10 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
         worst, h, h_true_dot, bound, lhs, qp_active = _gimbal_filter(p, s)
     limited = False
     relaxed = False
-    if p.limit_command:
+    slack = 0.0
+    if p.every_point and p.safety_enabled:
+        bound, lhs, qp_active, limited, relaxed, slack = _qp_filter(p, s, omega)
+    elif p.limit_command:
         limited = relax_toward_nominal_into(s.u_nominal, s.u_applied, p.thrust_max_n / p.mass_kg,
                                             p.max_tilt_tan)
         if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
@@ -594,8 +714,17 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
             s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
     else:
         _put(s.u_observer, 0, s.u_applied)
-    observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.gravity, p.lambda1,
-                        p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
+    if p.observer_models_filter:
+        filtered_observer_rates_into(
+            s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.gravity,
+            p.feature_filter_tau_s, p.observer_gains[0], p.observer_gains[1],
+            p.observer_gains[2], xdot[X_Q_F_HAT:X_Q_F_HAT + 3], xdot[X_Q_HAT:X_Q_HAT + 3],
+            xdot[X_V_O:X_V_O + 3])
+    else:
+        observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.gravity, p.lambda1,
+                            p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
+        for i in range(3):
+            xdot[X_Q_F_HAT + i] = 0.0
 
     if y.shape[0] == 0:
         return
@@ -662,6 +791,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     _put(y, Y_Q_D, s.q_d_now)
     y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
     y[Y_BARRIER_RELAXED] = 1.0 if relaxed else 0.0
+    y[Y_BARRIER_SLACK] = slack
 
 
 @njit(cache=True)

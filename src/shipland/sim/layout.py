@@ -37,6 +37,7 @@ STATE_FIELDS: tuple[Field, ...] = (
     Field("v_o", 3, "m/s", "observer internal state (65)"),
     Field("feature_filtered", 3, "m", "low-passed features (improved profile; unused in paper)"),
     Field("descent_ref", 1, "m", "height set-point q_d,z of the gated descent (improved)"),
+    Field("q_f_hat", 3, "m", "estimate of the low-passed features (filter-aware observer)"),
 )
 
 SIGNAL_FIELDS: tuple[Field, ...] = (
@@ -80,8 +81,9 @@ SIGNAL_FIELDS: tuple[Field, ...] = (
     Field("h", 1, "m^2", "barrier h of the worst point (61)"),
     Field("h_dot", 1, "m^2/s", "true h_dot = L V_a (63)"),
     Field("worst_point", 1, "1", "index of the worst point (Remark 5)"),
-    Field("barrier_bound", 1, "m^2/s^2", "E of (66), NaN when the filter is off"),
-    Field("barrier_lhs", 1, "m^2/s^2", "L U_con of (66), NaN when the filter is off"),
+    Field("barrier_bound", 1, "m^2/s^2",
+          "E of (66) (QP filter: of the row with the least margin), NaN when the filter is off"),
+    Field("barrier_lhs", 1, "m^2/s^2", "L U_con of that row, NaN when the filter is off"),
     Field("qp_active", 1, "1", "1 when the safety filter changed U"),
     Field("saturated", 1, "1", "1 when an actuator limit clipped the command"),
     Field("gear_height", 1, "m", "landing gear above the deck plane, along the deck normal"),
@@ -91,7 +93,9 @@ SIGNAL_FIELDS: tuple[Field, ...] = (
     Field("q_d", 3, "m", "feature set-point q_d (its z moves in the gated descent)"),
     Field("command_limited", 1, "1", "1 when the thrust/tilt limit changed the command"),
     Field("barrier_relaxed", 1, "1",
-          "1 when the thrust/tilt limit left the barrier row violated (the hard limits win)"),
+          "1 when the thrust/tilt limit left a barrier row violated (the hard limits win)"),
+    Field("barrier_slack", 1, "m/s^2",
+          "slack of the QP filter's barrier rows (0 when they all hold, NaN on solver fallback)"),
 )
 
 
@@ -128,6 +132,7 @@ X_Q_HAT = STATE_SLICES["q_hat"].start
 X_V_O = STATE_SLICES["v_o"].start
 X_FEATURE_FILTERED = STATE_SLICES["feature_filtered"].start
 X_DESCENT_REF = STATE_SLICES["descent_ref"].start
+X_Q_F_HAT = STATE_SLICES["q_f_hat"].start
 
 Y = {name: s.start for name, s in SIGNAL_SLICES.items()}
 Y_TIME = Y["time"]
@@ -181,6 +186,7 @@ Y_FEATURE_CONTROL = Y["feature_control"]
 Y_Q_D = Y["q_d"]
 Y_COMMAND_LIMITED = Y["command_limited"]
 Y_BARRIER_RELAXED = Y["barrier_relaxed"]
+Y_BARRIER_SLACK = Y["barrier_slack"]
 
 # Per-step held inputs (noise samples), SPEC.md 2: held over the RK4 stages of one step.
 H_FEATURE_NOISE = 0  # 2 entries: added to q_x, q_y (m)

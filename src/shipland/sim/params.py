@@ -8,6 +8,8 @@ from typing import NamedTuple
 import numpy as np
 
 from shipland.config.schema import ScenarioConfig
+from shipland.control.observer import filtered_observer_gains
+from shipland.control.qp import thrust_tilt_rows_into
 from shipland.ship.motion import sinusoid_tables, square_corners
 from shipland.vision.camera import desired_area
 from shipland.vision.strapdown import camera_tilt_rotation
@@ -68,6 +70,8 @@ class LoopParams(NamedTuple):
     lambda2: float
     observer_filtered_features: bool
     observer_measured_thrust: bool
+    observer_models_filter: bool  # filter-aware observer (needs feature_filter_tau_s > 0)
+    observer_gains: np.ndarray  # (3,) l_f (1/s), l_q (1/s), l_v (1/s^2) of that observer
     safety_enabled: bool
     k1: float
     k2: float
@@ -84,6 +88,10 @@ class LoopParams(NamedTuple):
     track_filtered_command: bool
     limit_command: bool
     max_tilt_tan: float
+    every_point: bool  # safety.rows == "every_point": the QP with a row per point
+    slack_weight: float
+    limit_rows: np.ndarray  # (K, 3) polyhedral thrust and tilt rows, K = 0 without limits
+    limit_bounds: np.ndarray  # (K,) m/s^2
     descent_enabled: bool
     descent_gate_min_m: float
     descent_gate_slope: float
@@ -91,6 +99,7 @@ class LoopParams(NamedTuple):
     descent_rate_max_mps: float
     descent_rate_gain: float
     descent_overshoot_m: float
+    descent_feed_forward: bool
     stop_when_target_lost: bool
     divergence_distance_m: float
     divergence_rate_radps: float
@@ -98,6 +107,22 @@ class LoopParams(NamedTuple):
 
 def _vec(values) -> np.ndarray:
     return np.asarray(values, dtype=np.float64).copy()
+
+
+def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Hard rows ``A U <= b`` (m/s^2) of the QP filter: a polyhedron inside the thrust ball
+    ``||U|| <= T_max / m`` and the tilt cone of ``limits.max_tilt_deg``
+    (:func:`shipland.control.qp.thrust_tilt_rows_into`); no rows unless the QP filter
+    (``safety.rows = "every_point"``) and ``limits.limit_command`` are both on."""
+    limits = cfg.controller.limits
+    if not (limits.limit_command and cfg.controller.safety.rows == "every_point"):
+        return np.zeros((0, 3)), np.zeros(0)
+    count = limits.polytope_azimuths * (1 + limits.polytope_elevations)
+    rows, bounds = np.zeros((count, 3)), np.zeros(count)
+    thrust_tilt_rows_into(cfg.helicopter.thrust_max_n / cfg.helicopter.mass_kg,
+                          math.tan(math.radians(limits.max_tilt_deg)), limits.polytope_azimuths,
+                          limits.polytope_elevations, rows, bounds, 0)
+    return rows, bounds
 
 
 def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
@@ -112,6 +137,10 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
     heli, cam, dist, ctl = cfg.helicopter, cfg.camera, cfg.disturbance, cfg.controller
     amps, freqs, phases = sinusoid_tables(cfg.ship)
     force_scale = dist.scale * (1.0 / heli.mass_kg if dist.force_units == "newton" else 1.0)
+    limit_rows, limit_bounds = polyhedral_limits(cfg)
+    tau_s = cam.feature_filter_time_constant_s
+    models_filter = (ctl.observer.models_feature_filter and tau_s > 0.0
+                     and ctl.observer.filtered_features)
     return LoopParams(
         t0_s=float(t0_s),
         mass_kg=heli.mass_kg,
@@ -166,6 +195,9 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         lambda2=ctl.observer.lambda2,
         observer_filtered_features=ctl.observer.filtered_features,
         observer_measured_thrust=ctl.observer.measured_thrust_direction,
+        observer_models_filter=models_filter,
+        observer_gains=np.array(filtered_observer_gains(ctl.observer.lambda1, tau_s)
+                                if models_filter else (0.0, 0.0, 0.0)),
         safety_enabled=ctl.safety.enabled,
         k1=ctl.safety.k1,
         k2=ctl.safety.k2,
@@ -182,6 +214,10 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         track_filtered_command=ctl.attitude.track_filtered_command,
         limit_command=ctl.limits.limit_command,
         max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
+        every_point=ctl.safety.rows == "every_point",
+        slack_weight=ctl.safety.slack_weight,
+        limit_rows=limit_rows,
+        limit_bounds=limit_bounds,
         descent_enabled=ctl.descent.enabled,
         descent_gate_min_m=ctl.descent.gate_min_m,
         descent_gate_slope=ctl.descent.gate_slope,
@@ -189,6 +225,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         descent_rate_max_mps=ctl.descent.rate_max_mps,
         descent_rate_gain=ctl.descent.rate_gain,
         descent_overshoot_m=ctl.descent.overshoot_m,
+        descent_feed_forward=ctl.descent.feed_forward,
         stop_when_target_lost=cam.stop_when_target_lost,
         divergence_distance_m=cfg.simulation.divergence_distance_m,
         divergence_rate_radps=cfg.simulation.divergence_rate_radps,

@@ -40,7 +40,7 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
 
     Helicopter from the scenario; ``zeta1(0) = q(0) - q_d`` (measured), ``zeta1_dot = zeta2 =
     rho = 0``, ``M = N = 0``; command filter ``X1(0) = Q_c(0)``, ``X2(0) = 0``;
-    ``d_tau_hat(0) = 0``; observer ``q_hat(0) = q(0)``, ``v_o(0) = 0``.
+    ``d_tau_hat(0) = 0``; observer ``q_hat(0) = q_f_hat(0) = q(0)``, ``v_o(0) = 0``.
     """
     heli = cfg.helicopter
     x = np.zeros(STATE_SIZE)
@@ -62,6 +62,7 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
         x[STATE_SLICES["descent_ref"]] = q0[2]
     x[STATE_SLICES["zeta1"]] = q0 - q_d0
     x[STATE_SLICES["q_hat"]] = q0
+    x[STATE_SLICES["q_f_hat"]] = q0
     y = _evaluate(x, first_noise, params)
     x[STATE_SLICES["filter_x1"]] = y[SIGNAL_SLICES["quaternion_cmd"]]
     return x

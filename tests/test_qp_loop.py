@@ -1,0 +1,106 @@
+"""The QP filter in the closed loop (``controller.safety.rows = "every_point"``): every barrier
+row holds or the relaxation is flagged, the hard thrust and tilt limits always hold, and the
+nominal command passes untouched when it is already safe."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipland.config import load_scenario
+from shipland.control.qp import thrust_tilt_rows_into
+from shipland.sim.params import polyhedral_limits
+from shipland.sim.simulate import simulate
+
+
+def _within_limits(run, tol=1e-9):
+    cfg = run.config
+    u = run["u_applied"]
+    accel_max = cfg.helicopter.thrust_max_n / cfg.helicopter.mass_kg
+    tilt = np.degrees(np.arctan2(np.hypot(u[:, 0], u[:, 1]), u[:, 2]))
+    return (np.linalg.norm(u, axis=1) <= accel_max * (1 + tol)).all() and (
+        tilt <= cfg.controller.limits.max_tilt_deg + 1e-7).all()
+
+
+@pytest.fixture(scope="module")
+def qp_runs():
+    """The improved profile (QP filter) on A and B, and the paper's design with the QP filter
+    and hard limits on B, where the barrier cannot always hold within the thrust limit."""
+    return {
+        "A-improved": simulate("A", overrides={"simulation.profile": "improved",
+                                               "simulation.t0_s": 95.0}),
+        "B-improved": simulate("B", overrides={"simulation.profile": "improved",
+                                               "simulation.t0_s": 130.0}),
+        "B-paper-qp": simulate("B", overrides={"simulation.t0_s": 130.0,
+                                               "controller.safety.rows": "every_point",
+                                               "controller.limits.limit_command": True}),
+    }
+
+
+@pytest.mark.parametrize("name", ["A-improved", "B-improved", "B-paper-qp"])
+def test_hard_limits_always_hold(qp_runs, name):
+    assert _within_limits(qp_runs[name])
+
+
+@pytest.mark.parametrize("name", ["A-improved", "B-improved", "B-paper-qp"])
+def test_rows_hold_unless_the_relaxation_is_flagged(qp_runs, name):
+    run = qp_runs[name]
+    relaxed = run["barrier_relaxed"] > 0
+    slack = run["barrier_slack"]
+    # the slack is exactly zero whenever nothing is relaxed, positive (or NaN) when it is
+    assert (slack[~relaxed] == 0.0).all()
+    assert (~(slack[relaxed] <= 0.0)).all()
+    bound, lhs = run["barrier_bound"], run["barrier_lhs"]
+    ok = ~relaxed
+    # the row with the least margin holds, relative to its own size
+    assert (lhs[ok] <= bound[ok] + 1e-9 * (np.abs(bound[ok]) + np.abs(lhs[ok]))).all()
+    assert run.metrics["time_barrier_relaxed_s"] == pytest.approx(
+        relaxed[:-1].sum() * run.config.simulation.dt_s, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", ["A-improved", "B-improved", "B-paper-qp"])
+def test_nominal_passes_untouched_when_safe(qp_runs, name):
+    run = qp_runs[name]
+    untouched = run["qp_active"] == 0
+    assert untouched.any()
+    np.testing.assert_array_equal(run["u_applied"][untouched], run["u_nominal"][untouched])
+    # and where the filter acted, it changed the command
+    acted = ~untouched
+    assert (np.abs(run["u_applied"][acted] - run["u_nominal"][acted]).max(axis=1) > 0).all()
+
+
+def test_the_infeasible_case_is_reported_not_hidden(qp_runs):
+    """The paper's design asks for more than the thrust limit allows while the target nears the
+    edge in B: the QP relaxes the barrier with a slack, flags it, and keeps the limits."""
+    run = qp_runs["B-paper-qp"]
+    assert run.metrics["time_barrier_relaxed_s"] > 0.0
+    assert np.nanmax(run["barrier_slack"]) > 0.0
+    relaxed = run["barrier_relaxed"] > 0
+    assert (run["command_limited"][relaxed] > 0).all()  # a hard row is what made it infeasible
+
+
+def test_the_improved_profile_uses_the_qp_and_the_polyhedron():
+    cfg = load_scenario("A", {"simulation.profile": "improved"})
+    assert cfg.controller.safety.rows == "every_point"
+    rows, bounds = polyhedral_limits(cfg)
+    limits = cfg.controller.limits
+    assert rows.shape == (limits.polytope_azimuths * (1 + limits.polytope_elevations), 3)
+    again_rows, again_bounds = np.zeros_like(rows), np.zeros_like(bounds)
+    thrust_tilt_rows_into(cfg.helicopter.thrust_max_n / cfg.helicopter.mass_kg,
+                          np.tan(np.radians(limits.max_tilt_deg)), limits.polytope_azimuths,
+                          limits.polytope_elevations, again_rows, again_bounds, 0)
+    np.testing.assert_array_equal(rows, again_rows)
+    # no polyhedron without the QP filter or without the limits
+    assert polyhedral_limits(load_scenario("A"))[0].shape == (0, 3)
+    paper_qp = load_scenario("A", {"controller.safety.rows": "every_point"})
+    assert polyhedral_limits(paper_qp)[0].shape == (0, 3)
+
+
+def test_one_row_per_point_equals_the_worst_point_where_only_that_row_binds():
+    """Scenario A with the paper's design: only the worst point's row is ever active, so the
+    QP with every point's row gives the same landing as the projection (66)."""
+    base = {"simulation.t0_s": 95.0, "simulation.duration_s": 12.0}
+    projection = simulate("A", overrides=base)
+    qp = simulate("A", overrides={**base, "controller.safety.rows": "every_point"})
+    assert projection.metrics["time_qp_active_s"] > 1.0
+    np.testing.assert_allclose(qp["position"], projection["position"], atol=1e-9)
