@@ -30,8 +30,9 @@ from shipland.sim.noise import step_noise
 from shipland.sim.params import build_params
 from shipland.sim.simulate import initial_state, simulate
 
-duration, repeat = float(sys.argv[1]), int(sys.argv[2])
-over = {"simulation.t0_s": 95.0, "simulation.duration_s": duration}
+duration, repeat, profile = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+over = {"simulation.t0_s": 95.0, "simulation.duration_s": duration,
+        "simulation.profile": profile}
 cfg = load_scenario("A", over)
 params = build_params(cfg, 95.0)
 dt = cfg.simulation.dt_s
@@ -57,9 +58,10 @@ print(json.dumps({"first_call_s": first_call, "step_s": sorted(steps),
 """
 
 
-def _measure(duration: float, repeat: int, env_extra: dict[str, str]) -> dict:
+def _measure(duration: float, repeat: int, env_extra: dict[str, str],
+             profile: str = "paper") -> dict:
     env = {**os.environ, **env_extra}
-    out = subprocess.run([sys.executable, "-c", SNIPPET, str(duration), str(repeat)],
+    out = subprocess.run([sys.executable, "-c", SNIPPET, str(duration), str(repeat), profile],
                          capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -85,6 +87,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         cold = _measure(20.0, 1, {"NUMBA_CACHE_DIR": cache})
         warm = _measure(20.0, args.repeat, {"NUMBA_CACHE_DIR": cache})
+        improved = _measure(20.0, args.repeat, {"NUMBA_CACHE_DIR": cache}, "improved")
     plain = _measure(args.uncompiled_seconds, 1, {"NUMBA_DISABLE_JIT": "1"})
     cli_s = _cli_metrics_time()
 
@@ -98,8 +101,13 @@ def main() -> None:
           f"(best {min(warm['step_s']) * 1e6:.2f})")
     print(f"  same code uncompiled      {plain_us:9.2f} us/step")
     print(f"  ratio                     {plain_us / step_us:9.1f} x")
+    improved_us = statistics.median(improved["step_s"]) * 1e6
+    print(f"  improved profile          {improved_us:9.2f} us/step   (QP filter, a row per "
+          f"point and 48 limit rows; {improved_us / step_us:.2f} x the paper's)")
     print("20 s landing, simulate() with metrics")
     print(f"  shipland (numba)          {landing_s:9.3f} s")
+    print(f"  improved profile          {statistics.median(improved['landing_s']):9.3f} s "
+          "(ends at touchdown, about 10.4 s)")
     print(f"  same code uncompiled      {plain_landing_s:9.1f} s (extrapolated from "
           f"{args.uncompiled_seconds:g} s)")
     print("start-up")

@@ -172,6 +172,13 @@ def test_cli_compare_rejects_unknown_profile(tmp_path, capsys):
     assert "--profiles: fancy is not a profile" in capsys.readouterr().err
 
 
+def test_cli_compare_rejects_negative_runs_before_any_work(tmp_path, capsys):
+    assert main(["compare", "A", "--runs", "-1", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert "--runs: must be an integer >= 0" in err and "Traceback" not in err
+    assert not (tmp_path / "c").exists()
+
+
 @pytest.mark.parametrize("argv", [
     ["run", "A", "--set", "simulation=5", "--no-plots"],
     ["run", "A", "--set", "camera=1", "--no-plots"],

@@ -127,3 +127,15 @@ def test_offset_tilt_and_rectangle_run():
     u, n = r["image_u"], r["image_n"]
     expected = np.minimum(a * a - (u**2).max(axis=1), b * b - (n**2).max(axis=1))
     np.testing.assert_allclose(r["h"], expected, rtol=1e-12, atol=1e-15)
+
+
+def test_rectangular_sensor_logs_the_binding_row():
+    """With two rows (the u and n sides), the logged E and F U_con are those of the row with
+    the least margin: wherever the filter acted, that row is at equality."""
+    run = simulate("B", overrides={"simulation.t0_s": 130.0, "camera.model": "strapdown",
+                                   "camera.fov_shape": "rectangle",
+                                   "simulation.duration_s": 8.0})
+    acted = run["qp_active"] > 0
+    assert acted.sum() > 10
+    bound, lhs = run["barrier_bound"][acted], run["barrier_lhs"][acted]
+    np.testing.assert_allclose(lhs, bound, rtol=1e-9, atol=1e-15)

@@ -169,6 +169,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if bad or not profiles:
         raise ConfigError(f"--profiles: {','.join(bad) or 'empty'} is not a profile "
                           "(allowed: paper, improved)")
+    if args.runs < 0:
+        raise ConfigError(f"--runs: must be an integer >= 0, 0 for no campaign (got {args.runs})")
     base = overrides_from_args(args)
     out = args.out or _default_out(args.scenario, "compare")
     results = {}

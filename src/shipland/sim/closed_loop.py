@@ -392,7 +392,11 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
             _put(s.f_rows[row], 0, s.l_row)
             s.bounds[row] = bound
         mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
-        return worst, h, h_true_dot, s.bounds[0], dot3(s.f_rows[0], s.u_applied), mask != 0
+        margins = (s.bounds[0] - dot3(s.f_rows[0], s.u_applied),
+                   s.bounds[1] - dot3(s.f_rows[1], s.u_applied))
+        row = 0 if margins[0] / np.sqrt(dot3(s.f_rows[0], s.f_rows[0])) <= margins[1] / np.sqrt(
+            dot3(s.f_rows[1], s.f_rows[1])) else 1  # log the row with the least margin
+        return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
     camera_point_from_ray_into(s.cam_u[worst], s.cam_n[worst], s.q_ctrl[2], s.r_meas, p.r_bc,
                                p.r_c_m, p.focal_length_m, s.p_c)
     bound, _, _ = fov_circle_constraint_into(
