@@ -74,7 +74,8 @@ def test_the_infeasible_case_is_reported_not_hidden(qp_runs):
     edge in B: the QP relaxes the barrier with a slack, flags it, and keeps the limits."""
     run = qp_runs["B-paper-qp"]
     assert run.metrics["time_barrier_relaxed_s"] > 0.0
-    assert np.nanmax(run["barrier_slack"]) > 0.0
+    assert run.metrics["max_barrier_slack_mps2"] == np.nanmax(run["barrier_slack"]) > 0.0
+    assert qp_runs["A-improved"].metrics["max_barrier_slack_mps2"] == 0.0
     relaxed = run["barrier_relaxed"] > 0
     assert (run["command_limited"][relaxed] > 0).all()  # a hard row is what made it infeasible
 

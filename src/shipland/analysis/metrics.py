@@ -68,6 +68,11 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
     }
 
 
+def _max_finite(signal: np.ndarray) -> float:
+    finite = signal[np.isfinite(signal)]
+    return float(finite.max()) if finite.size else 0.0
+
+
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
                     desired_depth_m: float, barrier_k1: float = 10.0) -> dict:
     """Metrics of SPEC.md 12 from the logged signals of one run.
@@ -119,6 +124,9 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         "time_qp_active_s": _duration(signals["qp_active"] > 0, dt_s),
         "time_command_limited_s": _duration(signals["command_limited"] > 0, dt_s),
         "time_barrier_relaxed_s": _duration(signals["barrier_relaxed"] > 0, dt_s),
+        # largest slack of the QP filter's barrier rows (m/s^2; NaN steps are solver fallbacks,
+        # counted in time_barrier_relaxed_s)
+        "max_barrier_slack_mps2": _max_finite(signals["barrier_slack"]),
         "barrier_at_start": {
             "h_m2": float(h[0]),
             "h_dot_plus_k1_h": float(signals["h_dot"][0] + barrier_k1 * h[0]),

@@ -497,6 +497,37 @@ def _satisfied(rows: np.ndarray, bounds: np.ndarray, m: int, u: np.ndarray) -> b
 
 
 @kernel
+def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds, n_hard,
+                    work, out) -> int:
+    """Phase 1 of the filters: ``out = u_nominal`` bitwise when no row is violated (no QP is
+    solved), otherwise the projection of ``u_nominal`` onto the hard and soft rows, copied into
+    ``work.rows4[:n_hard + n_soft, :3]`` (hard first, ``rows4[:n_hard, 3] = 0``) and
+    ``work.bounds4``. Returns the status of that QP (``QP_OPTIMAL`` for the short cut)."""
+    m = n_soft + n_hard
+    if _satisfied(soft_rows, soft_bounds, n_soft, u_nominal) and _satisfied(
+            hard_rows, hard_bounds, n_hard, u_nominal):
+        for i in range(3):
+            out[i] = u_nominal[i]
+        _finish(0, m, 0, work)
+        return QP_OPTIMAL
+    rows4, b4 = work.rows4, work.bounds4
+    for i in range(n_hard):
+        for j in range(3):
+            rows4[i, j] = hard_rows[i, j]
+        rows4[i, 3] = 0.0
+        b4[i] = hard_bounds[i]
+    for i in range(n_soft):
+        for j in range(3):
+            rows4[n_hard + i, j] = soft_rows[i, j]
+        b4[n_hard + i] = soft_bounds[i]
+    for i in range(3):
+        for j in range(3):
+            work.hess3[i, j] = 1.0 if i == j else 0.0
+        work.lin3[i] = -u_nominal[i]
+    return solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
+
+
+@kernel
 def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
                            soft_bounds: np.ndarray, n_soft: int, hard_rows: np.ndarray,
                            hard_bounds: np.ndarray, n_hard: int, slack_weight: float,
@@ -541,29 +572,10 @@ def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     m = n_soft + n_hard
     if work.jmat.shape[0] < 4 or work.rows4.shape[0] < m + 1:
         raise ValueError("filter_with_slack_into: work needs n_max >= 4, m_max >= m + 1")
-    if _satisfied(soft_rows, soft_bounds, n_soft, u_nominal) and _satisfied(
-            hard_rows, hard_bounds, n_hard, u_nominal):
-        for i in range(3):
-            out[i] = u_nominal[i]
-        _finish(0, m, 0, work)
+    if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
+                       n_hard, work, out) == QP_OPTIMAL:
         return QP_OPTIMAL, 0.0
     rows4, b4 = work.rows4, work.bounds4
-    for i in range(n_hard):
-        for j in range(3):
-            rows4[i, j] = hard_rows[i, j]
-        rows4[i, 3] = 0.0
-        b4[i] = hard_bounds[i]
-    for i in range(n_soft):
-        for j in range(3):
-            rows4[n_hard + i, j] = soft_rows[i, j]
-        b4[n_hard + i] = soft_bounds[i]
-    for i in range(3):
-        for j in range(3):
-            work.hess3[i, j] = 1.0 if i == j else 0.0
-        work.lin3[i] = -u_nominal[i]
-    status = solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
-    if status == QP_OPTIMAL:
-        return QP_OPTIMAL, 0.0
     if not slack_weight > 0.0:
         for i in range(3):
             out[i] = u_nominal[i]
