@@ -325,6 +325,12 @@ def test_summary_matches_the_rows(reference):
     contact = [r["contact_position_error_m"] for r in rows if r["contact"]]
     assert all((r["contact_time_s"] is not None) == r["contact"] for r in rows)
     assert summary["contact_error_m"]["count"] == len(contact)
+    met = [r for r in rows if r["contact"] and r["contact_position_error_m"] <= 0.05
+           and abs(r["contact_vertical_speed_mps"]) <= 0.5 and r["contact_time_s"] <= 15.0]
+    goals = summary["touchdown_goals"]
+    assert (goals["count"], goals["of"]) == (len(met), N)
+    times = [r["contact_time_s"] for r in rows if r["contact"]]
+    assert summary["contact_time_s"]["max"] == (pytest.approx(max(times)) if times else None)
     timing = summary["timing"]
     assert timing["runs"] == N and timing["runs_per_second"] > 0
     for name in ("landing_points.png", "landing_error_hist.png", "min_h_hist.png"):

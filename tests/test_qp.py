@@ -1,5 +1,5 @@
 """The dense QP kernel against daqp and quadprog, its KKT conditions, the two-phase safety filter
-with slack and the polyhedral thrust/tilt limits."""
+with one shared slack and with a slack per soft row, and the polyhedral thrust/tilt limits."""
 
 from __future__ import annotations
 
@@ -19,9 +19,12 @@ from shipland.control.qp import (
     QP_NOT_CONVEX,
     QP_OPTIMAL,
     QPWork,
+    SlackWork,
     active_count,
+    filter_with_row_slacks_into,
     filter_with_slack_into,
     make_qp_work,
+    make_slack_work,
     max_violation,
     solve_qp_into,
     thrust_tilt_rows_into,
@@ -576,3 +579,295 @@ def test_thrust_tilt_rows_offset_and_checks():
         thrust_tilt_rows_into(10.0, 0.5, 2, 2, rows, bounds, 0)
     with pytest.raises(ValueError):
         thrust_tilt_rows_into(-1.0, 0.5, 4, 2, rows, bounds, 0)
+
+
+# --------------------------------------------------------------------------- a slack per soft row
+
+SOFT_MAX, HARD_MAX = 8, 48
+ROW_WORK = make_qp_work(4, SOFT_MAX + HARD_MAX + 1)
+SLACK_WORK = make_slack_work(SOFT_MAX, HARD_MAX)
+HOVER = np.array([0.0, 0.0, 9.81])
+
+
+def _row_filter(u_nom, soft, soft_b, hard, hard_b, weight=100.0):
+    """The per-row filter on one work for every test (``SLACK_WORK`` keeps the phase-2 active
+    set and multipliers for the KKT check); slacks past ``n_soft`` must stay untouched."""
+    out = np.full(3, np.nan)
+    slacks = np.full(SOFT_MAX + 1, -7.0)
+    k = soft.shape[0]
+    status, worst = filter_with_row_slacks_into(u_nom, soft, soft_b, k, hard, hard_b,
+                                                hard.shape[0], weight, ROW_WORK, SLACK_WORK,
+                                                out, slacks)
+    assert np.all(slacks[k:] == -7.0)
+    return status, worst, out, slacks[:k]
+
+
+def _row_slack_problem(u_nom, soft, soft_b, hard, hard_b, weight):
+    """The phase-2 problem in ``(u, s_0, ..., s_{k-1})``, built independently for daqp,
+    quadprog and the KKT check: hard rows, normalised soft rows each with its own slack
+    (a zero row reads ``-s_i <= b_i``), ``-s_i <= 0``."""
+    k = soft.shape[0]
+    norms = np.linalg.norm(soft, axis=1)
+    inv = np.where(norms > 0.0, 1.0 / np.where(norms > 0.0, norms, 1.0), 0.0)
+    a = np.vstack([np.c_[hard, np.zeros((hard.shape[0], k))],
+                   np.c_[soft * inv[:, None], -np.eye(k)],
+                   np.c_[np.zeros((k, 3)), -np.eye(k)]])
+    b = np.r_[hard_b, np.where(norms > 0.0, soft_b * inv, soft_b), np.zeros(k)]
+    return np.diag(np.r_[1.0, 1.0, 1.0, np.full(k, weight)]), np.r_[-u_nom, np.zeros(k)], a, b
+
+
+def _hard_rows(rng):
+    """0 rows, the thrust/tilt rows (11.5 m/s^2, 35 deg, N = 16 or 8, M = 2: 48 or 24 rows) or
+    up to 48 random unit rows that hover satisfies."""
+    kind = int(rng.integers(0, 4))
+    if kind == 0:
+        return np.zeros((0, 3)), np.zeros(0)
+    if kind < 3:
+        return _limit_rows(accel=11.5, n_az=16 if kind == 1 else 8)
+    m = int(rng.integers(1, HARD_MAX + 1))
+    a = rng.normal(size=(m, 3))
+    a /= np.linalg.norm(a, axis=1)[:, None]
+    return a, a @ HOVER + rng.uniform(0.5, 8.0, m)
+
+
+def _soft_rows(rng):
+    """1 to 8 soft rows around hover, most of them violated by a nominal a few m/s^2 away:
+    random half-spaces, opposing pairs with a gap (inconsistent), rows that need ``|u| >
+    1000`` and zero rows, each scaled like the application's (1e-5) or by 10^U(-5, 1)."""
+    k = int(rng.integers(1, SOFT_MAX + 1))
+    c = rng.normal(size=(k, 3))
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    offset = rng.normal(size=k) * 2.0
+    for i in range(k - 1):
+        if rng.uniform() < 0.25:  # an opposing pair with a gap
+            c[i + 1] = -c[i]
+            offset[i + 1] = -offset[i] - rng.uniform(0.01, 2.0)
+    far = rng.uniform(size=k) < 0.1
+    offset[far] = -1000.0 - rng.uniform(0.0, 100.0, far.sum())  # c u >= 1000 + ...
+    b = c @ HOVER + offset
+    zero = rng.uniform(size=k) < 0.05
+    c[zero] = 0.0
+    b[zero] = rng.normal(size=zero.sum())
+    scale = np.full(k, 1e-5) if rng.uniform() < 0.5 else 10.0 ** rng.uniform(-5, 1, k)
+    return c * scale[:, None], b * scale
+
+
+def _assert_phase_two(u_nom, soft, soft_b, hard, hard_b, weight, status, worst, out, slacks):
+    """Hard rows hold to 1e-9, each soft row within its slack, KKT of ``(u, s)`` from first
+    principles (with the multipliers the solver published in ``SLACK_WORK.qp``)."""
+    k = soft.shape[0]
+    assert status == QP_OPTIMAL
+    assert np.all(slacks >= 0.0) and worst == slacks.max()
+    x = SLACK_WORK.x[:3 + k].copy()
+    assert out.tobytes() == x[:3].tobytes()
+    assert np.array_equal(np.maximum(x[3:], 0.0), slacks)
+    scale = max(1.0, np.linalg.norm(out))
+    if hard.shape[0]:
+        hard_norm = np.linalg.norm(hard, axis=1)
+        assert np.all((hard @ out - hard_b) / hard_norm <= 1e-9 * scale)
+    h, f, a, b = _row_slack_problem(u_nom, soft, soft_b, hard, hard_b, weight)
+    _assert_kkt(h, f, a, b, x, work=SLACK_WORK.qp)
+    soft_norm = np.linalg.norm(soft, axis=1)
+    live = soft_norm > 0.0
+    viol = (soft[live] @ out - soft_b[live]) / soft_norm[live]
+    assert np.all(viol <= slacks[live] + 1e-9 * max(scale, slacks.max()))
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_row_slacks_against_quadprog_and_daqp(seed):
+    """Random nominals, soft rows (satisfiable or not) and hard rows: when phase 1 is feasible
+    (daqp) the slacks are exactly 0.0 and the result is that of the shared-slack filter
+    bitwise; otherwise ``(u, s)`` is daqp's and quadprog's solution of the same per-row-slack QP
+    (4 to 11 variables, up to 64 rows) to 1e-7."""
+    rng = np.random.default_rng(12000 + seed)
+    phase_two = 0
+    for _ in range(INSTANCES):
+        hard, hard_b = _hard_rows(rng)
+        soft, soft_b = _soft_rows(rng)
+        u_nom = HOVER + rng.normal(size=3) * 5.0
+        weight = 10.0 ** rng.uniform(-1, 4)
+        status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, hard, hard_b, weight)
+        a1, b1 = np.vstack([hard, soft]), np.r_[hard_b, soft_b]
+        norm1 = np.maximum(np.linalg.norm(a1, axis=1), 1e-300)
+        flag1, x1 = _daqp(np.eye(3), -u_nom, a1 / norm1[:, None], b1 / norm1)
+        if flag1 == 1:
+            shared = _filter(u_nom, soft, soft_b, hard, hard_b, weight)
+            assert (status, worst) == (QP_OPTIMAL, 0.0) == shared[:2]
+            assert np.all(slacks == 0.0) and not np.any(np.signbit(slacks))
+            assert out.tobytes() == shared[2].tobytes()
+            _close(out, x1, 1e-9)
+            continue
+        phase_two += 1
+        _assert_phase_two(u_nom, soft, soft_b, hard, hard_b, weight, status, worst, out,
+                          slacks)
+        h, f, a, b = _row_slack_problem(u_nom, soft, soft_b, hard, hard_b, weight)
+        ours = np.r_[out, slacks]
+        flag, xd = _daqp(h, f, a, b)
+        assert flag == 1
+        _close(ours, xd)
+        q_ok, xq = _quadprog(h, f, a, b)
+        if q_ok:  # quadprog can call a degenerate instance inconsistent (zero soft rows)
+            _close(ours, xq)
+        else:
+            assert np.any(np.linalg.norm(soft, axis=1) == 0.0)
+    assert phase_two >= 3
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_row_slacks_phase_one_is_shared_filter(seed):
+    """Soft rows that hover satisfies, nominals inside and outside: the same answer as the
+    shared-slack filter bitwise, slacks exactly 0.0; a nominal that violates no row (one row on
+    its boundary) comes back bitwise without a QP."""
+    rng = np.random.default_rng(12500 + seed)
+    hard, hard_b = _limit_rows(accel=11.5, n_az=16)
+    for _ in range(INSTANCES):
+        k = int(rng.integers(1, SOFT_MAX + 1))
+        soft = rng.normal(size=(k, 3)) * 10.0 ** rng.uniform(-5, 1)
+        soft_b = soft @ HOVER + np.abs(rng.normal(size=k)) * np.linalg.norm(soft, axis=1)
+        u_nom = HOVER + rng.normal(size=3) * 6.0
+        status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, hard, hard_b)
+        shared = _filter(u_nom, soft, soft_b, hard, hard_b)
+        assert (status, worst) == (QP_OPTIMAL, 0.0) == shared[:2]
+        assert np.all(slacks == 0.0) and out.tobytes() == shared[2].tobytes()
+        u_safe = HOVER + rng.normal(size=3) * 1e-3 * np.pi
+        soft_b = soft @ u_safe + rng.uniform(0.0, 1.0, k) * np.linalg.norm(soft, axis=1)
+        soft_b[0] = soft[0] @ u_safe
+        status, worst, out, slacks = _row_filter(u_safe, soft, soft_b, hard, hard_b, 0.0)
+        assert (status, worst) == (QP_OPTIMAL, 0.0) and np.all(slacks == 0.0)
+        assert out.tobytes() == u_safe.tobytes()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_one_row_slack_is_the_shared_slack(seed):
+    """With one soft row both filters solve the same phase-2 QP, row for row: bitwise equal."""
+    rng = np.random.default_rng(12800 + seed)
+    for _ in range(INSTANCES):
+        hard, hard_b = _hard_rows(rng)
+        soft, soft_b = _soft_rows(rng)
+        soft, soft_b = soft[:1], soft_b[:1] - 3.0 * np.abs(soft[:1, 2])
+        u_nom = HOVER + rng.normal(size=3) * 5.0
+        weight = 10.0 ** rng.uniform(-1, 4)
+        status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, hard, hard_b, weight)
+        shared = _filter(u_nom, soft, soft_b, hard, hard_b, weight)
+        assert status == shared[0] and worst == shared[1] == slacks[0]
+        assert out.tobytes() == shared[2].tobytes()
+
+
+@pytest.mark.parametrize("weight", [1e2, 1e4])
+def test_row_slacks_keep_the_satisfiable_row(weight):
+    """Row B needs ``n_f u >= 1000`` while the hard face ``n_f u <= 11.5 c_1`` of the
+    thrust/tilt rows stops it; row A (normal in that face, violated by 0.5 at the nominal) could
+    hold with the hard rows alone. The shared slack, set by B (about 988), relaxes A completely:
+    A is violated by 0.5 as if it were absent. With a slack per row, B's slack is the same but A
+    is relaxed only by its own trade-off, 0.5 / (1 + weight): a 1 / (1 + weight) fraction of the
+    shared filter's violation (the squared penalty relaxes every row that pushes ``u`` a little;
+    A alone holds exactly)."""
+    hard, hard_b = _limit_rows(accel=11.5, n_az=16)
+    face = 16 + 1  # azimuth 0, upper elevation segment
+    n_f, c_f = hard[face], hard_b[face]
+    along = np.array([n_f[2], 0.0, -n_f[0]])  # in the face, orthogonal to y
+    y = np.array([0.0, 1.0, 0.0])
+    soft = 1e-5 * np.vstack([y, -n_f])  # A: u_y <= -0.2, B: n_f u >= 1000
+    soft_b = 1e-5 * np.array([-0.2, -1000.0])
+    u_nom = c_f * n_f + 0.3 * y + 0.2 * along + 1.0 * n_f
+    on_face = c_f * n_f + 0.3 * y + 0.2 * along  # the projection of u_nom onto the face
+
+    # u along the face to 1e-8 only: the face row carries a multiplier of weight * 988
+    status, shared_s, shared_u = _filter(u_nom, soft, soft_b, hard, hard_b, weight)
+    assert status == QP_OPTIMAL
+    assert shared_s == pytest.approx(1000.0 - c_f, rel=1e-12)
+    _close(shared_u, on_face, 1e-8)
+    assert shared_u[1] - -0.2 == pytest.approx(0.5, rel=1e-9)  # A violated by 0.5
+
+    status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, hard, hard_b, weight)
+    _assert_phase_two(u_nom, soft, soft_b, hard, hard_b, weight, status, worst, out, slacks)
+    s_a = 0.5 / (1.0 + weight)
+    assert slacks[0] == pytest.approx(s_a, rel=1e-9)
+    assert slacks[1] == pytest.approx(1000.0 - c_f, rel=1e-12) and worst == slacks[1]
+    _close(out, on_face - (0.5 - s_a) * y, 1e-8)
+    assert out[1] - -0.2 == pytest.approx(s_a, rel=1e-9)  # A violated by its slack only
+    assert out[1] - -0.2 <= (shared_u[1] - -0.2) / (1.0 + weight) * (1.0 + 1e-9)
+
+    status, worst, out, slacks = _row_filter(u_nom, soft[:1], soft_b[:1], hard, hard_b, weight)
+    assert (status, worst) == (QP_OPTIMAL, 0.0) and slacks[0] == 0.0
+    assert out[1] == pytest.approx(-0.2, abs=1e-15)  # A alone: phase 1, A holds exactly
+
+
+def test_row_slacks_zero_row_infeasible_hard_rows_and_weight():
+    hard, hard_b = _limit_rows(accel=11.5, n_az=16)
+    u_nom = np.array([1.0, -2.0, 12.0])
+    soft = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1e-5], [0.0, 0.0, -1e-5]])
+    soft_b = np.array([-0.25, 2e-4, -1.3e-4])  # -s_0 <= -0.25, U_z <= 20, U_z >= 13 > 11.5
+    status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, hard, hard_b, 4.0)
+    _assert_phase_two(u_nom, soft, soft_b, hard, hard_b, 4.0, status, worst, out, slacks)
+    assert slacks[0] == pytest.approx(0.25, abs=1e-12)
+    assert slacks[1] == 0.0
+    assert slacks[2] == pytest.approx(13.0 - out[2], rel=1e-12) and worst == slacks[2]
+    # hard rows alone inconsistent: U_z <= -1 against the tilt rows (U_z >= 0)
+    bad, bad_b = np.vstack([hard, [[0.0, 0.0, 1.0]]]), np.r_[hard_b, -1.0]
+    status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, bad[-HARD_MAX:],
+                                             bad_b[-HARD_MAX:])
+    assert status == QP_INFEASIBLE and math.isnan(worst) and np.isnan(slacks).all()
+    assert out.tobytes() == u_nom.tobytes()
+    status, worst, out, slacks = _row_filter(u_nom, soft, soft_b, hard, hard_b, 0.0)
+    assert status == QP_NOT_CONVEX and math.isnan(worst) and np.isnan(slacks).all()
+    assert out.tobytes() == u_nom.tobytes()
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_solver_general_path_seven_to_eleven_variables(seed):
+    """n = 7 to 11 (the per-row phase 2 with 4 to 8 soft rows), up to 60 rows, vertices of
+    more than n rows included: daqp's answer and the KKT conditions, and quadprog's on the
+    random instances (on the vertices it can be off by 3e-7 at an equal objective, where ours
+    and daqp's agree to 1e-13); n = 1 to 6 are above."""
+    rng = np.random.default_rng(13000 + seed)
+    work = make_qp_work(11, 60)
+    for i in range(INSTANCES):
+        n = 7 + (seed + i) % 5
+        vertex = i % 3 == 2
+        if vertex:
+            h, f, a, b = _vertex_instance(rng, n)
+        else:
+            h, f, a, b = _random_instance(rng, n, int(rng.integers(0, 61)))
+        status, x = _solve(h, f, a, b, work)
+        flag, xd = _daqp(h, f, a, b)
+        assert status in (QP_OPTIMAL, QP_INFEASIBLE)
+        assert status == QP_OPTIMAL or not vertex
+        assert (status == QP_OPTIMAL) == (flag == 1)
+        q_ok, xq = _quadprog(h, f, a, b)
+        if not vertex:
+            assert (status == QP_OPTIMAL) == q_ok
+        if status == QP_OPTIMAL:
+            _close(x, xd)
+            if q_ok and not vertex:
+                _close(x, xq)
+            _assert_kkt(h, f, a, b, x, work)
+
+
+def test_slack_work_from_compiled_code_and_size_checks():
+    work = njit(make_slack_work)(5, 7)
+    assert isinstance(work, SlackWork) and isinstance(work.qp, QPWork)
+    assert work.rows.shape == (17, 8) and work.hess.shape == (8, 8) and work.x.shape == (8,)
+    assert work.qp.jmat.shape == (8, 8) and work.qp.mult.shape == (17,)
+    assert work.qp.active.dtype == np.int64 and work.rows.dtype == np.float64
+    plain = make_slack_work(5, 7)
+    assert all(p.shape == c.shape and p.dtype == c.dtype
+               for p, c in zip(plain[1:] + tuple(plain.qp), work[1:] + tuple(work.qp), strict=True))
+    u, out, slacks = np.array([0.0, 0.0, 5.0]), np.empty(3), np.empty(8)
+    soft = np.tile([[0.0, 0.0, 1.0]], (6, 1))
+    hard = np.zeros((8, 3))
+    hard[0, 2] = -1.0  # U_z >= 2 against the soft U_z <= 0
+    args = (u, soft, np.zeros(6), 6, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(4, 13))
+    with pytest.raises(ValueError):  # 6 soft rows, work for 5
+        filter_with_row_slacks_into(*args, work, out, slacks)
+    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 8, 1.0, make_qp_work(4, 13))
+    with pytest.raises(ValueError):  # 8 hard rows, work for 7
+        filter_with_row_slacks_into(*args, work, out, slacks)
+    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(4, 11))
+    with pytest.raises(ValueError):  # phase-1 work too small
+        filter_with_row_slacks_into(*args, work, out, slacks)
+    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(4, 12))
+    status, worst = filter_with_row_slacks_into(*args, work, out, slacks)
+    assert status == QP_OPTIMAL and worst == pytest.approx(2.0, rel=1e-12)
+    np.testing.assert_allclose(out, [0.0, 0.0, 2.0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(slacks[:5], 2.0, rtol=1e-12)  # five equal rows, each its own

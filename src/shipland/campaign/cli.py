@@ -71,6 +71,7 @@ def _print_summary(summary: dict, out: Path) -> None:
     counts = ", ".join(f"{k} {v}" for k, v in summary["status_counts"].items() if v)
     err = summary["landing_error_10s_m"]
     contact = summary["contact_error_m"]
+    goals = summary["touchdown_goals"]
     square = summary["inside_square"]
     h = summary["h_nonnegative"]
     timing = summary["timing"]
@@ -80,8 +81,12 @@ def _print_summary(summary: dict, out: Path) -> None:
         f"landing error 10s mean {fmt(err['mean'], ' m')}, p50 {fmt(err['p50'], ' m')}, "
         f"p95 {fmt(err['p95'], ' m')}, max {fmt(err['max'], ' m')}",
         f"inside {square['side_m']:g} m sq. {square['count']} of {square['of']} runs",
-        f"contact error     mean {fmt(contact['mean'], ' m')}, p95 {fmt(contact['p95'], ' m')} "
-        f"({contact['count']} runs with contact)",
+        f"contact error     mean {fmt(contact['mean'], ' m')}, p95 {fmt(contact['p95'], ' m')}, "
+        f"max {fmt(contact['max'], ' m')} ({contact['count']} runs with contact)",
+        f"touchdown goals   {goals['count']} of {goals['of']} runs (within "
+        f"{goals['max_error_m'] * 100:g} cm, <= {goals['max_speed_mps']:g} m/s, within "
+        f"{goals['max_time_s']:g} s; latest contact "
+        f"{fmt(summary['contact_time_s']['max'], ' s', 2)})",
         f"this session      {timing['runs']} runs in {fmt(timing['wall_time_s'], ' s', 1)} "
         f"({fmt(timing['runs_per_second'], ' runs/s', 2)}, {timing['executor']}, "
         f"{timing['workers']} workers)",

@@ -47,6 +47,20 @@ def _fraction(count: int, total: int) -> float | None:
     return count / total if total else None
 
 
+def touchdown_goals(table: pa.Table, max_error_m: float = 0.05, max_speed_mps: float = 0.5,
+                    max_time_s: float = 15.0) -> dict[str, Any]:
+    """Runs whose gear met the deck within ``max_error_m`` of its centre, at a vertical speed
+    of at most ``max_speed_mps``, within ``max_time_s`` of t0 (the improved profile's landing
+    goals), among all rows."""
+    error = column(table, "contact_position_error_m")
+    speed = np.abs(column(table, "contact_vertical_speed_mps"))
+    time = column(table, "contact_time_s")
+    met = (error <= max_error_m) & (speed <= max_speed_mps) & (time <= max_time_s)
+    return {"max_error_m": max_error_m, "max_speed_mps": max_speed_mps,
+            "max_time_s": max_time_s, "count": int(met.sum()), "of": table.num_rows,
+            "fraction": _fraction(int(met.sum()), table.num_rows)}
+
+
 def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
               sessions: Sequence[dict[str, Any]] = (), *,
               target_half_side_m: float) -> dict[str, Any]:
@@ -71,7 +85,8 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
     dict
         ``status_counts``; ``h_nonnegative`` (runs with ``min_h_m2 >= 0`` among the runs that
         have it); ``landing_error_10s_m`` (horizontal landing-point error at 10 s) and
-        ``contact_error_m`` (contact position error, runs with contact) statistics;
+        ``contact_error_m`` (contact position error, runs with contact) and ``contact_time_s``
+        statistics; ``touchdown_goals`` (:func:`touchdown_goals`);
         ``inside_square`` (landing points with ``|x|, |y| <= half side``, among the runs that
         have one); ``timing``, this session's, with its runs per second; ``sessions``, the
         number of sessions and their runs and wall time in all.
@@ -98,6 +113,8 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
                                                 int(has_h.sum()))},
         "landing_error_10s_m": statistics(horizontal_landing_error(table)),
         "contact_error_m": statistics(column(table, "contact_position_error_m")),
+        "contact_time_s": statistics(column(table, "contact_time_s")),
+        "touchdown_goals": touchdown_goals(table),
         "inside_square": {"side_m": 2 * target_half_side_m, "count": int(inside.sum()),
                           "of": int(has_point.sum()),
                           "fraction": _fraction(int(inside.sum()), int(has_point.sum()))},

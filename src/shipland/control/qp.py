@@ -36,8 +36,14 @@ number of steps is capped at ``4 (m + n) + 10`` (``QP_MAX_ITER``).
 
 ``filter_with_slack_into`` is the safety filter with soft rows (a slack ``s``, two phases) and
 ``thrust_tilt_rows_into`` writes a polyhedral inner approximation of the thrust ball and tilt
-cone as rows for it. All functions here are kernels (``shipland.jit``); the work arrays come from
-:func:`make_qp_work`.
+cone as rows for it. ``filter_with_row_slacks_into`` is the same filter with one slack per soft
+row in its second phase. With one shared slack, the row that is farthest from holding sets the
+slack for all: with a camera fixed to the body, the row of an image point deep inside the field
+of view can be violated by a large amount (its value is driven by the vehicle's rotation, not by
+the command), and the shared slack then relaxes the rows that could hold, such as that of the
+point nearest the edge, by as much; with a slack per row each row is relaxed only as far as its
+own violation pays for. All functions here are kernels (``shipland.jit``) except the work
+allocators :func:`make_qp_work` and :func:`make_slack_work` (plain Python that also compiles).
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba.extending import register_jitable
 
 from shipland.jit import kernel
 
@@ -91,6 +98,7 @@ class QPWork(NamedTuple):
     x4: np.ndarray  # (4,) phase-2 solution (u, s)
 
 
+@register_jitable  # callable from compiled code (make_slack_work); still plain Python
 def make_qp_work(n_max: int, m_max: int) -> QPWork:
     """Allocate the work arrays for up to ``n_max`` variables and ``m_max`` rows (plain Python;
     it also compiles with ``numba.njit`` for work made inside compiled code).
@@ -108,6 +116,36 @@ def make_qp_work(n_max: int, m_max: int) -> QPWork:
         np.zeros(m_max, f8),
         np.zeros((3, 3), f8), np.zeros(3, f8), np.zeros((m_max, 4), f8), np.zeros(m_max, f8),
         np.zeros((4, 4), f8), np.zeros(4, f8), np.zeros(4, f8),
+    )
+
+
+class SlackWork(NamedTuple):
+    """Work arrays of the phase-2 QP of :func:`filter_with_row_slacks_into` for up to
+    ``n_soft_max`` soft rows and ``m_hard_max`` hard rows (:func:`make_slack_work`): ``n_max = 3
+    + n_soft_max`` variables ``(u, s_0, ..., s_{n_soft - 1})``, ``m_max = m_hard_max + 2
+    n_soft_max`` rows (hard first, then the soft rows with their slacks, then ``-s_i <= 0``).
+    After a phase-2 solve, ``qp`` holds its active set and multipliers and ``x`` its solution."""
+
+    qp: QPWork  # work of solve_qp_into for n_max variables and m_max rows
+    hess: np.ndarray  # (n_max, n_max) diag(1, 1, 1, slack_weight, ...)
+    lin: np.ndarray  # (n_max,) (-u_nominal, 0, ...)
+    rows: np.ndarray  # (m_max, n_max)
+    bounds: np.ndarray  # (m_max,)
+    x: np.ndarray  # (n_max,) phase-2 solution (u, s)
+
+
+def make_slack_work(n_soft_max: int, m_hard_max: int) -> SlackWork:
+    """Allocate the phase-2 work of :func:`filter_with_row_slacks_into` for up to
+    ``n_soft_max`` soft rows and ``m_hard_max`` hard rows (plain Python; it also compiles with
+    ``numba.njit`` for work made inside compiled code)."""
+    n_soft_max = max(int(n_soft_max), 0)
+    m_hard_max = max(int(m_hard_max), 0)
+    n_max = 3 + n_soft_max
+    m_max = max(m_hard_max + 2 * n_soft_max, 1)
+    f8 = np.float64
+    return SlackWork(
+        make_qp_work(n_max, m_max), np.zeros((n_max, n_max), f8), np.zeros(n_max, f8),
+        np.zeros((m_max, n_max), f8), np.zeros(m_max, f8), np.zeros(n_max, f8),
     )
 
 
@@ -609,6 +647,129 @@ def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     for i in range(3):
         out[i] = work.x4[i]
     return status, max(work.x4[3], 0.0)
+
+
+@kernel
+def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
+                                soft_bounds: np.ndarray, n_soft: int, hard_rows: np.ndarray,
+                                hard_bounds: np.ndarray, n_hard: int, slack_weight: float,
+                                work: QPWork, slack_work: SlackWork, out: np.ndarray,
+                                slacks: np.ndarray) -> tuple[int, float]:
+    """Safety filter with soft rows like :func:`filter_with_slack_into`, but with one slack per
+    soft row when they cannot all hold.
+
+    Phase 1 is that of :func:`filter_with_slack_into` (the same code, the same results):
+    ``min ||u - u_nominal||^2`` under the soft and hard rows. Phase 2 (only when phase 1 is not
+    optimal): ``min ||u - u_nominal||^2 + slack_weight sum_i s_i^2`` over ``(u, s_0, ...,
+    s_{n_soft - 1})`` subject to the hard rows, each soft row normalised with its own slack
+    subtracted, ``soft_rows[i] u / ||soft_rows[i]|| - s_i <= soft_bounds[i] / ||soft_rows[i]||``
+    (so ``s_i`` is a distance, m/s^2; a zero soft row reads ``-s_i <= soft_bounds[i]``), and
+    ``-s_i <= 0``. A soft row is relaxed only as far as its own violation pays for, so a row
+    that cannot hold does not relax the others. Since ``s_i`` is its row's multiplier over
+    ``2 slack_weight``, a soft row that pushes ``u`` away from ``u_nominal`` is relaxed by a
+    little (of order its violation at ``u_nominal`` over ``1 + slack_weight``).
+
+    Parameters
+    ----------
+    u_nominal : (3,) nominal command, m/s^2.
+    soft_rows, soft_bounds : (>= n_soft, 3) and (>= n_soft,), any row scale.
+    hard_rows, hard_bounds : (>= n_hard, 3) and (>= n_hard,).
+    slack_weight : weight of each ``s_i^2`` against ``||u - u_nominal||^2``, > 0.
+    work : :class:`make_qp_work` with ``n_max >= 3``, ``m_max >= n_soft + n_hard``: phase 1
+        (rows numbered hard first, then soft), and the projection onto the hard rows when they
+        are inconsistent.
+    slack_work : :func:`make_slack_work` with ``n_soft_max >= n_soft`` and ``m_hard_max >=
+        n_hard`` (precisely: ``3 + n_soft`` variables and ``n_hard + 2 n_soft`` rows): phase 2;
+        after it, ``slack_work.qp`` holds its active set (rows numbered hard first, then soft,
+        then ``-s_i <= 0``) and ``slack_work.x`` its ``(u, s)``.
+    out : (3,) filtered command.
+    slacks : (>= n_soft,) the slack ``s_i`` of each soft row (entries past ``n_soft`` untouched).
+
+    Returns
+    -------
+    ``(status, max_i s_i)``:
+
+    * no row violated by ``u_nominal``: ``(QP_OPTIMAL, 0.0)``, ``out`` is ``u_nominal``
+      bitwise (no QP is solved), ``slacks[:n_soft] = 0.0``;
+    * phase 1 optimal: ``(QP_OPTIMAL, 0.0)``, ``out`` its solution, ``slacks[:n_soft] = 0.0``;
+    * phase 2 optimal: ``(QP_OPTIMAL, max_i s_i)`` with every ``s_i >= 0``, ``out`` the ``u``
+      of phase 2 (hard rows hold, soft row ``i`` within ``s_i``);
+    * phase 2 at the step cap: ``(QP_MAX_ITER, max_i s_i)``, ``out`` and ``slacks`` its last
+      iterate (negative slacks written as 0);
+    * phase 2 infeasible (the hard rows alone are inconsistent): ``(QP_INFEASIBLE, nan)``,
+      ``out`` the projection of ``u_nominal`` onto the hard rows if that QP solves, otherwise
+      ``u_nominal``; ``slacks[:n_soft]`` nan;
+    * phase 2 needed but ``slack_weight <= 0``: ``(QP_NOT_CONVEX, nan)``, ``out`` is
+      ``u_nominal``, ``slacks[:n_soft]`` nan.
+    """
+    m = n_soft + n_hard
+    n2 = 3 + n_soft
+    m2 = n_hard + 2 * n_soft
+    sw = slack_work
+    if work.jmat.shape[0] < 3 or work.rows4.shape[0] < m:
+        raise ValueError("filter_with_row_slacks_into: work needs n_max >= 3, m_max >= m")
+    if (sw.rows.shape[0] < m2 or sw.rows.shape[1] < n2 or sw.qp.jmat.shape[0] < n2
+            or sw.qp.mult.shape[0] < m2 or slacks.shape[0] < n_soft):
+        raise ValueError("filter_with_row_slacks_into: slack_work or slacks too small")
+    if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
+                       n_hard, work, out) == QP_OPTIMAL:
+        for i in range(n_soft):
+            slacks[i] = 0.0
+        return QP_OPTIMAL, 0.0
+    if not slack_weight > 0.0:
+        for i in range(3):
+            out[i] = u_nominal[i]
+        for i in range(n_soft):
+            slacks[i] = np.nan
+        return QP_NOT_CONVEX, np.nan
+
+    rows, bnd = sw.rows, sw.bounds
+    for i in range(n_hard):
+        for j in range(3):
+            rows[i, j] = hard_rows[i, j]
+        for j in range(3, n2):
+            rows[i, j] = 0.0
+        bnd[i] = hard_bounds[i]
+    for i in range(n_soft):
+        row = n_hard + i
+        nrm = _row_norm(soft_rows, i, 3)
+        inv = 1.0 / nrm if nrm > TINY_ROW else 0.0
+        for j in range(3):
+            rows[row, j] = soft_rows[i, j] * inv
+        for j in range(3, n2):
+            rows[row, j] = 0.0
+        rows[row, 3 + i] = -1.0
+        bnd[row] = soft_bounds[i] * inv if inv != 0.0 else soft_bounds[i]
+        row = n_hard + n_soft + i
+        for j in range(n2):
+            rows[row, j] = 0.0
+        rows[row, 3 + i] = -1.0
+        bnd[row] = 0.0
+    hess, lin = sw.hess, sw.lin
+    for i in range(n2):
+        for j in range(n2):
+            hess[i, j] = 0.0
+        hess[i, i] = 1.0 if i < 3 else slack_weight
+        lin[i] = -u_nominal[i] if i < 3 else 0.0
+    status = solve_qp_into(hess, lin[:n2], rows, bnd, m2, sw.qp, sw.x)
+    if status == QP_INFEASIBLE:
+        # phase 1 copied the hard rows into work.rows4[:n_hard] and -u_nominal into work.lin3
+        if solve_qp_into(work.hess3, work.lin3, work.rows4, work.bounds4, n_hard, work,
+                         out) != QP_OPTIMAL:
+            for i in range(3):
+                out[i] = u_nominal[i]
+        for i in range(n_soft):
+            slacks[i] = np.nan
+        return QP_INFEASIBLE, np.nan
+    for i in range(3):
+        out[i] = sw.x[i]
+    worst = 0.0
+    for i in range(n_soft):
+        si = sw.x[3 + i]
+        si = si if si > 0.0 else 0.0
+        slacks[i] = si
+        worst = max(worst, si)
+    return status, worst
 
 
 @kernel
