@@ -192,3 +192,24 @@ def test_start_below_the_deck_is_not_a_landing():
     assert r["gear_height"][0] < 0
     assert r.metrics["contact"] is None or r.metrics["contact"]["time_s"] > 0
     assert r.metrics["status"] != "landed" or r.metrics["contact"] is not None
+
+
+def test_compile_notice_speaks_only_when_compiling_is_slow():
+    import io
+    import time
+
+    from shipland.jit import compile_notice
+
+    class Fresh:  # a dispatcher with nothing compiled yet
+        signatures: list = []
+
+    class Warm:
+        signatures = ["(float64,)"]
+
+    for dispatchers, pause, expect in [((Fresh(),), 0.3, True), ((Fresh(),), 0.0, False),
+                                       ((Warm(),), 0.3, False)]:
+        out = io.StringIO()
+        with compile_notice(dispatchers, delay_s=0.1, stream=out):
+            time.sleep(pause)
+        time.sleep(0.05)
+        assert ("compiling the closed loop" in out.getvalue()) is expect

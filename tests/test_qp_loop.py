@@ -34,15 +34,22 @@ def qp_runs():
         "B-paper-qp": simulate("B", overrides={"simulation.t0_s": 130.0,
                                                "controller.safety.rows": "every_point",
                                                "controller.limits.limit_command": True}),
+        "B-paper-qp-shared": simulate("B", overrides={"simulation.t0_s": 130.0,
+                                                      "controller.safety.rows": "every_point",
+                                                      "controller.safety.slack": "shared",
+                                                      "controller.limits.limit_command": True}),
     }
 
 
-@pytest.mark.parametrize("name", ["A-improved", "B-improved", "B-paper-qp"])
+ALL = ["A-improved", "B-improved", "B-paper-qp", "B-paper-qp-shared"]
+
+
+@pytest.mark.parametrize("name", ALL)
 def test_hard_limits_always_hold(qp_runs, name):
     assert _within_limits(qp_runs[name])
 
 
-@pytest.mark.parametrize("name", ["A-improved", "B-improved", "B-paper-qp"])
+@pytest.mark.parametrize("name", ALL)
 def test_rows_hold_unless_the_relaxation_is_flagged(qp_runs, name):
     run = qp_runs[name]
     relaxed = run["barrier_relaxed"] > 0
@@ -58,7 +65,7 @@ def test_rows_hold_unless_the_relaxation_is_flagged(qp_runs, name):
         relaxed[:-1].sum() * run.config.simulation.dt_s, abs=1e-12)
 
 
-@pytest.mark.parametrize("name", ["A-improved", "B-improved", "B-paper-qp"])
+@pytest.mark.parametrize("name", ALL)
 def test_nominal_passes_untouched_when_safe(qp_runs, name):
     run = qp_runs[name]
     untouched = run["qp_active"] == 0
@@ -69,10 +76,11 @@ def test_nominal_passes_untouched_when_safe(qp_runs, name):
     assert (np.abs(run["u_applied"][acted] - run["u_nominal"][acted]).max(axis=1) > 0).all()
 
 
-def test_the_infeasible_case_is_reported_not_hidden(qp_runs):
+@pytest.mark.parametrize("name", ["B-paper-qp", "B-paper-qp-shared"])
+def test_the_infeasible_case_is_reported_not_hidden(qp_runs, name):
     """The paper's design asks for more than the thrust limit allows while the target nears the
     edge in B: the QP relaxes the barrier with a slack, flags it, and keeps the limits."""
-    run = qp_runs["B-paper-qp"]
+    run = qp_runs[name]
     assert run.metrics["time_barrier_relaxed_s"] > 0.0
     assert run.metrics["max_barrier_slack_mps2"] == np.nanmax(run["barrier_slack"]) > 0.0
     assert qp_runs["A-improved"].metrics["max_barrier_slack_mps2"] == 0.0

@@ -11,6 +11,37 @@ would fail to compile, so the rule is enforced, not hoped for. Functions that al
 
 from __future__ import annotations
 
+import sys
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, TextIO
+
 from numba import njit
 
 kernel = njit(cache=True, _nrt=False)
+
+
+@contextmanager
+def compile_notice(dispatchers: Sequence[Any], delay_s: float = 3.0,
+                   stream: TextIO | None = None) -> Iterator[None]:
+    """Say on ``stream`` (default stderr) that the hot path is being compiled, if the block
+    takes longer than ``delay_s`` while none of ``dispatchers`` has been compiled or loaded in
+    this process yet. On a fresh machine that is about a minute, once: numba's on-disk cache
+    makes later runs load it in about a second, and say nothing."""
+    if any(getattr(d, "signatures", ()) for d in dispatchers):
+        yield
+        return
+    out = stream if stream is not None else sys.stderr
+
+    def _say() -> None:
+        print("shipland: compiling the closed loop for this machine (once; it is cached "
+              "for later runs) ...", file=out, flush=True)
+
+    timer = threading.Timer(delay_s, _say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()

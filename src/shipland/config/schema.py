@@ -276,6 +276,11 @@ class SafetyConfig(_Model):
         description="every_point: weight of the barrier slack s^2 (s in m/s^2) against "
         "||U_con - U||^2 when the rows cannot all hold; the slack is exactly 0 when they can",
     )
+    slack: Literal["per_row", "shared"] = Field(
+        default="per_row",
+        description="every_point, rows that cannot all hold: each barrier row relaxed by its own "
+        "slack (per_row) or all by one (shared, which trades a binding row for others)",
+    )
 
 
 class LimitsConfig(_Model):

@@ -42,8 +42,9 @@ slack for all: with a camera fixed to the body, the row of an image point deep i
 of view can be violated by a large amount (its value is driven by the vehicle's rotation, not by
 the command), and the shared slack then relaxes the rows that could hold, such as that of the
 point nearest the edge, by as much; with a slack per row each row is relaxed only as far as its
-own violation pays for. All functions here are kernels (``shipland.jit``) except the work
-allocators :func:`make_qp_work` and :func:`make_slack_work` (plain Python that also compiles).
+own violation pays for. All functions here are kernels (``shipland.jit``; the thin entry point
+``filter_with_row_slacks_into`` is inlined into compiled callers) except the work allocators
+:func:`make_qp_work` and :func:`make_slack_work` (plain Python that also compiles).
 """
 
 from __future__ import annotations
@@ -52,9 +53,14 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 from numba.extending import register_jitable
 
 from shipland.jit import kernel
+
+# A kernel that numba inlines into compiled callers (in its IR): for a thin entry point whose
+# many array arguments would otherwise all be passed on every call.
+_inline_kernel = njit(cache=True, _nrt=False, inline="always")
 
 QP_OPTIMAL = 0
 QP_INFEASIBLE = 1
@@ -650,6 +656,64 @@ def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
 
 
 @kernel
+def _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
+                          n_hard, slack_weight, work, slack_work, out,
+                          slacks) -> tuple[int, float]:
+    """Phase 2 of :func:`filter_with_row_slacks_into` (a function of its own, so that the
+    phase-1 path stays as small as that of :func:`filter_with_slack_into`)."""
+    n2 = 3 + n_soft
+    m2 = n_hard + 2 * n_soft
+    sw = slack_work
+    rows, bnd = sw.rows, sw.bounds
+    for i in range(n_hard):
+        for j in range(3):
+            rows[i, j] = hard_rows[i, j]
+        for j in range(3, n2):
+            rows[i, j] = 0.0
+        bnd[i] = hard_bounds[i]
+    for i in range(n_soft):
+        row = n_hard + i
+        nrm = _row_norm(soft_rows, i, 3)
+        inv = 1.0 / nrm if nrm > TINY_ROW else 0.0
+        for j in range(3):
+            rows[row, j] = soft_rows[i, j] * inv
+        for j in range(3, n2):
+            rows[row, j] = 0.0
+        rows[row, 3 + i] = -1.0
+        bnd[row] = soft_bounds[i] * inv if inv != 0.0 else soft_bounds[i]
+        row = n_hard + n_soft + i
+        for j in range(n2):
+            rows[row, j] = 0.0
+        rows[row, 3 + i] = -1.0
+        bnd[row] = 0.0
+    hess, lin = sw.hess, sw.lin
+    for i in range(n2):
+        for j in range(n2):
+            hess[i, j] = 0.0
+        hess[i, i] = 1.0 if i < 3 else slack_weight
+        lin[i] = -u_nominal[i] if i < 3 else 0.0
+    status = solve_qp_into(hess, lin[:n2], rows, bnd, m2, sw.qp, sw.x)
+    if status == QP_INFEASIBLE:
+        # phase 1 copied the hard rows into work.rows4[:n_hard] and -u_nominal into work.lin3
+        if solve_qp_into(work.hess3, work.lin3, work.rows4, work.bounds4, n_hard, work,
+                         out) != QP_OPTIMAL:
+            for i in range(3):
+                out[i] = u_nominal[i]
+        for i in range(n_soft):
+            slacks[i] = np.nan
+        return QP_INFEASIBLE, np.nan
+    for i in range(3):
+        out[i] = sw.x[i]
+    worst = 0.0
+    for i in range(n_soft):
+        si = sw.x[3 + i]
+        si = si if si > 0.0 else 0.0
+        slacks[i] = si
+        worst = max(worst, si)
+    return status, worst
+
+
+@_inline_kernel
 def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
                                 soft_bounds: np.ndarray, n_soft: int, hard_rows: np.ndarray,
                                 hard_bounds: np.ndarray, n_hard: int, slack_weight: float,
@@ -722,54 +786,9 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
         for i in range(n_soft):
             slacks[i] = np.nan
         return QP_NOT_CONVEX, np.nan
-
-    rows, bnd = sw.rows, sw.bounds
-    for i in range(n_hard):
-        for j in range(3):
-            rows[i, j] = hard_rows[i, j]
-        for j in range(3, n2):
-            rows[i, j] = 0.0
-        bnd[i] = hard_bounds[i]
-    for i in range(n_soft):
-        row = n_hard + i
-        nrm = _row_norm(soft_rows, i, 3)
-        inv = 1.0 / nrm if nrm > TINY_ROW else 0.0
-        for j in range(3):
-            rows[row, j] = soft_rows[i, j] * inv
-        for j in range(3, n2):
-            rows[row, j] = 0.0
-        rows[row, 3 + i] = -1.0
-        bnd[row] = soft_bounds[i] * inv if inv != 0.0 else soft_bounds[i]
-        row = n_hard + n_soft + i
-        for j in range(n2):
-            rows[row, j] = 0.0
-        rows[row, 3 + i] = -1.0
-        bnd[row] = 0.0
-    hess, lin = sw.hess, sw.lin
-    for i in range(n2):
-        for j in range(n2):
-            hess[i, j] = 0.0
-        hess[i, i] = 1.0 if i < 3 else slack_weight
-        lin[i] = -u_nominal[i] if i < 3 else 0.0
-    status = solve_qp_into(hess, lin[:n2], rows, bnd, m2, sw.qp, sw.x)
-    if status == QP_INFEASIBLE:
-        # phase 1 copied the hard rows into work.rows4[:n_hard] and -u_nominal into work.lin3
-        if solve_qp_into(work.hess3, work.lin3, work.rows4, work.bounds4, n_hard, work,
-                         out) != QP_OPTIMAL:
-            for i in range(3):
-                out[i] = u_nominal[i]
-        for i in range(n_soft):
-            slacks[i] = np.nan
-        return QP_INFEASIBLE, np.nan
-    for i in range(3):
-        out[i] = sw.x[i]
-    worst = 0.0
-    for i in range(n_soft):
-        si = sw.x[3 + i]
-        si = si if si > 0.0 else 0.0
-        slacks[i] = si
-        worst = max(worst, si)
-    return status, worst
+    return _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
+                                 hard_bounds, n_hard, slack_weight, work, slack_work, out,
+                                 slacks)
 
 
 @kernel

@@ -38,7 +38,15 @@ from shipland.control.observer import (
     observer_rates_into,
     velocity_estimate_into,
 )
-from shipland.control.qp import QP_OPTIMAL, QPWork, filter_with_slack_into, make_qp_work
+from shipland.control.qp import (
+    QP_OPTIMAL,
+    QPWork,
+    SlackWork,
+    filter_with_row_slacks_into,
+    filter_with_slack_into,
+    make_qp_work,
+    make_slack_work,
+)
 from shipland.control.safety import (
     barrier_bound,
     barrier_gradient_into,
@@ -165,6 +173,7 @@ RUN_TARGET_LOST = 3
 
 MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
 _make_qp_work = njit(cache=True)(make_qp_work)  # make_scratch is compiled
+_make_slack_work = njit(cache=True)(make_slack_work)
 MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
 
 
@@ -233,6 +242,8 @@ class Scratch(NamedTuple):
     soft_rows: np.ndarray  # (8, 3) barrier rows of the QP filter, one or two per point
     soft_bounds: np.ndarray  # (8,)
     qp: QPWork  # work arrays of the QP filter
+    slack_work: SlackWork  # and of its phase with a slack per row
+    slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
 
 
 @njit(cache=True)
@@ -252,6 +263,7 @@ def make_scratch() -> Scratch:
         np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty((2, 3)),
         np.empty(2), np.empty((MAX_SOFT_ROWS, 3)), np.empty(MAX_SOFT_ROWS),
         _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
+        _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS),
     )
 
 
@@ -450,19 +462,27 @@ def _soft_rows(p, s, omega) -> int:
 def _qp_filter(p, s, omega):
     """QP filter (``safety.rows = "every_point"``): ``U_con`` closest to ``U`` under every
     point's barrier row and, with ``limits.limit_command``, the polyhedral thrust and tilt rows
-    (hard), solved by :func:`shipland.control.qp.filter_with_slack_into`. When the rows cannot
-    all hold, the barrier rows are relaxed by a penalised slack; when the solver fails (or its
+    (hard), solved by :func:`shipland.control.qp.filter_with_row_slacks_into` (or
+    :func:`~shipland.control.qp.filter_with_slack_into`, one shared slack). When the rows cannot
+    all hold, the barrier rows are relaxed by penalised slacks; when the solver fails (or its
     answer does not check out), the hard limits are applied to ``U`` alone. Both are reported
-    as a relaxed barrier.
+    as a relaxed barrier; the logged slack is the largest one.
 
     Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
     whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
     """
     n_soft = _soft_rows(p, s, omega)
     n_hard = p.limit_rows.shape[0]
-    status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
-                                           p.limit_rows, p.limit_bounds, n_hard,
-                                           p.slack_weight, s.qp, s.u_applied)
+    if p.per_row_slack:
+        status, slack = filter_with_row_slacks_into(
+            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
+            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+    else:
+        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
+                                               p.limit_rows, p.limit_bounds, n_hard,
+                                               p.slack_weight, s.qp, s.u_applied)
+        for i in range(n_soft):
+            s.slacks[i] = slack
     # check the answer: hard rows hold, barrier rows hold within the slack
     scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
     sound = status == QP_OPTIMAL
@@ -476,11 +496,12 @@ def _qp_filter(p, s, omega):
     for i in range(n_soft):
         norm = np.sqrt(dot3(s.soft_rows[i], s.soft_rows[i]))
         margin = (s.soft_bounds[i] - dot3(s.soft_rows[i], s.u_applied)) / norm
+        sound = sound and margin >= -(s.slacks[i] + scale)  # within its slack
         if margin < best_margin:
             best_margin = margin
             best = i
     relaxed = slack > 0.0
-    if not sound or best_margin < -(slack + scale):
+    if not sound:
         _put(s.u_applied, 0, s.u_nominal)
         if p.limit_command:
             limit_thrust_tilt_into(s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)

@@ -90,6 +90,7 @@ class LoopParams(NamedTuple):
     max_tilt_tan: float
     every_point: bool  # safety.rows == "every_point": the QP with a row per point
     slack_weight: float
+    per_row_slack: bool
     limit_rows: np.ndarray  # (K, 3) polyhedral thrust and tilt rows, K = 0 without limits
     limit_bounds: np.ndarray  # (K,) m/s^2
     descent_enabled: bool
@@ -216,6 +217,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
         every_point=ctl.safety.rows == "every_point",
         slack_weight=ctl.safety.slack_weight,
+        per_row_slack=ctl.safety.slack == "per_row",
         limit_rows=limit_rows,
         limit_bounds=limit_bounds,
         descent_enabled=ctl.descent.enabled,

@@ -11,6 +11,7 @@ import numpy as np
 from shipland.config.loader import load_scenario
 from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
+from shipland.jit import compile_notice
 from shipland.sim.closed_loop import (
     RUN_DIVERGED,
     RUN_TARGET_LOST,
@@ -119,12 +120,14 @@ def simulate(
     n_steps = int(round(sim.duration_s / sim.dt_s))
     noise = step_noise(sim.seed, sim.noise, n_steps + 1, cfg.noise.feature_amplitude_m,
                        cfg.noise.attitude_amplitude_rad)
-    x0 = initial_state(cfg, params, noise[0])
     log = np.empty((n_steps + 1, SIGNAL_SIZE))  # rows past the last logged one are dropped
     if stop_at_contact is None:
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
-    n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact, log)
+    with compile_notice((closed_loop_rates, integrate)):
+        x0 = initial_state(cfg, params, noise[0])
+        n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact,
+                                      log)
     log = log[:n_logged]
     # named views into the one log array (no copies)
     signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
