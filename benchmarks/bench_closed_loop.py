@@ -30,6 +30,7 @@ from shipland.sim.noise import step_noise
 from shipland.sim.params import build_params
 from shipland.sim.simulate import initial_state, simulate
 
+start = time.perf_counter()
 duration, repeat, profile = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 over = {"simulation.t0_s": 95.0, "simulation.duration_s": duration,
         "simulation.profile": profile}
@@ -38,11 +39,10 @@ params = build_params(cfg, 95.0)
 dt = cfg.simulation.dt_s
 n = int(round(duration / dt))
 noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
-x0 = initial_state(cfg, params, noise[0])
+x0 = initial_state(cfg, params, noise[0])  # compiles (or loads) the rates
 log = np.empty((n + 1, SIGNAL_SIZE))
-t = time.perf_counter()
-integrate(x0, noise, params, dt, 2, False, log)
-first_call = time.perf_counter() - t
+integrate(x0, noise, params, dt, 2, False, log)  # and the integrator
+first_call = time.perf_counter() - start  # from the imports to the first steps
 steps = []
 for _ in range(repeat):
     t = time.perf_counter()
@@ -111,8 +111,8 @@ def main() -> None:
     print(f"  same code uncompiled      {plain_landing_s:9.1f} s (extrapolated from "
           f"{args.uncompiled_seconds:g} s)")
     print("start-up")
-    print(f"  first call, empty cache   {cold['first_call_s']:9.2f} s (compile)")
-    print(f"  first call, warm cache    {warm['first_call_s']:9.2f} s (load)")
+    print(f"  imports to first steps, empty cache {cold['first_call_s']:6.2f} s (compile)")
+    print(f"  imports to first steps, warm cache  {warm['first_call_s']:6.2f} s (load)")
     print(f"  `shipland run A --no-plots` wall time, warm: {cli_s:.2f} s")
 
 
