@@ -22,6 +22,13 @@ def _fmt(v, scale=1.0, digits=3):
     return "-" if v is None else f"{v * scale:.{digits}f}"
 
 
+def _estimation_columns(m: dict) -> tuple[str, str]:
+    """``D_hat RMSE / RMS(D)`` and ``V_hat RMSE`` (m/s), per axis, as table cells."""
+    ratio = " ".join(f"{a / b:.2f}" for a, b in zip(m["d_hat_rmse_after_3s"], m["d_rms_after_3s"],
+                                                    strict=True))
+    return ratio, " ".join(f"{v:.3f}" for v in m["v_hat_rmse_after_1s"])
+
+
 def touchdown_table(profile: str, camera: str) -> None:
     print("| scenario | t0 | seed | status | touchdown (s) | contact error (cm) | "
           "vertical speed (m/s) | min h (mm^2) | D_hat RMSE / RMS(D), x y z | "
@@ -35,9 +42,7 @@ def touchdown_table(profile: str, camera: str) -> None:
                 over["simulation.t0_s"] = t0
             m = simulate(scenario, overrides=over).metrics
             c = m["contact"] or {}
-            ratio = " ".join(f"{a / b:.2f}" for a, b in zip(m["d_hat_rmse_after_3s"],
-                                                            m["d_rms_after_3s"], strict=True))
-            vhat = " ".join(f"{v:.3f}" for v in m["v_hat_rmse_after_1s"])
+            ratio, vhat = _estimation_columns(m)
             print(f"| {scenario} | {m['t0_s']:g} ({m['t0_source']}) | {seed} | {m['status']} | "
                   f"{_fmt(c.get('time_s'), digits=2)} | "
                   f"{_fmt(c.get('position_error_m'), 100, 1)} | "
@@ -66,9 +71,7 @@ def main() -> None:
                                           "controller.safety.enabled": vis,
                                           "simulation.profile": args.profile,
                                           "camera.model": args.camera}).metrics
-        ratio = " ".join(f"{a / b:.2f}" for a, b in zip(m["d_hat_rmse_after_3s"],
-                                                        m["d_rms_after_3s"], strict=True))
-        vhat = " ".join(f"{v:.3f}" for v in m["v_hat_rmse_after_1s"])
+        ratio, vhat = _estimation_columns(m)
         print(f"| {scenario} | {'on' if vis else 'off'} | {noise} | {m['status']} | "
               f"{_fmt(m['time_to_5cm_s'], digits=2)} | {_fmt(m['error_at_10s_m'])} | "
               f"{_fmt(m['max_error_after_10s_m'])} | "
