@@ -279,6 +279,20 @@ def test_fig18_campaign_at_paper_settings(tmp_path):
     assert (out / "landing_points.png").is_file()
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario, t0", [("A", "95"), ("B", "130")])
+def test_improved_profile_campaign_meets_the_goals(tmp_path, scenario, t0):
+    """The improved profile's Monte Carlo goals: h >= 0 in at least 99 % of 200 runs, and every
+    run touches down within 5 cm at <= 0.5 m/s within 15 s (paper noise, random disturbances)."""
+    out = tmp_path / scenario
+    code = main(["campaign", scenario, "--runs", "200", "--t0", t0, "--profile", "improved",
+                 "--seed", "0", "--out", str(out), "--no-progress", "--no-plots"])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["h_nonnegative"]["fraction"] >= 0.99
+    assert summary["touchdown_goals"]["count"] == 200
+
+
 # --- failures, summary, figures -----------------------------------------------------------------
 
 def test_failing_runs_are_recorded_and_the_others_complete(tmp_path):
