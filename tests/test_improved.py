@@ -231,3 +231,35 @@ def test_descent_feed_forward_takes_the_descent_out_of_d_hat():
         m = simulate("A", overrides={**over, "controller.descent.feed_forward": on}).metrics
         ratios[on] = m["d_hat_rmse_after_3s"][2] / m["d_rms_after_3s"][2]
     assert ratios[True] < 0.2 < 0.25 < ratios[False]
+
+
+def test_barrier_at_start_checks_every_point():
+    """Gimbal camera: the smallest h over the points is the logged worst point's, and the
+    smallest h_dot + k1 h over the points is at most the worst point's; a point that is not the
+    logged worst one can make the start inadmissible, which the logged values do not show."""
+    from shipland.analysis.metrics import barrier_at_start
+
+    run = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.duration_s": 1.0})
+    cfg = run.config
+    iota, k1, lam = cfg.camera.fov_radius_m, cfg.controller.safety.k1, cfg.camera.focal_length_m
+    every = barrier_at_start(run.signals, iota, k1, lam)
+    worst = barrier_at_start(run.signals, iota, k1)
+    assert every["h_m2"] == pytest.approx(run["h"][0], rel=1e-12)
+    assert every["h_dot_plus_k1_h"] <= worst["h_dot_plus_k1_h"] + 1e-15
+    assert run.metrics["barrier_at_start"] == every
+    # the worst point's row of (63) is the logged h_dot
+    u, n = run["image_u"][0], run["image_n"][0]
+    k = int(run["worst_point"][0])
+    z = run["feature"][0, 2]
+    row = 2 * np.array([lam * u[k] / z, lam * n[k] / z, -(u[k] ** 2 + n[k] ** 2) / z])
+    assert row @ run["v_a"][0] == pytest.approx(run["h_dot"][0], rel=1e-9)
+    # move a non-worst point fast towards the edge: the start is no longer admissible
+    signals = {name: np.array(run.signals[name]) for name in
+               ("h", "h_dot", "image_u", "image_n", "feature", "v_a")}
+    other = (k + 1) % 4
+    signals["image_u"][0, other] = 0.9 * iota * np.sign(signals["image_u"][0, other] or 1.0)
+    signals["image_n"][0, other] = 0.0
+    # u_dot = -lambda V_a,x / z + ..., so V_a against u's sign drives the point outwards
+    signals["v_a"][0] = [-np.sign(signals["image_u"][0, other]) * 50.0, 0.0, 0.0]
+    assert barrier_at_start(signals, iota, k1)["admissible"] is True  # logged values: fine
+    assert barrier_at_start(signals, iota, k1, lam)["admissible"] is False

@@ -73,8 +73,35 @@ def _max_finite(signal: np.ndarray) -> float:
     return float(finite.max()) if finite.size else 0.0
 
 
+def barrier_at_start(signals: dict[str, np.ndarray], fov_radius_m: float, barrier_k1: float,
+                     focal_length_m: float | None = None) -> dict:
+    """``h >= 0`` and ``h_dot + k1 h >= 0`` at tau = 0, which the barrier's guarantee needs.
+
+    With ``focal_length_m`` (a virtual-plane camera) every point counts: ``h_i`` of (61) and
+    ``h_dot_i = L_i V_a`` of (63) from the logged image points, depth ``q_z`` and true relative
+    velocity, and the smallest of each is reported. Without it (a body-fixed camera) the logged
+    worst point's ``h`` and ``h_dot``.
+    """
+    h0 = float(signals["h"][0])
+    h_dot0 = float(signals["h_dot"][0])
+    h_dot_plus = h_dot0 + barrier_k1 * h0
+    if focal_length_m is not None:
+        u, n = signals["image_u"][0], signals["image_n"][0]
+        depth = signals["feature"][0, 2]
+        r2 = u * u + n * n
+        h_points = fov_radius_m ** 2 - r2
+        rows = 2.0 * np.column_stack([focal_length_m * u / depth, focal_length_m * n / depth,
+                                      -r2 / depth])
+        h_dot_points = rows @ signals["v_a"][0]
+        h0 = float(h_points.min())
+        h_dot_plus = float((h_dot_points + barrier_k1 * h_points).min())
+    return {"h_m2": h0, "h_dot_plus_k1_h": h_dot_plus,
+            "admissible": bool(h0 >= 0.0 and h_dot_plus >= 0.0)}
+
+
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
-                    desired_depth_m: float, barrier_k1: float = 10.0) -> dict:
+                    desired_depth_m: float, barrier_k1: float = 10.0,
+                    focal_length_m: float | None = None) -> dict:
     """Metrics of SPEC.md 12 from the logged signals of one run.
 
     Parameters
@@ -90,6 +117,9 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     barrier_k1 : float
         ``k1`` of (61): the barrier's guarantee needs ``h >= 0`` and ``h_dot + k1 h >= 0`` when
         the filter switches on (at tau = 0), reported as ``barrier_at_start``.
+    focal_length_m : float, optional
+        ``lambda`` (m) of a virtual-plane camera: ``barrier_at_start`` then checks every point
+        (:func:`barrier_at_start`); without it, the logged worst point.
     """
     time = signals["time"]
     err = signals["feature_error"]
@@ -127,11 +157,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         # largest slack of the QP filter's barrier rows (m/s^2; NaN steps are solver fallbacks,
         # counted in time_barrier_relaxed_s)
         "max_barrier_slack_mps2": _max_finite(signals["barrier_slack"]),
-        "barrier_at_start": {
-            "h_m2": float(h[0]),
-            "h_dot_plus_k1_h": float(signals["h_dot"][0] + barrier_k1 * h[0]),
-            "admissible": bool(h[0] >= 0.0 and signals["h_dot"][0] + barrier_k1 * h[0] >= 0.0),
-        },
+        "barrier_at_start": barrier_at_start(signals, fov_radius_m, barrier_k1, focal_length_m),
         "d_hat_rmse_after_3s": _rmse_after(signals["d_hat"], signals["d_true"], time, 3.0),
         "d_rms_after_3s": _rmse_after(np.zeros_like(signals["d_true"]), signals["d_true"], time,
                                       3.0),

@@ -136,7 +136,8 @@ def simulate(
     from shipland.analysis.metrics import CONVERGED_RADIUS_M, landing_metrics
 
     metrics = landing_metrics(signals, sim.dt_s, cfg.camera.fov_radius_m,
-                              cfg.camera.desired_depth_m, cfg.controller.safety.k1)
+                              cfg.camera.desired_depth_m, cfg.controller.safety.k1,
+                              cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None)
     if code in _CODE_MESSAGES:
         status, message = _CODE_MESSAGES[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
