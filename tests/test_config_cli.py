@@ -108,7 +108,9 @@ def test_cli_run_writes_metrics_signals_config_figures(tmp_path, capsys):
     assert resolved.simulation.t0_s == 95.0 and resolved.simulation.noise == "none"
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert "fig12_image_plane.png" in pngs and len(pngs) >= 9
-    assert "status" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "status" in printed
+    assert f"acted {metrics['time_qp_active_s']:.3f} s" in printed  # the filter's own line
 
 
 def test_cli_run_reports_divergence_and_keeps_files(tmp_path, capsys):

@@ -90,11 +90,15 @@ def print_metrics_summary(metrics: dict[str, Any]) -> None:
         f"time to 5 cm      {fmt(metrics.get('time_to_5cm_s'), ' s')}",
         f"error at 10 s     {fmt(metrics.get('error_at_10s_m'), ' m')}",
         f"max error > 10 s  {fmt(metrics.get('max_error_after_10s_m'), ' m')}",
-        f"min h             {fmt(metrics.get('min_h_m2'), ' m^2', digits=3 if False else 8)}",
+        f"min h             {fmt(metrics.get('min_h_m2'), ' m^2', digits=8)}",
         f"worst image radius {fmt(metrics.get('worst_image_radius_m'), ' mm', 1e3, 2)}"
         f" (h < 0 for {fmt(metrics.get('time_h_negative_s'), ' s')})",
         f"peak thrust       {fmt(metrics.get('peak_thrust_demand_n'), ' N', digits=1)}, "
         f"peak torque {fmt(metrics.get('peak_torque_demand_nm'), ' N m', digits=2)}",
+        f"filter            acted {fmt(metrics.get('time_qp_active_s'), ' s')}, limits "
+        f"{fmt(metrics.get('time_command_limited_s'), ' s')}, barrier relaxed "
+        f"{fmt(metrics.get('time_barrier_relaxed_s'), ' s')} (largest slack "
+        f"{fmt(metrics.get('max_barrier_slack_mps2'), ' m/s^2')})",
     ]
     if contact:
         lines.append(
