@@ -77,7 +77,7 @@ def test_scenario_file_beats_the_preset(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text('[simulation]\nprofile = "improved"\n[controller.estimator]\nchi = 77.0\n')
     cfg = load_scenario(path)
-    assert cfg.controller.estimator.chi == 77.0  # the file's value, not the preset's 30
+    assert cfg.controller.estimator.chi == 77.0  # the file's value, not the preset's 20
     assert cfg.controller.descent.enabled is True  # the rest of the preset applies
 
 
@@ -190,16 +190,19 @@ def test_command_compensation_stops_d_hat_winding_up_at_the_thrust_limit():
     assert worst[True] < 0.5 * worst[False]
 
 
-def test_descent_feed_forward_is_the_set_points_acceleration():
-    """With the gate open (no horizontal error) the set-point obeys q_dot = -rate(q); the
-    feed-forward must be its second derivative, including the zero where the rate is clipped."""
+@pytest.mark.parametrize("horizontal_error_m", [0.0, 0.0164])
+def test_descent_feed_forward_is_the_set_points_acceleration(horizontal_error_m):
+    """With the gate held (open, or at 0.7 for a fixed horizontal error and a fixed allowance)
+    the set-point obeys q_dot = -rate(q); the feed-forward must be its second derivative,
+    including the zero where the rate is clipped."""
     from shipland.control.descent import descent_acceleration, descent_rate
 
-    args = dict(desired_depth_m=0.1, gate_min_m=0.03, gate_slope=1.0, rate_min_mps=0.15,
+    args = dict(desired_depth_m=0.1, gate_min_m=0.03, gate_slope=1e-9, rate_min_mps=0.15,
                 rate_max_mps=0.6, rate_gain=0.5, overshoot_m=0.15)
+    gate = 1.0 - (horizontal_error_m / args["gate_min_m"]) ** 2
 
     def rate(q):
-        return descent_rate(0.0, q, q, args["desired_depth_m"], args["gate_min_m"],
+        return descent_rate(horizontal_error_m, q, q, args["desired_depth_m"], args["gate_min_m"],
                             args["gate_slope"], args["rate_min_mps"], args["rate_max_mps"],
                             args["rate_gain"], args["overshoot_m"])
 
@@ -212,6 +215,7 @@ def test_descent_feed_forward_is_the_set_points_acceleration():
         k3 = -rate(q[k] + 0.5 * dt * k2)
         k4 = -rate(q[k] + dt * k3)
         q[k + 1] = q[k] + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert rate(1.0) == pytest.approx(gate * 0.45)  # the gate is what the test says
     accel_fd = (q[2:] - 2 * q[1:-1] + q[:-2]) / dt**2
     accel = np.array([descent_acceleration(rate(v), v, args["desired_depth_m"],
                                            args["rate_min_mps"], args["rate_max_mps"],

@@ -9,6 +9,7 @@ import pytest
 
 from shipland.config import load_scenario
 from shipland.control.qp import thrust_tilt_rows_into
+from shipland.control.safety import limit_thrust_tilt_into
 from shipland.sim.params import polyhedral_limits
 from shipland.sim.simulate import simulate
 
@@ -67,13 +68,23 @@ def test_rows_hold_unless_the_relaxation_is_flagged(qp_runs, name):
 
 @pytest.mark.parametrize("name", ALL)
 def test_nominal_passes_untouched_when_safe(qp_runs, name):
+    """Where the filter left U alone, U was safe: inside the polyhedron and the logged row
+    (the least margin of all) holds. Where it acted, U broke a limit row, or a barrier row is
+    binding at U_con (the least margin is zero)."""
     run = qp_runs[name]
+    rows, bounds = polyhedral_limits(run.config)
+    u_nom, u_con = run["u_nominal"], run["u_applied"]
+    nominal_in_limits = (u_nom @ rows.T <= bounds + 1e-12).all(axis=1)
     untouched = run["qp_active"] == 0
     assert untouched.any()
-    np.testing.assert_array_equal(run["u_applied"][untouched], run["u_nominal"][untouched])
-    # and where the filter acted, it changed the command
-    acted = ~untouched
-    assert (np.abs(run["u_applied"][acted] - run["u_nominal"][acted]).max(axis=1) > 0).all()
+    np.testing.assert_array_equal(u_con[untouched], u_nom[untouched])
+    assert nominal_in_limits[untouched].all()
+    bound, lhs = run["barrier_bound"], run["barrier_lhs"]
+    assert (lhs[untouched] <= bound[untouched]).all()
+    acted = ~untouched & (run["barrier_relaxed"] == 0)
+    assert acted.any()
+    barrier_binding = np.isclose(lhs, bound, rtol=1e-9, atol=0.0)
+    assert (~nominal_in_limits[acted] | barrier_binding[acted]).all()
 
 
 @pytest.mark.parametrize("name", ["B-paper-qp", "B-paper-qp-shared"])
@@ -99,6 +110,11 @@ def test_the_improved_profile_uses_the_qp_and_the_polyhedron():
                           np.tan(np.radians(limits.max_tilt_deg)), limits.polytope_azimuths,
                           limits.polytope_elevations, again_rows, again_bounds, 0)
     np.testing.assert_array_equal(rows, again_rows)
+    np.testing.assert_array_equal(bounds, again_bounds)
+    accel_max = cfg.helicopter.thrust_max_n / cfg.helicopter.mass_kg
+    assert (bounds[:limits.polytope_azimuths] == 0).all()  # tilt rows through the origin
+    assert (0.98 * accel_max < bounds[limits.polytope_azimuths:]).all()
+    assert (bounds[limits.polytope_azimuths:] < accel_max).all()
     # no polyhedron without the QP filter or without the limits
     assert polyhedral_limits(load_scenario("A"))[0].shape == (0, 3)
     paper_qp = load_scenario("A", {"controller.safety.rows": "every_point"})
@@ -113,3 +129,66 @@ def test_one_row_per_point_equals_the_worst_point_where_only_that_row_binds():
     qp = simulate("A", overrides={**base, "controller.safety.rows": "every_point"})
     assert projection.metrics["time_qp_active_s"] > 1.0
     np.testing.assert_allclose(qp["position"], projection["position"], atol=1e-9)
+
+
+def test_per_row_and_shared_slacks_differ_where_several_rows_cannot_hold():
+    """Body-fixed camera with a row per point: at the start the attitude motion makes rows of
+    several points infeasible within the limits. One shared slack and one slack per row then
+    give different commands; both keep the hard limits and flag the relaxation."""
+    base = {"simulation.profile": "improved", "simulation.t0_s": 95.0,
+            "camera.model": "strapdown", "controller.safety.rows": "every_point",
+            "simulation.duration_s": 0.05}
+    runs = {slack: simulate("A", overrides={**base, "controller.safety.slack": slack})
+            for slack in ("per_row", "shared")}
+    for run in runs.values():
+        assert _within_limits(run)
+        assert run.metrics["time_barrier_relaxed_s"] > 0.0
+    relaxed = runs["per_row"]["barrier_relaxed"] > 0
+    assert not np.array_equal(runs["per_row"]["u_applied"][relaxed],
+                              runs["shared"]["u_applied"][relaxed])
+
+
+def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
+    """Inconsistent hard rows (U_z <= -1 and U_z >= 1): the QP cannot be solved, so the loop
+    applies the exact thrust and tilt limits to U alone, flags the barrier as relaxed, and logs
+    the slack as NaN."""
+    from shipland.sim.closed_loop import _qp_filter, make_scratch
+    from shipland.sim.params import build_params
+
+    cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
+    params = build_params(cfg, 95.0)._replace(
+        limit_rows=np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]),
+        limit_bounds=np.array([-1.0, -1.0]))
+    s = make_scratch()
+    s.image_u[:] = [2e-3, -2e-3, -2e-3, 2e-3]
+    s.image_n[:] = [2e-3, 2e-3, -2e-3, -2e-3]
+    s.q_ctrl[:] = [0.0, 0.0, 3.0]
+    s.v_a_hat[:] = 0.0
+    s.d_hat[:] = 0.0
+    s.u_nominal[:] = [8.0, 0.0, 9.81]  # 39 deg of tilt: outside the 35 deg cone
+    bound, lhs, acted, limited, relaxed, slack = _qp_filter(params, s, np.zeros(3))
+    assert relaxed and np.isnan(slack) and acted and limited
+    expected = s.u_nominal.copy()
+    limit_thrust_tilt_into(expected, cfg.helicopter.thrust_max_n / cfg.helicopter.mass_kg,
+                           np.tan(np.radians(cfg.controller.limits.max_tilt_deg)))
+    np.testing.assert_array_equal(s.u_applied, expected)
+
+
+def test_a_point_on_the_optical_axis_is_a_zero_row_not_a_crash():
+    """A point exactly at the image centre has the barrier row F = 0 (h_dot = 0 whatever U):
+    the check after the solve treats it as a row that holds."""
+    from shipland.sim.closed_loop import _qp_filter, make_scratch
+    from shipland.sim.params import build_params
+
+    cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
+    params = build_params(cfg, 95.0)
+    s = make_scratch()
+    s.image_u[:] = [0.0, 2e-3, -2e-3, 2e-3]
+    s.image_n[:] = [0.0, 2e-3, 2e-3, -2e-3]
+    s.q_ctrl[:] = [0.0, 0.0, 3.0]
+    s.v_a_hat[:] = 0.0
+    s.d_hat[:] = 0.0
+    s.u_nominal[:] = [0.0, 0.0, 9.81]
+    bound, lhs, acted, limited, relaxed, slack = _qp_filter(params, s, np.zeros(3))
+    assert not acted and not relaxed and slack == 0.0
+    np.testing.assert_array_equal(s.u_applied, s.u_nominal)

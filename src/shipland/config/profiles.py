@@ -70,7 +70,7 @@ PROFILES: dict[str, dict[str, Any]] = {
 # The QP with a row per point does worse there: at the start and while the body turns, the
 # attitude motion drives h_c_ddot of every point, points deep inside the view included, and
 # their rows cannot all hold within the thrust and tilt rows (slacks up to 180 m/s^2); h_c < 0
-# for 0.56 s in A and 0.70 s in B with a slack per row (0.64 s in A with one shared slack).
+# for 0.56 s in A and 0.70 s in B with a slack per row (0.60 s in A with one shared slack).
 # The worst point's row alone, with the exact limits after it, keeps h_c >= 0 in A and B, so
 # this camera keeps it.
 CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {

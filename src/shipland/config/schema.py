@@ -252,7 +252,8 @@ class ObserverConfig(_Model):
     models_feature_filter: bool = Field(
         default=False,
         description="with the feature low-pass on: the observer has the low-pass in its model "
-        "(poles -lambda1 +- 1j and -1/tau) instead of reading its lagged output as q",
+        "(poles -lambda1 +- 1j and -1/tau) instead of reading its lagged output as q; needs "
+        "camera.feature_filter_time_constant_s > 0 and filtered_features, else (65) is used",
     )
 
 

@@ -13,8 +13,9 @@ so the image offset ``e_h / q_z`` stays bounded on the way down, the last centim
 alignment within ``gate_min``, and the touchdown is slow. It stops at ``z* - overshoot`` below
 the deck, so that the gear really meets it.
 
-The set-point's acceleration is the reference's own: with the gate held,
-``q_d,z_ddot = rate_gain * rate`` where the rate is proportional (zero where it is clipped).
+The set-point's acceleration is the reference's own: with the gate held, where the rate is
+proportional, ``q_d,z_dot = -gate rate_gain (q_d,z - z*)`` and so
+``q_d,z_ddot = gate rate_gain rate = rate^2 / (q_d,z - z*)`` (zero where it is clipped).
 (22)-(28) take ``q_d`` as constant; a moving one enters the error dynamics as ``-q_d_ddot``,
 which D_hat would otherwise have to learn as a disturbance (a jump of 0.3 m/s^2 when the rate
 leaves ``rate_max``). :func:`descent_acceleration` is the feed-forward for it.
@@ -55,8 +56,9 @@ def descent_rate(horizontal_error_m: float, height_m: float, height_ref_m: float
 @kernel
 def descent_acceleration(rate_mps: float, height_ref_m: float, desired_depth_m: float,
                          rate_min_mps: float, rate_max_mps: float, rate_gain: float) -> float:
-    """``q_d,z_ddot`` (m/s^2) of the set-point at the gate held: ``rate_gain * rate`` while the
-    proportional rate ``rate_gain (q_d,z - z*)`` is inside ``(rate_min, rate_max)``, else 0.
+    """``q_d,z_ddot`` (m/s^2) of the set-point at the gate held: ``rate^2 / (q_d,z - z*)``
+    (``= gate rate_gain rate``) while the proportional rate ``rate_gain (q_d,z - z*)`` is inside
+    ``(rate_min, rate_max)``, else 0.
 
     Parameters
     ----------
@@ -67,5 +69,5 @@ def descent_acceleration(rate_mps: float, height_ref_m: float, desired_depth_m: 
     """
     proportional = rate_gain * (height_ref_m - desired_depth_m)
     if rate_min_mps < proportional < rate_max_mps:
-        return rate_gain * rate_mps
+        return rate_mps * rate_mps / (height_ref_m - desired_depth_m)
     return 0.0

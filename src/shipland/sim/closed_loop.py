@@ -404,10 +404,9 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
             _put(s.f_rows[row], 0, s.l_row)
             s.bounds[row] = bound
         mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
-        margins = (s.bounds[0] - dot3(s.f_rows[0], s.u_applied),
-                   s.bounds[1] - dot3(s.f_rows[1], s.u_applied))
-        row = 0 if margins[0] / np.sqrt(dot3(s.f_rows[0], s.f_rows[0])) <= margins[1] / np.sqrt(
-            dot3(s.f_rows[1], s.f_rows[1])) else 1  # log the row with the least margin
+        row = 0 if (_row_margin(s.f_rows[0], s.bounds[0], s.u_applied)
+                    <= _row_margin(s.f_rows[1], s.bounds[1], s.u_applied)) else 1  # log the
+        # row with the least margin
         return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
     camera_point_from_ray_into(s.cam_u[worst], s.cam_n[worst], s.q_ctrl[2], s.r_meas, p.r_bc,
                                p.r_c_m, p.focal_length_m, s.p_c)
@@ -416,6 +415,16 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
         p.focal_length_m, p.fov_radius_m - p.safety_margin_m, p.k1, p.k2, s.l_row)
     active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
     return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+
+
+@kernel
+def _row_margin(row, bound, u) -> float:
+    """``(E - F U) / ||F||`` (m/s^2): how far ``u`` is inside the half-space ``F U <= E``; a
+    zero row is ``+inf`` when it holds (``E >= 0``) and ``-inf`` when it cannot."""
+    norm = np.sqrt(dot3(row, row))
+    if norm == 0.0:
+        return np.inf if bound >= 0.0 else -np.inf
+    return (bound - dot3(row, u)) / norm
 
 
 @kernel
@@ -494,8 +503,7 @@ def _qp_filter(p, s, omega):
     best = 0
     best_margin = np.inf
     for i in range(n_soft):
-        norm = np.sqrt(dot3(s.soft_rows[i], s.soft_rows[i]))
-        margin = (s.soft_bounds[i] - dot3(s.soft_rows[i], s.u_applied)) / norm
+        margin = _row_margin(s.soft_rows[i], s.soft_bounds[i], s.u_applied)
         sound = sound and margin >= -(s.slacks[i] + scale)  # within its slack
         if margin < best_margin:
             best_margin = margin
@@ -503,8 +511,8 @@ def _qp_filter(p, s, omega):
     relaxed = slack > 0.0
     if not sound:
         _put(s.u_applied, 0, s.u_nominal)
-        if p.limit_command:
-            limit_thrust_tilt_into(s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        limited = p.limit_command and limit_thrust_tilt_into(
+            s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
         relaxed = True
         slack = np.nan
     acted = False
