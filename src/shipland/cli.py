@@ -186,6 +186,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                "barrier": compare.overlay_barrier(results)}
     if args.runs > 0:
         from shipland.campaign import run_campaign
+        from shipland.campaign.summary import column
 
         points = {}
         for name in profiles:
@@ -195,9 +196,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                                 master_seed=args.seed or 0, workers=args.workers,
                                 plots=False, resume=(out / f"campaign-{name}").exists())
             columns[f"{name} ({args.runs} runs)"] = compare.flatten_metrics(camp.summary)
-            table = camp.table
-            x = np.asarray(table.column("landing_point_10s_m_x").to_pylist(), dtype=float)
-            y = np.asarray(table.column("landing_point_10s_m_y").to_pylist(), dtype=float)
+            x = column(camp.table, "landing_point_10s_m_x")
+            y = column(camp.table, "landing_point_10s_m_y")
             keep = np.isfinite(x) & np.isfinite(y)
             points[name] = np.column_stack([x[keep], y[keep]])
         figures["landing_points"] = compare.overlay_landing_points(points)
