@@ -351,6 +351,8 @@ def _gimbal_filter(p, s):
     if not p.safety_enabled:
         _put(s.u_applied, 0, s.u_nominal)
         return worst, h, h_true_dot, np.nan, np.nan, False
+    if p.every_point:  # the QP filter (_qp_filter) writes U_con and its row after this
+        return worst, h, h_true_dot, np.nan, np.nan, False
     h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
     barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
     bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1,
@@ -392,6 +394,8 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
             s.d_hat, p.gravity, p.focal_length_m, p.fov_radius_m, p.k1, p.k2, s.l_row)
     if not p.safety_enabled:
         _put(s.u_applied, 0, s.u_nominal)
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    if p.every_point:  # the QP filter (_qp_filter) writes U_con and its row after this
         return worst, h, h_true_dot, np.nan, np.nan, False
     if p.fov_rectangle:
         for row, (k, axis) in enumerate(((ku, 0), (kn, 1))):
@@ -742,8 +746,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
                              xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
     if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
-        rotation_matrix_into(s.q_meas_att, s.r)
-        for i in range(3):
+        for i in range(3):  # s.r is R(Q measured), from attitude_error_into above
             s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
     else:
         _put(s.u_observer, 0, s.u_applied)
