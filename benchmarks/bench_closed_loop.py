@@ -41,12 +41,12 @@ n = int(round(duration / dt))
 noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
 x0 = initial_state(cfg, params, noise[0])  # compiles (or loads) the rates
 log = np.empty((n + 1, SIGNAL_SIZE))
-integrate(x0, noise, params, dt, 2, False, log)  # and the integrator
+integrate(x0, noise, params, dt, 2, False, log, 1)  # and the integrator
 first_call = time.perf_counter() - start  # from the imports to the first steps
 steps = []
 for _ in range(repeat):
     t = time.perf_counter()
-    integrate(x0, noise, params, dt, n, False, log)
+    integrate(x0, noise, params, dt, n, False, log, 1)
     steps.append((time.perf_counter() - t) / n)
 landing = []
 for _ in range(repeat):

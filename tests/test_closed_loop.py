@@ -29,7 +29,7 @@ def _final_state(cfg, dt, duration):
     n = int(round(duration / dt))
     noise = np.zeros((n + 1, 5))
     x0 = initial_state(cfg, p, noise[0])
-    _, _, x = integrate(x0, noise, p, dt, n, False, np.empty((n + 1, SIGNAL_SIZE)))
+    _, _, x = integrate(x0, noise, p, dt, n, False, np.empty((n + 2, SIGNAL_SIZE)), 1)
     return x
 
 

@@ -9,6 +9,7 @@ Constraint"), equation numbers as in the paper, conventions and fixes as in ``SP
 >>> result.metrics["status"]  # doctest: +SKIP
 """
 
+import shipland.jit  # noqa: F401  (first: it keys numba's disk cache before anything compiles)
 from shipland.config import ConfigError, ScenarioConfig, load_scenario
 from shipland.sim.result import RunStatus, SimResult
 from shipland.sim.simulate import simulate

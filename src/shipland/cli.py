@@ -1,14 +1,16 @@
-"""Command line: ``shipland run | validate | predict | campaign``.
+"""Command line: ``shipland run | validate | predict | campaign | compare``.
 
 Bad input ends with one line on stderr naming the field and what is allowed, exit status 2, no
-traceback. A simulation that diverges or loses the target is an outcome, not an error: its files
-are written and its status printed.
+traceback; so do a folder that cannot be written, a file-system error and a run too large for the
+machine. Anything else is an internal fault: one line, exit status 1, and the traceback in
+``shipland-error.log`` of the output folder (``--debug`` prints it instead). A simulation that
+diverges or loses the target is an outcome, not an error: its files are written and its status
+printed.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -16,8 +18,21 @@ from pathlib import Path
 from typing import Any
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 1
+ERROR_LOG_NAME = "shipland-error.log"
 
 _SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``shipland: error: ...``, exit status 2
+    (argparse prints the usage first; ``--help`` still shows it)."""
+
+    def error(self, message: str):
+        command = self.prog.removeprefix("shipland").strip()
+        where = f"{command}: " if command else ""
+        print(f"shipland: error: {where}{message} (see '{self.prog} --help')", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
 
 
 def subcommand(register: Callable[[argparse._SubParsersAction], None]):
@@ -78,6 +93,44 @@ def _default_out(scenario: str, kind: str) -> Path:
     return Path("results") / f"{kind}-{stem}"
 
 
+def prepare_output_dir(path: Path, option: str = "--out") -> Path:
+    """Create the output folder ``path`` and check that files can be written there, before
+    any work is done.
+
+    Raises
+    ------
+    ConfigError
+        ``path`` names a file, or the folder cannot be made or written (permissions, a
+        read-only file system), in one line.
+    """
+    import tempfile
+
+    from shipland.config import ConfigError
+
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{option} {path}: is a file, not a folder (give a folder to write in)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{option} {path}: cannot create the folder "
+                          f"({exc.strerror or exc})") from None
+    try:
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".shipland-write-test-"):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"{option} {path}: cannot write in the folder "
+                          f"({exc.strerror or exc})") from None
+    return path
+
+
+def output_dir(args: argparse.Namespace, kind: str) -> Path:
+    """The command's output folder (``--out`` or the default), made and checked; it is also
+    where an internal fault's log goes."""
+    out = prepare_output_dir(args.out or _default_out(args.scenario, kind))
+    args.error_log_dir = out
+    return out
+
+
 def print_metrics_summary(metrics: dict[str, Any]) -> None:
     def fmt(v, unit="", scale=1.0, digits=3):
         return "n/a" if v is None else f"{v * scale:.{digits}f}{unit}"
@@ -120,19 +173,20 @@ def _register_run(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from shipland.config import dump_scenario
+    from shipland.config import dump_scenario, load_scenario
+    from shipland.jsonio import dumps
     from shipland.sim.simulate import simulate
 
     overrides = overrides_from_args(args)
+    load_scenario(args.scenario, overrides)  # bad input is named before the folder is made
+    out = output_dir(args, "run")
     result = simulate(args.scenario, overrides=overrides)
-    out = args.out or _default_out(args.scenario, "run")
-    out.mkdir(parents=True, exist_ok=True)
     (out / "config.toml").write_text(dump_scenario(result.config))
     result.save_metrics(out / "metrics.json")
     result.save_timeseries(out / "timeseries.npz")
     if result.prediction is not None:
         (out / "prediction.json").write_text(
-            json.dumps(result.prediction.to_dict(include_forecasts=True), indent=2) + "\n")
+            dumps(result.prediction.to_dict(include_forecasts=True), indent=2) + "\n")
     print_metrics_summary(result.metrics)
     if not args.no_plots:
         paths = result.plot_all(out) if result.signals["time"].size else []
@@ -165,7 +219,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     import numpy as np
 
     from shipland.analysis import compare
-    from shipland.config import ConfigError
+    from shipland.config import ConfigError, load_scenario
     from shipland.sim.simulate import simulate
 
     profiles = [name.strip() for name in args.profiles.split(",") if name.strip()]
@@ -176,7 +230,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if args.runs < 0:
         raise ConfigError(f"--runs: must be an integer >= 0, 0 for no campaign (got {args.runs})")
     base = overrides_from_args(args)
-    out = args.out or _default_out(args.scenario, "compare")
+    load_scenario(args.scenario, base)
+    out = output_dir(args, "compare")
     results = {}
     for name in profiles:
         results[name] = simulate(args.scenario,
@@ -236,38 +291,95 @@ def _load_plugins() -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from shipland import __version__
+
+    parser = OneLineParser(
         prog="shipland",
         description="Vision-based helicopter landing on a moving ship: constrained IBVS "
                     "(Huang, Zhu, Zheng, Low).",
     )
+    parser.add_argument("--version", action="version", version=f"shipland {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal fault, print the traceback instead of writing it "
+                             "to a log file")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _load_plugins()
     for register in _SUBCOMMANDS:
         register(sub)
+    for command in sub.choices.values():  # also after the command: shipland run A --debug
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                             help="on an internal fault, print the traceback")
     return parser
 
 
+def _error(text: str) -> None:
+    print(f"shipland: error: {' '.join(str(text).split())}", file=sys.stderr)
+
+
+def _write_error_log(args: argparse.Namespace, exc: BaseException) -> Path | None:
+    """Write the traceback of an internal fault into the output folder (or the temporary
+    folder when there is none yet); returns the log's path, or None if it could not be written."""
+    import tempfile
+    import traceback
+
+    text = "".join(traceback.format_exception(exc))
+    folders = [getattr(args, "error_log_dir", None), Path(tempfile.gettempdir())]
+    for folder in folders:
+        if folder is None:
+            continue
+        path = Path(folder) / ERROR_LOG_NAME
+        try:
+            path.write_text(f"shipland {' '.join(sys.argv[1:])}\n{text}")
+        except OSError:
+            continue
+        return path
+    return None
+
+
+def _os_error_text(exc: OSError) -> str:
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"{where}{exc.strerror or exc}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``shipland`` command."""
+    """Entry point of the ``shipland`` command.
+
+    Exit status: 0 done (a run that diverged, lost the target or found no window included),
+    2 bad input or a file-system or memory problem, 1 an internal fault, 130 interrupted.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     from shipland.config import ConfigError
+    from shipland.prediction.ar import PredictionError
 
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except ConfigError as exc:
-        print(f"shipland: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("shipland: interrupted", file=sys.stderr)
-        return 130
+        _error(exc)
+    except PredictionError as exc:
+        _error(f"prediction: {exc}")
+    except MemoryError as exc:
+        _error(f"out of memory ({exc or 'an array did not fit'}); shorten the run, raise "
+               "simulation.dt_s or simulation.log_period_s, or run fewer workers")
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except OSError as exc:
+        _error(_os_error_text(exc))
+    except KeyboardInterrupt:
+        print("shipland: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - an internal fault: one line, the log for the rest
+        if args.debug:
+            raise
+        log = _write_error_log(args, exc)
+        where = f"; the traceback is in {log}" if log else ""
+        _error(f"internal error: {type(exc).__name__}: {exc}{where} (--debug prints it)")
+        return EXIT_INTERNAL
+    return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

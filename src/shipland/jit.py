@@ -5,21 +5,106 @@ arrays it is given. Such functions are compiled without numba's reference counti
 atomic increments on every array passed, sliced or taken from a tuple cost about two thirds of a
 closed-loop step otherwise (``benchmarks/bench_closed_loop.py``). A kernel that tried to allocate
 would fail to compile, so the rule is enforced, not hoped for. Functions that allocate use
-``numba.njit(cache=True)``. Both are cached on disk and both run uncompiled under
+``compiled``. Both are cached on disk and both run uncompiled under
 ``NUMBA_DISABLE_JIT=1``.
+
+The disk cache is keyed by the sources: numba checks only the file that defines a function, so
+a change to a kernel it calls from another file, or to a constant it reads, would load stale
+machine code. :func:`configure_cache` (run when ``shipland`` is imported, before any function is
+compiled) puts the cache in a folder named after a SHA-256 of the package's source files (all but
+the Python-only command line, configuration, campaigns and analysis), so any change to them
+starts a fresh cache; a few older folders are kept for switching back.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
 import sys
+import tempfile
 import threading
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, TextIO
 
+import numba
 from numba import njit
 
-kernel = njit(cache=True, _nrt=False)
+PACKAGE_DIR = Path(__file__).resolve().parent
+#: Cache folders of other source digests kept beside the current one.
+KEEP_OLD_CACHES = 3
+#: Parts of the package that run in Python only: no compiled function and no constant that one
+#: reads lives there (a test checks it), so editing them keeps the cache.
+PYTHON_ONLY = ("analysis", "campaign", "config", "cli.py", "__main__.py")
+
+
+def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
+    """The source files whose change can change compiled code: all but :data:`PYTHON_ONLY`."""
+    return sorted(path for path in package_dir.rglob("*.py")
+                  if path.relative_to(package_dir).parts[0] not in PYTHON_ONLY)
+
+
+def source_digest(package_dir: Path = PACKAGE_DIR) -> str:
+    """SHA-256 (hex) of numba's version and the relative path and bytes of every file of
+    :func:`compiled_sources`."""
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in compiled_sources(package_dir):
+        digest.update(path.relative_to(package_dir).as_posix().encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _writable_dir(path: Path) -> bool:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError:
+        return False
+    return True
+
+
+def configure_cache(base: Path | None = None) -> Path:
+    """Point numba's disk cache at ``BASE/src-<digest>`` and return that folder.
+
+    ``BASE`` is ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/shipland/numba`` (or
+    ``~/.cache/shipland/numba``), else a folder in the temporary directory when that is not
+    writable. Folders of other digests beyond the newest :data:`KEEP_OLD_CACHES` are removed.
+    """
+    if base is None:
+        env = os.environ.get("NUMBA_CACHE_DIR")
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = Path(env) if env else Path(xdg) / "shipland" / "numba"
+    folder = base / f"src-{source_digest()[:16]}"
+    if not _writable_dir(folder):
+        base = Path(tempfile.gettempdir()) / f"shipland-numba-{os.getuid()}"
+        folder = base / folder.name
+        _writable_dir(folder)
+    numba.config.CACHE_DIR = str(folder)
+    try:
+        os.utime(folder)  # the folder in use is the newest
+        old = sorted((p for p in base.iterdir() if p.is_dir() and p.name.startswith("src-")
+                      and p != folder), key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        old = []
+    for stale in old[KEEP_OLD_CACHES:]:
+        shutil.rmtree(stale, ignore_errors=True)
+    return folder
+
+
+CACHE_FOLDER = configure_cache()
+
+#: A division by zero, the square root of a negative number and the like give inf or nan, as in
+#: numpy, instead of raising: the closed loop's outcome checks then end such a run as
+#: ``diverged`` or ``target_lost`` with what was logged up to then, where numba's default
+#: (Python's rules) would raise ZeroDivisionError out of the loop and lose the run.
+ERROR_MODEL = "numpy"
+
+kernel = njit(cache=True, _nrt=False, error_model=ERROR_MODEL)
+#: For compiled functions that allocate (work arrays, the integrator).
+compiled = njit(cache=True, error_model=ERROR_MODEL)
 
 
 @contextmanager

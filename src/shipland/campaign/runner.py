@@ -44,6 +44,7 @@ from shipland.campaign.sampling import (
 )
 from shipland.campaign.store import MANIFEST_FORMAT, CampaignError, CampaignStore, config_digest
 from shipland.config import ScenarioConfig, load_scenario
+from shipland.config.schema import MAX_SEED
 
 FAILED = "failed"
 MAX_CHUNK = 8
@@ -82,9 +83,10 @@ class CampaignResult:
 def _check_arguments(runs: int, master_seed: int, overrides: dict[str, Any]) -> None:
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise CampaignError(f"--runs: must be an integer >= 1 (got {runs!r})")
-    if isinstance(master_seed, bool) or not isinstance(master_seed, int) or master_seed < 0:
-        raise CampaignError(
-            f"--seed: the master seed must be an integer >= 0 (got {master_seed!r})")
+    if (isinstance(master_seed, bool) or not isinstance(master_seed, int)
+            or not 0 <= master_seed <= MAX_SEED):
+        raise CampaignError(f"--seed: the master seed must be an integer in [0, {MAX_SEED}] "
+                            f"(it is stored in int64 columns; got {master_seed!r})")
     if "simulation.seed" in overrides:
         raise CampaignError("simulation.seed: each run draws its own noise seed from the master "
                             "seed; give the master seed with --seed MASTER (master_seed=)")

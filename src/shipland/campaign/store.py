@@ -38,6 +38,7 @@ _FLOAT_METRICS = (
     "min_h_m2", "worst_image_radius_m", "time_h_negative_s", "peak_thrust_demand_n",
     "peak_torque_demand_nm", "time_saturated_s", "time_qp_active_s", "dt_s", "duration_s",
     "wall_time_s", "time_command_limited_s", "time_barrier_relaxed_s", "max_barrier_slack_mps2",
+    "log_period_s",
     "barrier_at_start_h_m2",
     "barrier_at_start_h_dot_plus_k1_h",
     *(f"{k}_{c}" for k in ("landing_point_10s_m", "d_hat_rmse_after_3s", "d_rms_after_3s",

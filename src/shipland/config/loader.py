@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import tomli_w
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from shipland.config.profiles import PROFILES, profile_defaults, strip_preset
 from shipland.config.schema import ScenarioConfig
@@ -31,6 +31,11 @@ def _format_validation_error(err: ValidationError) -> str:
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
     given = first.get("input")
+    if first["type"] == "value_error":  # a validator's own sentence, "field: why"
+        msg = msg.removeprefix("Value error, ")
+        field, sep, why = msg.partition(": ")
+        if loc and sep and field.replace(".", "").replace("_", "").isalnum():
+            loc, msg = f"{loc}.{field}", why
     text = f"{loc}: {msg}" if loc else msg
     if first["type"] != "extra_forbidden" and not isinstance(given, dict):
         text += f" (got {given!r})"
@@ -95,6 +100,28 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str
     return out
 
 
+def settings_of(model: BaseModel) -> dict[str, Any]:
+    """The fields of a configuration that are set or differ from their defaults, nested.
+
+    Unlike ``model_dump(exclude_unset=True)``, a field assigned inside a default section
+    (``cfg.simulation.t0_s = 95.0`` on a scenario whose file has no ``[simulation]``) or a
+    list edited in place is kept, so a configuration object runs exactly as it reads; fields
+    left at their defaults stay out, so a profile's presets can still apply under them.
+    """
+    out: dict[str, Any] = {}
+    for name, info in type(model).model_fields.items():
+        value = getattr(model, name)
+        if isinstance(value, BaseModel):
+            nested = settings_of(value)
+            if nested or name in model.model_fields_set:
+                out[name] = nested
+            continue
+        default = info.get_default(call_default_factory=True)
+        if name in model.model_fields_set or value != default:
+            out[name] = copy.deepcopy(value)
+    return out
+
+
 def validate_scenario(data: dict[str, Any]) -> ScenarioConfig:
     """Validate a raw dictionary against :class:`ScenarioConfig`."""
     try:
@@ -125,7 +152,7 @@ def load_scenario(
         One line naming the field and what is allowed.
     """
     if isinstance(scenario, ScenarioConfig):
-        data = scenario.model_dump(exclude_unset=True)
+        data = settings_of(scenario)
     else:
         data = read_scenario_dict(scenario)
     if overrides:

@@ -7,9 +7,12 @@ built-in Scenarios A and B live in ``shipland/config/scenarios/``.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from shipland.prediction.limits import MAX_SCAN_ORDER, default_max_order, minimum_samples
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -17,10 +20,20 @@ NonNegativeFloat = Annotated[float, Field(ge=0)]
 
 NoiseMode = Literal["paper", "centered", "none"]
 Profile = Literal["paper", "improved"]
+#: Seeds are stored in int64 table columns (campaign rows, Parquet).
+MAX_SEED = 2**63 - 1
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # allow_inf_nan=False: inf, -inf and nan are rejected in every float field, lists included
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
+
+
+def whole_steps(duration_s: float, step_s: float) -> int | None:
+    """``duration / step`` when it is a whole number (to 1e-6 relative), else None."""
+    ratio = duration_s / step_s
+    steps = round(ratio)
+    return steps if abs(ratio - steps) <= 1e-6 * max(1.0, abs(ratio)) else None
 
 
 class SimulationConfig(_Model):
@@ -32,7 +45,7 @@ class SimulationConfig(_Model):
         default=None,
         description="switching time of the landing phase; null: from the ship-motion predictor",
     )
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = 0
     profile: Profile = Field(
         default="paper",
         description="paper: as published; improved: the presets of shipland/config/profiles.py",
@@ -45,6 +58,29 @@ class SimulationConfig(_Model):
     )
     divergence_distance_m: PositiveFloat = 100.0
     divergence_rate_radps: PositiveFloat = 200.0
+    log_period_s: Annotated[float | None, Field(gt=0)] = Field(
+        default=None,
+        description="log one row every this many seconds, a whole number of steps (null: "
+                    "every step); metrics are then computed from the logged rows",
+    )
+
+    @model_validator(mode="after")
+    def _consistent_steps(self) -> SimulationConfig:
+        if self.dt_s > self.duration_s:
+            raise ValueError(f"dt_s: the step ({self.dt_s:g} s) must not exceed duration_s "
+                             f"({self.duration_s:g} s)")
+        if self.log_period_s is not None and (
+                self.log_period_s < self.dt_s or whole_steps(self.log_period_s, self.dt_s) is None):
+            raise ValueError(f"log_period_s: must be a whole number of steps dt_s = "
+                             f"{self.dt_s:g} s (got {self.log_period_s:g} s)")
+        return self
+
+    @property
+    def log_every_steps(self) -> int:
+        """Steps between logged rows (1: every step)."""
+        if self.log_period_s is None:
+            return 1
+        return whole_steps(self.log_period_s, self.dt_s) or 1
 
 
 class HelicopterConfig(_Model):
@@ -263,8 +299,11 @@ class SafetyConfig(_Model):
     enabled: bool = True
     k1: PositiveFloat = 10.0
     k2: PositiveFloat = 10.0
-    margin_m: Annotated[float, Field(ge=0, lt=5e-3)] = Field(
-        default=0.0, description="the filter keeps points inside iota - margin (tightened barrier)"
+    margin_m: NonNegativeFloat = Field(
+        default=0.0,
+        description="the filter keeps points inside iota - margin (tightened barrier); smaller "
+                    "than the field of view (camera.fov_radius_m, or the smaller half-width of a "
+                    "rectangular sensor)",
     )
     rows: Literal["worst_point", "every_point"] = Field(
         default="worst_point",
@@ -347,6 +386,30 @@ class PredictionConfig(_Model):
     )
     criterion: Literal["aic", "paper"] = "aic"
 
+    @model_validator(mode="after")
+    def _whole_samples(self) -> PredictionConfig:
+        ts = self.sample_period_s
+        for name in ("horizon_s", "prediction_interval_s", "first_prediction_s"):
+            value = getattr(self, name)
+            if whole_steps(value, ts) is None:
+                raise ValueError(f"{name}: must be a whole number of sample periods "
+                                 f"sample_period_s = {ts:g} s (got {value:g} s)")
+        first = whole_steps(self.first_prediction_s, ts) or 0
+        need = minimum_samples(max(default_max_order(first), 1))
+        if first < need:
+            raise ValueError(
+                f"first_prediction_s: the first prediction has {first} samples of "
+                f"sample_period_s = {ts:g} s; the AR fit needs at least {need} "
+                f"(first_prediction_s >= {need * ts:g} s)")
+        largest = math.floor(self.search_limit_s / ts + 1e-9)
+        if default_max_order(largest) > MAX_SCAN_ORDER:
+            raise ValueError(
+                f"search_limit_s: a prediction at {self.search_limit_s:g} s with "
+                f"sample_period_s = {ts:g} s scans AR orders up to {default_max_order(largest)}"
+                f", more than the {MAX_SCAN_ORDER} allowed (time grows with the cube of the "
+                f"order); keep search_limit_s / sample_period_s <= {3 * MAX_SCAN_ORDER + 2}")
+        return self
+
 
 class ScenarioConfig(_Model):
     """A whole landing scenario."""
@@ -362,3 +425,19 @@ class ScenarioConfig(_Model):
     noise: NoiseConfig = NoiseConfig()
     controller: ControllerConfig = ControllerConfig()
     prediction: PredictionConfig = PredictionConfig()
+
+    @model_validator(mode="after")
+    def _consistent_sections(self) -> ScenarioConfig:
+        cam, dt = self.camera, self.simulation.dt_s
+        rectangle = cam.model == "strapdown" and cam.fov_shape == "rectangle"
+        view_m, view_name = ((min(cam.fov_half_widths_m), "camera.fov_half_widths_m")
+                             if rectangle else (cam.fov_radius_m, "camera.fov_radius_m"))
+        margin = self.controller.safety.margin_m
+        if margin >= view_m:
+            raise ValueError(f"controller.safety.margin_m: the barrier margin ({margin:g} m) must "
+                             f"be smaller than the field of view {view_name} ({view_m:g} m)")
+        tau = cam.feature_filter_time_constant_s
+        if 0.0 < tau < dt:
+            raise ValueError(f"camera.feature_filter_time_constant_s: {tau:g} s is shorter than "
+                             f"the step simulation.dt_s = {dt:g} s (0 turns the filter off)")
+        return self

@@ -15,9 +15,8 @@ left side is ``W_hat`` itself. Without velocity it is realised by two matrix sta
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from shipland.jit import kernel
+from shipland.jit import compiled, kernel
 
 N_BASIS = 19
 
@@ -52,7 +51,7 @@ def chebyshev_basis_rate_into(zeta1, zeta1_dot, zeta2, zeta2_dot, dphi) -> None:
         dphi[16 + i] = 12.0 * y * y * dy - 3.0 * dy
 
 
-@njit(cache=True)
+@compiled
 def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
     """``Phi`` of (32) as a new array."""
     phi = np.empty(N_BASIS)

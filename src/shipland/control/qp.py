@@ -56,11 +56,11 @@ import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
-from shipland.jit import kernel
+from shipland.jit import ERROR_MODEL, kernel
 
 # A kernel that numba inlines into compiled callers (in its IR): for a thin entry point whose
 # many array arguments would otherwise all be passed on every call.
-_inline_kernel = njit(cache=True, _nrt=False, inline="always")
+_inline_kernel = njit(cache=True, _nrt=False, inline="always", error_model=ERROR_MODEL)
 
 QP_OPTIMAL = 0
 QP_INFEASIBLE = 1

@@ -9,9 +9,8 @@ are compiled with numba and also run uncompiled (``NUMBA_DISABLE_JIT=1``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from shipland.jit import kernel
+from shipland.jit import compiled, kernel
 
 
 @kernel
@@ -28,7 +27,7 @@ def cross_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True)
+@compiled
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product ``a x b`` of two 3-vectors."""
     out = np.empty(3)
@@ -36,7 +35,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@compiled
 def skew(b: np.ndarray) -> np.ndarray:
     """Skew-symmetric matrix ``S(b)`` with ``S(b) c = b x c`` (Section II.A), shape (3, 3)."""
     s = np.zeros((3, 3))
@@ -58,7 +57,7 @@ def quat_multiply_into(q1: np.ndarray, q2: np.ndarray, out: np.ndarray) -> None:
     out[3] = q1[0] * q2[3] + q2[0] * q1[3] + q1[1] * q2[2] - q1[2] * q2[1]
 
 
-@njit(cache=True)
+@compiled
 def quat_multiply(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
     """Hamilton product ``Q1 (.) Q2`` as a new array."""
     out = np.empty(4)
@@ -75,7 +74,7 @@ def quat_conjugate_multiply_into(q1: np.ndarray, q2: np.ndarray, out: np.ndarray
     out[3] = q1[0] * q2[3] - q2[0] * q1[3] - q1[1] * q2[2] + q1[2] * q2[1]
 
 
-@njit(cache=True)
+@compiled
 def quat_conjugate(q: np.ndarray) -> np.ndarray:
     """Inverse of a unit quaternion, ``[eta0, -eta]``."""
     out = np.empty(4)
@@ -103,7 +102,7 @@ def rotation_matrix_into(q: np.ndarray, r: np.ndarray) -> None:
     r[2, 1] = 2.0 * (y * z + w * x)
 
 
-@njit(cache=True)
+@compiled
 def rotation_matrix(q: np.ndarray) -> np.ndarray:
     """``R(Q)`` of (11) as a new (3, 3) array."""
     r = np.empty((3, 3))
@@ -130,7 +129,7 @@ def quat_kinematics_into(q: np.ndarray, g: np.ndarray) -> None:
     g[3, 2] = w
 
 
-@njit(cache=True)
+@compiled
 def quat_kinematics_matrix(q: np.ndarray) -> np.ndarray:
     """``G(Q)`` of (11) as a new (4, 3) array."""
     g = np.empty((4, 3))
@@ -155,7 +154,7 @@ def quat_from_euler_zyx_into(yaw_rad: float, pitch_rad: float, roll_rad: float,
     out[3] = cr * cp * sy - sr * sp * cy
 
 
-@njit(cache=True)
+@compiled
 def quat_from_euler_zyx(yaw_rad: float, pitch_rad: float, roll_rad: float) -> np.ndarray:
     """ZYX Euler angles (rad) to a new quaternion; see :func:`quat_from_euler_zyx_into`."""
     out = np.empty(4)
@@ -175,7 +174,7 @@ def euler_zyx_angles(q: np.ndarray):
     return yaw, pitch, roll
 
 
-@njit(cache=True)
+@compiled
 def euler_zyx_from_quat(q: np.ndarray) -> np.ndarray:
     """``[yaw, pitch, roll]`` (rad) of a unit quaternion as a new array."""
     out = np.empty(3)
@@ -200,7 +199,7 @@ def rotation_zyx_into(yaw_rad: float, pitch_rad: float, roll_rad: float, r: np.n
     r[2, 2] = cp * cr
 
 
-@njit(cache=True)
+@compiled
 def rotation_zyx(yaw_rad: float, pitch_rad: float, roll_rad: float) -> np.ndarray:
     """``Rz(yaw) Ry(pitch) Rx(roll)`` as a new (3, 3) array."""
     r = np.empty((3, 3))

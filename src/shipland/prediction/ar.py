@@ -74,6 +74,8 @@ from numba import njit
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.linalg import lapack
 
+from shipland.prediction.limits import MAX_SCAN_ORDER, default_max_order, minimum_samples
+
 __all__ = [
     "ARModel",
     "Criterion",
@@ -106,16 +108,6 @@ class PredictionError(ValueError):
 # ----------------------------------------------------------------------------------------------
 
 
-def minimum_samples(max_order: int) -> int:
-    """Fewest samples for an order scan up to ``max_order``.
-
-    The common row set has ``N - max_order`` rows and the augmented lag matrix ``max_order + 1``
-    columns; at least one residual degree of freedom must remain for the largest order, so
-    ``N - max_order >= max_order + 2``, i.e. ``N >= 2 max_order + 2`` (4 samples for AR(1)).
-    """
-    return 2 * int(max_order) + 2
-
-
 def _as_series(y: np.ndarray, name: str) -> np.ndarray:
     """Return ``y`` as a finite, non-constant 1-D float64 array or raise PredictionError."""
     arr = np.ascontiguousarray(y, dtype=np.float64)
@@ -137,9 +129,16 @@ def _as_series(y: np.ndarray, name: str) -> np.ndarray:
 
 def _resolve_max_order(n_samples: int, max_order: int | None, name: str) -> int:
     """Default ``max_order = N // 3`` (Section IV.A) and check that the scan is possible."""
-    kmax = n_samples // 3 if max_order is None else int(max_order)
+    kmax = default_max_order(n_samples) if max_order is None else int(max_order)
     if max_order is not None and kmax < 1:
         raise PredictionError(f"max_order must be >= 1, got {max_order}")
+    if kmax > MAX_SCAN_ORDER:
+        raise PredictionError(
+            f"{name} series: an AR order scan up to {kmax} (from {n_samples} samples) is too "
+            f"large (at most {MAX_SCAN_ORDER}: memory grows with the order squared and time "
+            "with its cube); use fewer samples (a longer sample period or an earlier search "
+            "limit) or a smaller max_order"
+        )
     need = minimum_samples(max(kmax, 1))
     if kmax < 1 or n_samples < need:
         raise PredictionError(

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -50,8 +49,9 @@ def _register_predict(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:
-    from shipland.cli import _default_out
+    from shipland.cli import output_dir
     from shipland.config import load_scenario, parse_override
+    from shipland.jsonio import dumps
     from shipland.prediction.schedule import predict_landing_window
 
     overrides = dict(parse_override(text) for text in args.overrides)
@@ -60,11 +60,10 @@ def _cmd_predict(args: argparse.Namespace) -> int:
     if args.seed is not None:
         overrides["simulation.seed"] = args.seed
     cfg = load_scenario(args.scenario, overrides)
+    out = output_dir(args, "predict")
     window = predict_landing_window(cfg, stop_at_first=not args.all_cycles)
-    out = args.out or _default_out(args.scenario, "predict")
-    out.mkdir(parents=True, exist_ok=True)
     (out / "prediction.json").write_text(
-        json.dumps(window.to_dict(include_forecasts=True), indent=2) + "\n")
+        dumps(window.to_dict(include_forecasts=True), indent=2) + "\n")
     for cycle in window.predictions:
         verdict = "pass" if cycle.passed else "    "
         print(f"t_p = {cycle.t_pred_s:6.1f} s  orders roll {cycle.roll_order:3d} pitch "

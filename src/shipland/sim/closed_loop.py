@@ -14,7 +14,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from shipland.control.attitude import (
     adaptive_bound_rate_into,
@@ -72,7 +71,7 @@ from shipland.frames.quaternion import (
     quat_from_euler_zyx_into,
     rotation_matrix_into,
 )
-from shipland.jit import kernel
+from shipland.jit import compiled, kernel
 from shipland.ship.motion import (
     deck_points_into,
     deck_rotation_into,
@@ -164,16 +163,21 @@ from shipland.vision.strapdown import (
     worst_point_axis,
 )
 
-# How a run ended (codes of the compiled loop; the Python side maps them to RunStatus).
+# How a run ended (codes of the compiled loop; the Python side maps them to RunStatus and a
+# reason, shipland.sim.simulate.END_REASONS).
 RUN_COMPLETED = 0
 RUN_LANDED = 1
-RUN_DIVERGED = 2
-RUN_TARGET_LOST = 3
+RUN_DIVERGED = 2  # the state or its rate became non-finite
+RUN_TARGET_LOST = 3  # a point left the view (camera.stop_when_target_lost)
+RUN_RAN_AWAY = 4  # farther than simulation.divergence_distance_m from the deck
+RUN_SPUN_UP = 5  # a body rate above simulation.divergence_rate_radps
+RUN_TARGET_BEHIND = 6  # a target point at or behind the camera (depth <= MIN_DEPTH_M)
+MIN_DEPTH_M = 1e-3
 
 
 MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
-_make_qp_work = njit(cache=True)(make_qp_work)  # make_scratch is compiled
-_make_slack_work = njit(cache=True)(make_slack_work)
+_make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
+_make_slack_work = compiled(make_slack_work)
 MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
 
 
@@ -246,7 +250,7 @@ class Scratch(NamedTuple):
     slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
 
 
-@njit(cache=True)
+@compiled
 def make_scratch() -> Scratch:
     """Allocate the work arrays of :func:`closed_loop_rates`."""
     return Scratch(
@@ -830,7 +834,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     y[Y_BARRIER_SLACK] = slack
 
 
-@njit(cache=True)
+@compiled
 def _update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
     """Literal freeze branch of (30): freeze row i while ``|(W_hat Phi)_i| >= Theta_i``.
     Returns True when a row froze or was released."""
@@ -846,7 +850,7 @@ def _update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
     return changed
 
 
-@njit(cache=True)
+@compiled
 def _release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) -> None:
     """Offsets that keep ``W_hat`` continuous when a frozen row is released."""
     for r in range(3):
@@ -854,7 +858,7 @@ def _release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) ->
             w_offset[r, :] += w_hold[r, :] - w_hat_unfrozen[r, :]
 
 
-@njit(cache=True)
+@compiled
 def _finite(v: np.ndarray) -> bool:
     for i in range(v.shape[0]):
         if not np.isfinite(v[i]):
@@ -862,8 +866,8 @@ def _finite(v: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
-def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
+@compiled
+def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     """Classical RK4 over the whole closed loop with noise held over each step.
 
     Parameters
@@ -878,15 +882,19 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
     n_steps : int
     stop_at_contact : bool
         End the run when the gear meets the deck.
-    log : ndarray, shape (n_steps + 1, SIGNAL_SIZE)
-        Output: one row of signals per step (rows past the last logged one are left as given).
+    log : ndarray, shape (n_steps // log_every + 2, SIGNAL_SIZE)
+        Output: one row of signals every ``log_every`` steps, and the last step's row (rows past
+        the last logged one are left as given).
+    log_every : int
+        Steps between logged rows (1: every step).
 
     Returns
     -------
     n_logged : int
         Rows of ``log`` filled.
     code : int
-        RUN_COMPLETED, RUN_LANDED, RUN_DIVERGED or RUN_TARGET_LOST.
+        RUN_COMPLETED, RUN_LANDED or one of the ends of a failed run (RUN_DIVERGED,
+        RUN_TARGET_LOST, RUN_RAN_AWAY, RUN_SPUN_UP, RUN_TARGET_BEHIND).
     x : ndarray
         Final state.
     """
@@ -899,18 +907,20 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
     stage = np.empty(n_x)
     s = make_scratch()
     no_log = np.empty(0)
+    unlogged = np.empty(log.shape[1])  # the signals of a step between logged rows
     frozen = np.zeros(3)
     frozen_before = np.zeros(3)
     no_freeze = np.zeros(3)
     w_hold = np.zeros((3, N_BASIS))
     w_offset = np.zeros((3, N_BASIS))
     torque_held = np.zeros(3)  # applied torque of the previous step (strapdown filter)
-    code = RUN_COMPLETED
     gear_prev = -np.inf  # contact needs a crossing from above, as the contact record does
+    row = 0
     for k in range(n_steps + 1):
         tau = k * dt
         held = noise[k]
-        y = log[k]
+        logged = k % log_every == 0
+        y = log[row] if logged else unlogged
         closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
                           torque_held)
         if p.freeze_rule:
@@ -924,22 +934,15 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
         for i in range(3):
             torque_held[i] = y[Y_TORQUE + i]
         # outcomes, judged on the state just logged
-        if not (_finite(x) and _finite(k1)):
-            return k + 1, RUN_DIVERGED, x
-        dist2 = 0.0
-        for i in range(3):
-            dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
-        rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
-        if dist2 > p.divergence_distance_m ** 2 or rate > p.divergence_rate_radps:
-            return k + 1, RUN_DIVERGED, x
-        if y[Y_MIN_DEPTH] <= 1e-3 or (p.stop_when_target_lost and y[Y_H] < 0.0):
-            return k + 1, RUN_TARGET_LOST, x
-        gear = y[Y_GEAR_HEIGHT]
-        if stop_at_contact and gear <= 0.0 < gear_prev:
-            return k + 1, RUN_LANDED, x
-        gear_prev = gear
-        if k == n_steps:
-            break
+        code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
+        gear_prev = y[Y_GEAR_HEIGHT]
+        if code != RUN_COMPLETED or k == n_steps:
+            if not logged:  # the last step is always logged
+                for i in range(unlogged.size):
+                    log[row, i] = unlogged[i]
+            return row + 1, code, x
+        if logged:
+            row += 1
         # RK4 stages, noise and discrete logic held
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k1[i]
@@ -958,5 +961,30 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log):
         qn = np.sqrt(x[X_QUATERNION] ** 2 + x[X_QUATERNION + 1] ** 2
                      + x[X_QUATERNION + 2] ** 2 + x[X_QUATERNION + 3] ** 2)
         for i in range(4):
-            x[X_QUATERNION + i] /= qn
-    return n_steps + 1, code, x
+            x[X_QUATERNION + i] /= qn  # qn = 0 gives nan: the next step ends the run diverged
+    return row, RUN_COMPLETED, x
+
+
+@compiled
+def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
+    """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
+    signals just computed. A non-finite state with a target point at the camera's depth is put
+    down to that point (a feature divides by its depth)."""
+    if not (_finite(x) and _finite(x_dot)):
+        return RUN_TARGET_BEHIND if y[Y_MIN_DEPTH] <= MIN_DEPTH_M else RUN_DIVERGED
+    dist2 = 0.0
+    for i in range(3):
+        dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
+    if dist2 > p.divergence_distance_m ** 2:
+        return RUN_RAN_AWAY
+    rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
+    if rate > p.divergence_rate_radps:
+        return RUN_SPUN_UP
+    if y[Y_MIN_DEPTH] <= MIN_DEPTH_M:
+        return RUN_TARGET_BEHIND
+    if p.stop_when_target_lost and y[Y_H] < 0.0:
+        return RUN_TARGET_LOST
+    gear = y[Y_GEAR_HEIGHT]
+    if stop_at_contact and gear <= 0.0 < gear_prev:
+        return RUN_LANDED
+    return RUN_COMPLETED

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import enum
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from shipland.config.schema import ScenarioConfig
+from shipland.jsonio import dumps
 from shipland.sim.layout import SIGNAL_DESCRIPTIONS, SIGNAL_UNITS
 
 
@@ -75,8 +75,9 @@ class SimResult:
         return path
 
     def save_metrics(self, path: str | Path) -> Path:
+        """Write ``metrics.json`` (strict JSON: a metric the run could not give is null)."""
         path = Path(path)
-        path.write_text(json.dumps(self.metrics, indent=2) + "\n")
+        path.write_text(dumps(self.metrics, indent=2) + "\n")
         return path
 
     def plot(self, name: str):

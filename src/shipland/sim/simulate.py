@@ -2,24 +2,31 @@
 
 from __future__ import annotations
 
+import os
 import time as _time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from shipland.config.loader import load_scenario
+from shipland.config.loader import ConfigError, load_scenario
 from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.jit import compile_notice
+from shipland.jsonio import finite_or_none
 from shipland.sim.closed_loop import (
+    MIN_DEPTH_M,
     RUN_DIVERGED,
+    RUN_RAN_AWAY,
+    RUN_SPUN_UP,
+    RUN_TARGET_BEHIND,
     RUN_TARGET_LOST,
     closed_loop_rates,
     integrate,
     make_scratch,
 )
 from shipland.sim.layout import (
+    HELD_SIZE,
     SIGNAL_FIELDS,
     SIGNAL_SIZE,
     SIGNAL_SLICES,
@@ -30,10 +37,58 @@ from shipland.sim.noise import step_noise
 from shipland.sim.params import LoopParams, build_params
 from shipland.sim.result import RunStatus, SimResult
 
-_CODE_MESSAGES = {
-    RUN_DIVERGED: (RunStatus.DIVERGED, "the state became non-finite or ran away"),
+#: How a failed run ended, by the compiled loop's code: its status and the reason given.
+END_REASONS = {
+    RUN_DIVERGED: (RunStatus.DIVERGED, "the state became non-finite"),
+    RUN_RAN_AWAY: (RunStatus.DIVERGED, "the helicopter ran away from the deck "
+                                       "(simulation.divergence_distance_m)"),
+    RUN_SPUN_UP: (RunStatus.DIVERGED, "a body rate exceeded simulation.divergence_rate_radps"),
     RUN_TARGET_LOST: (RunStatus.TARGET_LOST, "a target point left the camera's view"),
+    RUN_TARGET_BEHIND: (RunStatus.TARGET_LOST,
+                        f"a target point is at or behind the camera (depth <= "
+                        f"{MIN_DEPTH_M * 1e3:g} mm)"),
 }
+#: Share of the available memory a run may plan to use for its log and noise arrays.
+MEMORY_SHARE = 0.8
+
+
+def available_memory_bytes() -> int | None:
+    """Memory this machine can still give (``MemAvailable`` of /proc/meminfo), or None."""
+    try:
+        with open("/proc/meminfo") as stream:
+            for line in stream:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gib(n_bytes: float) -> str:
+    return f"{n_bytes / 2**30:.3g} GiB"
+
+
+def check_run_size(n_steps: int, log_every: int, available: int | None) -> None:
+    """Refuse, before anything is allocated, a run whose log and noise arrays would not fit.
+
+    Raises
+    ------
+    ConfigError
+        With the estimate and the way out (a log stride, a longer step, a shorter run).
+    """
+    log_rows = n_steps // log_every + 2
+    need = 8 * (log_rows * SIGNAL_SIZE + (n_steps + 1) * HELD_SIZE)
+    if available is None or need <= MEMORY_SHARE * available:
+        return
+    hint = ("raise simulation.log_period_s (e.g. 0.01 logs every 10 ms), "
+            if log_every * 10 <= n_steps else "")
+    raise ConfigError(
+        f"simulation: {n_steps} steps need {_gib(need)} for the log and the noise samples, more "
+        f"than the {_gib(MEMORY_SHARE * available)} this machine can give; {hint}raise "
+        "simulation.dt_s or shorten simulation.duration_s")
 
 
 def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarray) -> np.ndarray:
@@ -118,16 +173,19 @@ def simulate(
     cfg = cfg.model_copy(update={"simulation": sim.model_copy(update={"t0_s": float(t0_s)})})
     params = build_params(cfg, t0_s)
     n_steps = int(round(sim.duration_s / sim.dt_s))
+    log_every = sim.log_every_steps
+    check_run_size(n_steps, log_every, available_memory_bytes())
     noise = step_noise(sim.seed, sim.noise, n_steps + 1, cfg.noise.feature_amplitude_m,
                        cfg.noise.attitude_amplitude_rad)
-    log = np.empty((n_steps + 1, SIGNAL_SIZE))  # rows past the last logged one are dropped
+    # one row every log_every steps and the last step's; rows past the last logged are dropped
+    log = np.empty((n_steps // log_every + 2, SIGNAL_SIZE))
     if stop_at_contact is None:
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
     with compile_notice((closed_loop_rates, integrate)):
         x0 = initial_state(cfg, params, noise[0])
         n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact,
-                                      log)
+                                      log, log_every)
     log = log[:n_logged]
     # named views into the one log array (no copies)
     signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
@@ -135,11 +193,11 @@ def simulate(
                for f in SIGNAL_FIELDS}
     from shipland.analysis.metrics import CONVERGED_RADIUS_M, landing_metrics
 
-    metrics = landing_metrics(signals, sim.dt_s, cfg.camera.fov_radius_m,
+    metrics = landing_metrics(signals, sim.dt_s * log_every, cfg.camera.fov_radius_m,
                               cfg.camera.desired_depth_m, cfg.controller.safety.k1,
                               cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None)
-    if code in _CODE_MESSAGES:
-        status, message = _CODE_MESSAGES[code]
+    if code in END_REASONS:
+        status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
     elif metrics["contact"] is not None:
         status = RunStatus.LANDED
@@ -165,10 +223,12 @@ def simulate(
         "noise": sim.noise,
         "dt_s": sim.dt_s,
         "duration_s": sim.duration_s,
+        "log_period_s": sim.dt_s * log_every,
     }
     if prediction is not None:
         metrics["prediction"] = prediction.to_dict()
     metrics["wall_time_s"] = _time.perf_counter() - wall_start
+    metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
     return SimResult(cfg, status, message, metrics, signals, prediction)
 
 
