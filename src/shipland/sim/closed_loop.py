@@ -858,7 +858,7 @@ def _release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) ->
             w_offset[r, :] += w_hold[r, :] - w_hat_unfrozen[r, :]
 
 
-@compiled
+@kernel
 def _finite(v: np.ndarray) -> bool:
     for i in range(v.shape[0]):
         if not np.isfinite(v[i]):
@@ -965,7 +965,7 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     return row, RUN_COMPLETED, x
 
 
-@compiled
+@kernel
 def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
     """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
     signals just computed. A non-finite state with a target point at the camera's depth is put
