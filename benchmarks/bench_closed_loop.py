@@ -24,7 +24,7 @@ SNIPPET = r"""
 import json, sys, time
 import numpy as np
 from shipland.config import load_scenario
-from shipland.sim.closed_loop import integrate
+from shipland.sim.integrator import integrate
 from shipland.sim.layout import SIGNAL_SIZE
 from shipland.sim.noise import step_noise
 from shipland.sim.params import build_params

@@ -8,7 +8,7 @@ import pytest
 from conftest import SMOOTH_LOOP
 
 from shipland.config import load_scenario
-from shipland.sim.closed_loop import integrate
+from shipland.sim.integrator import integrate
 from shipland.sim.layout import SIGNAL_SIZE
 from shipland.sim.params import build_params
 from shipland.sim.simulate import initial_state, simulate

@@ -19,7 +19,7 @@ from shipland.config import ConfigError, ScenarioConfig, load_scenario
 from shipland.jit import PYTHON_ONLY, compiled_sources, configure_cache, source_digest
 from shipland.prediction.ar import PredictionError, fit_ar
 from shipland.prediction.limits import MAX_SCAN_ORDER
-from shipland.sim.closed_loop import RUN_DIVERGED, integrate
+from shipland.sim.integrator import RUN_DIVERGED, integrate
 from shipland.sim.layout import SIGNAL_SIZE, STATE_SLICES
 from shipland.sim.params import build_params
 from shipland.sim.simulate import check_run_size, initial_state, simulate

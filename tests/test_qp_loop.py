@@ -160,8 +160,8 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
         limit_rows=np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]),
         limit_bounds=np.array([-1.0, -1.0]))
     s = make_scratch()
-    s.image_u[:] = [2e-3, -2e-3, -2e-3, 2e-3]
-    s.image_n[:] = [2e-3, 2e-3, -2e-3, -2e-3]
+    s.seen_u[:] = [2e-3, -2e-3, -2e-3, 2e-3]  # the image points the filter sees
+    s.seen_n[:] = [2e-3, 2e-3, -2e-3, -2e-3]
     s.q_ctrl[:] = [0.0, 0.0, 3.0]
     s.v_a_hat[:] = 0.0
     s.d_hat[:] = 0.0
@@ -183,8 +183,8 @@ def test_a_point_on_the_optical_axis_is_a_zero_row_not_a_crash():
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
     params = build_params(cfg, 95.0)
     s = make_scratch()
-    s.image_u[:] = [0.0, 2e-3, -2e-3, 2e-3]
-    s.image_n[:] = [0.0, 2e-3, 2e-3, -2e-3]
+    s.seen_u[:] = [0.0, 2e-3, -2e-3, 2e-3]
+    s.seen_n[:] = [0.0, 2e-3, 2e-3, -2e-3]
     s.q_ctrl[:] = [0.0, 0.0, 3.0]
     s.v_a_hat[:] = 0.0
     s.d_hat[:] = 0.0

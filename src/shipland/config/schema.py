@@ -137,6 +137,17 @@ class CameraConfig(_Model):
         description="first-order low-pass on the measured features before the controller and "
                     "the observer; 0: off (paper)",
     )
+    frame_rate_hz: Annotated[float | None, Field(gt=0)] = Field(
+        default=None,
+        description="frames per second: the measured features and the image the filter sees "
+                    "are captured at this rate and held in between (null: at every step of "
+                    "the integrator, as in the paper)",
+    )
+    latency_s: NonNegativeFloat = Field(
+        default=0.0,
+        description="time from a frame's capture to its use by the controller and the filter "
+                    "(needs frame_rate_hz)",
+    )
 
 
 class TargetConfig(_Model):
@@ -436,6 +447,15 @@ class ScenarioConfig(_Model):
         if margin >= view_m:
             raise ValueError(f"controller.safety.margin_m: the barrier margin ({margin:g} m) must "
                              f"be smaller than the field of view {view_name} ({view_m:g} m)")
+        if cam.frame_rate_hz is not None and cam.frame_rate_hz * dt > 1.0 + 1e-9:
+            raise ValueError(f"camera.frame_rate_hz: {cam.frame_rate_hz:g} Hz is more than one "
+                             f"frame a step of simulation.dt_s = {dt:g} s")
+        if cam.latency_s > 0.0 and cam.frame_rate_hz is None:
+            raise ValueError("camera.latency_s: a latency needs a frame rate "
+                             "(camera.frame_rate_hz)")
+        if cam.latency_s >= self.simulation.duration_s:
+            raise ValueError(f"camera.latency_s: {cam.latency_s:g} s is not shorter than "
+                             f"simulation.duration_s = {self.simulation.duration_s:g} s")
         tau = cam.feature_filter_time_constant_s
         if 0.0 < tau < dt:
             raise ValueError(f"camera.feature_filter_time_constant_s: {tau:g} s is shorter than "

@@ -87,3 +87,27 @@ def disturbance_estimate_into(w_hat, phi, theta_d, d_hat, raw) -> None:
             acc += w_hat[r, j] * phi[j]
         raw[r] = acc
         d_hat[r] = min(max(acc, -theta_d[r]), theta_d[r])
+
+
+@compiled
+def update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
+    """Literal freeze branch of (30): freeze row i while ``|(W_hat Phi)_i| >= Theta_i``.
+    Returns True when a row froze or was released."""
+    changed = False
+    for r in range(3):
+        if frozen[r] == 0.0 and abs(d_hat_raw[r]) >= theta_d[r]:
+            frozen[r] = 1.0
+            w_hold[r, :] = w_hat[r, :]
+            changed = True
+        elif frozen[r] > 0.0 and abs(d_hat_raw[r]) < theta_d[r]:
+            frozen[r] = 0.0
+            changed = True
+    return changed
+
+
+@compiled
+def release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) -> None:
+    """Offsets that keep ``W_hat`` continuous when a frozen row is released."""
+    for r in range(3):
+        if frozen_before[r] > 0.0 and frozen[r] == 0.0:
+            w_offset[r, :] += w_hold[r, :] - w_hat_unfrozen[r, :]

@@ -1,12 +1,11 @@
-"""The closed loop of the paper's Fig. 2 as one vector field, and its RK4 integration.
+"""The closed loop of the paper's Fig. 2 as one vector field.
 
 ``closed_loop_rates`` wires, in the order of the figure: ship -> camera and features ->
 translational controller with the Chebyshev estimator -> velocity observer -> visibility safety
 filter -> attitude extraction, command filter and attitude controller -> actuator limits ->
 helicopter.
 It fills the derivative of the packed state (``sim.layout``) and one row of logged signals.
-``integrate`` runs classical RK4 over the whole closed loop, noise held over each step
-(SPEC.md 2), and stops on contact (optional), divergence or loss of the target.
+:mod:`shipland.sim.integrator` integrates it (RK4, events, the camera's frame rate).
 """
 
 from __future__ import annotations
@@ -163,19 +162,10 @@ from shipland.vision.strapdown import (
     worst_point_axis,
 )
 
-# How a run ended (codes of the compiled loop; the Python side maps them to RunStatus and a
-# reason, shipland.sim.simulate.END_REASONS).
-RUN_COMPLETED = 0
-RUN_LANDED = 1
-RUN_DIVERGED = 2  # the state or its rate became non-finite
-RUN_TARGET_LOST = 3  # a point left the view (camera.stop_when_target_lost)
-RUN_RAN_AWAY = 4  # farther than simulation.divergence_distance_m from the deck
-RUN_SPUN_UP = 5  # a body rate above simulation.divergence_rate_radps
-RUN_TARGET_BEHIND = 6  # a target point at or behind the camera (depth <= MIN_DEPTH_M)
-MIN_DEPTH_M = 1e-3
-
-
 MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
+#: A camera frame: the measured features q (3, m) and the image points the visibility filter
+#: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
+CAMERA_FRAME_SIZE = 11
 _make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
 _make_slack_work = compiled(make_slack_work)
 MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
@@ -248,6 +238,8 @@ class Scratch(NamedTuple):
     qp: QPWork  # work arrays of the QP filter
     slack_work: SlackWork  # and of its phase with a slack per row
     slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
+    seen_u: np.ndarray  # (4,) image points the filter sees: the camera's frame (sampled) or the
+    seen_n: np.ndarray  # (4,) image now (cam_u/n for a body-fixed camera, else image_u/n)
 
 
 @compiled
@@ -268,6 +260,7 @@ def make_scratch() -> Scratch:
         np.empty(2), np.empty((MAX_SOFT_ROWS, 3)), np.empty(MAX_SOFT_ROWS),
         _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
         _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS),
+        np.empty(4), np.empty(4),
     )
 
 
@@ -325,6 +318,71 @@ def _derotate_into(cam_u, cam_n, r_meas, r_bc, focal_length_m, virt_u, virt_n) -
 
 
 @kernel
+def camera_into(x, held, p, s) -> None:
+    """Camera and features, (12) and (14), and the measured attitude, at the state ``x``.
+
+    Truth: target points in the virtual frame, their virtual-plane image and features ``q``
+    (``s.points_v``, ``s.image_u/n``, ``s.q_true``) and, for a body-fixed camera, its real image
+    (``s.cam_points``, ``s.cam_u/n``). Measurement: the attitude with its noise
+    (``s.q_meas_att``), the features with theirs (``s.q_meas``; a body-fixed camera's points
+    derotated onto the virtual plane with the measured attitude) and the image points the
+    filter sees (``s.seen_u/n``). Needs the deck corners of ``exogenous_into``.
+    """
+    position = x[X_POSITION:X_POSITION + 3]
+    quaternion = x[X_QUATERNION:X_QUATERNION + 4]
+    for i in range(4):  # virtual frame: inertial axes, origin at the camera
+        for j in range(3):
+            s.points_v[i, j] = s.corners[i, j] - position[j]
+    project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
+    image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
+                        p.desired_area_m2, s.q_true)
+    yaw, pitch, roll = euler_zyx_angles(quaternion)
+    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
+                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
+    if p.strapdown:
+        # real image of the body-fixed camera; the features are made of its points derotated
+        # onto the virtual plane with the measured attitude
+        rotation_matrix_into(quaternion, s.r_true)
+        rotation_matrix_into(s.q_meas_att, s.r_meas)
+        project_strapdown_into(s.corners, position, s.r_true, p.r_bc, p.r_c_m, p.focal_length_m,
+                               s.cam_points, s.cam_u, s.cam_n)
+        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
+        image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
+                            p.desired_area_m2, s.q_meas)
+        _put(s.seen_u, 0, s.cam_u)
+        _put(s.seen_n, 0, s.cam_n)
+    else:
+        for i in range(3):
+            s.q_meas[i] = s.q_true[i]
+        _put(s.seen_u, 0, s.image_u)
+        _put(s.seen_n, 0, s.image_n)
+    s.q_meas[0] += held[H_FEATURE_NOISE]
+    s.q_meas[1] += held[H_FEATURE_NOISE + 1]
+
+
+@kernel
+def camera_frame_into(tau, x, held, p, s, frame) -> None:
+    """The frame a sampled camera captures at ``tau`` (s) in state ``x``: ``q`` measured, then
+    the image points it sees (:data:`CAMERA_FRAME_SIZE`)."""
+    if tau != s.exo_time[0]:
+        exogenous_into(tau, p, s)
+    camera_into(x, held, p, s)
+    _put(frame, 0, s.q_meas)
+    _put(frame, 3, s.seen_u)
+    _put(frame, 7, s.seen_n)
+
+
+@kernel
+def _hold_frame(frame, s) -> None:
+    """What the camera delivered last (``sim.integrator``) replaces the measurement of now."""
+    for i in range(3):
+        s.q_meas[i] = frame[i]
+    for i in range(4):
+        s.seen_u[i] = frame[3 + i]
+        s.seen_n[i] = frame[7 + i]
+
+
+@kernel
 def _rows_violated(p, s, bound) -> bool:
     """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
     row's scale (checked after every solve)."""
@@ -351,6 +409,10 @@ def _gimbal_filter(p, s):
     h = barrier_value(u_w, n_w, p.fov_radius_m)
     barrier_gradient_into(u_w, n_w, s.q_true[2], p.focal_length_m, s.l_dot_row)
     h_true_dot = dot3(s.l_dot_row, s.v_a)  # logged: true depth and velocity (63)
+    if p.camera_sampled:  # the filter works on the camera's last frame
+        seen = worst_point(s.seen_u, s.seen_n)
+        u_w = s.seen_u[seen]
+        n_w = s.seen_n[seen]
     barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
     if not p.safety_enabled:
         _put(s.u_applied, 0, s.u_nominal)
@@ -401,9 +463,16 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
         return worst, h, h_true_dot, np.nan, np.nan, False
     if p.every_point:  # the QP filter (_qp_filter) writes U_con and its row after this
         return worst, h, h_true_dot, np.nan, np.nan, False
+    seen = worst
+    if p.camera_sampled:  # the filter works on the camera's last frame
+        if p.fov_rectangle:
+            ku = worst_point_axis(s.seen_u)
+            kn = worst_point_axis(s.seen_n)
+        else:
+            seen = worst_point(s.seen_u, s.seen_n)
     if p.fov_rectangle:
         for row, (k, axis) in enumerate(((ku, 0), (kn, 1))):
-            camera_point_from_ray_into(s.cam_u[k], s.cam_n[k], s.q_ctrl[2], s.r_meas, p.r_bc,
+            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, p.r_bc,
                                        p.r_c_m, p.focal_length_m, s.p_c)
             bound, _, _ = fov_rectangle_constraint_into(
                 s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
@@ -416,7 +485,7 @@ def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
                     <= _row_margin(s.f_rows[1], s.bounds[1], s.u_applied)) else 1  # log the
         # row with the least margin
         return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
-    camera_point_from_ray_into(s.cam_u[worst], s.cam_n[worst], s.q_ctrl[2], s.r_meas, p.r_bc,
+    camera_point_from_ray_into(s.seen_u[seen], s.seen_n[seen], s.q_ctrl[2], s.r_meas, p.r_bc,
                                p.r_c_m, p.focal_length_m, s.p_c)
     bound, _, _ = fov_circle_constraint_into(
         s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, p.gravity,
@@ -447,7 +516,7 @@ def _soft_rows(p, s, omega) -> int:
     count = 0
     for k in range(4):
         if p.strapdown:
-            camera_point_from_ray_into(s.cam_u[k], s.cam_n[k], depth, s.r_meas, p.r_bc,
+            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], depth, s.r_meas, p.r_bc,
                                        p.r_c_m, p.focal_length_m, s.p_c)
             if p.fov_rectangle:
                 for axis in range(2):
@@ -463,7 +532,7 @@ def _soft_rows(p, s, omega) -> int:
                 s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
                 p.gravity, p.focal_length_m, iota, p.k1, p.k2, s.l_row)
         else:
-            u_k, n_k = s.image_u[k], s.image_n[k]
+            u_k, n_k = s.seen_u[k], s.seen_n[k]
             barrier_gradient_into(u_k, n_k, depth, p.focal_length_m, s.l_row)
             barrier_gradient_rate_into(u_k, n_k, depth, s.v_a_hat, p.focal_length_m,
                                        s.l_dot_row)
@@ -532,7 +601,7 @@ def _qp_filter(p, s, omega):
 
 @kernel
 def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
-                      torque_held) -> None:
+                      torque_held, frame) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).
 
     Parameters
@@ -559,6 +628,9 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
         Applied torque of the previous step (N m), for the strapdown filter's model-based
         angular acceleration (nothing measures it; the torque of this evaluation depends on the
         filter's output).
+    frame : ndarray, shape (CAMERA_FRAME_SIZE,)
+        The last frame of a sampled camera (``camera.frame_rate_hz``), used instead of the
+        measurement at ``x``; ignored when the camera is evaluated at every stage.
     """
     # --- state -----------------------------------------------------------------------------
     position = x[X_POSITION:X_POSITION + 3]
@@ -587,31 +659,10 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     ship_acc = s.ship[6:9]
     roll_s, pitch_s, yaw_s = s.ship_euler[0], s.ship_euler[1], s.ship_euler[2]
 
-    # --- camera and features (virtual plane, (12), (14)) ----------------------------------
-    for i in range(4):  # virtual frame: inertial axes, origin at the camera
-        for j in range(3):
-            s.points_v[i, j] = s.corners[i, j] - position[j]
-    project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
-    image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
-                        p.desired_area_m2, s.q_true)
-    yaw, pitch, roll = euler_zyx_angles(quaternion)
-    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
-                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
-    if p.strapdown:
-        # real image of the body-fixed camera; the features are made of its points derotated
-        # onto the virtual plane with the measured attitude
-        rotation_matrix_into(quaternion, s.r_true)
-        rotation_matrix_into(s.q_meas_att, s.r_meas)
-        project_strapdown_into(s.corners, position, s.r_true, p.r_bc, p.r_c_m, p.focal_length_m,
-                               s.cam_points, s.cam_u, s.cam_n)
-        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
-        image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
-                            p.desired_area_m2, s.q_meas)
-    else:
-        for i in range(3):
-            s.q_meas[i] = s.q_true[i]
-    s.q_meas[0] += held[H_FEATURE_NOISE]
-    s.q_meas[1] += held[H_FEATURE_NOISE + 1]
+    # --- camera and features (virtual plane, (12), (14)), measured attitude -------------
+    camera_into(x, held, p, s)
+    if p.camera_sampled:
+        _hold_frame(frame, s)
 
     # --- feature low-pass (improved profile; paper: the measured features) ----------------
     if p.feature_filter_tau_s > 0.0:
@@ -832,159 +883,3 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
     y[Y_BARRIER_RELAXED] = 1.0 if relaxed else 0.0
     y[Y_BARRIER_SLACK] = slack
-
-
-@compiled
-def _update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
-    """Literal freeze branch of (30): freeze row i while ``|(W_hat Phi)_i| >= Theta_i``.
-    Returns True when a row froze or was released."""
-    changed = False
-    for r in range(3):
-        if frozen[r] == 0.0 and abs(d_hat_raw[r]) >= theta_d[r]:
-            frozen[r] = 1.0
-            w_hold[r, :] = w_hat[r, :]
-            changed = True
-        elif frozen[r] > 0.0 and abs(d_hat_raw[r]) < theta_d[r]:
-            frozen[r] = 0.0
-            changed = True
-    return changed
-
-
-@compiled
-def _release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) -> None:
-    """Offsets that keep ``W_hat`` continuous when a frozen row is released."""
-    for r in range(3):
-        if frozen_before[r] > 0.0 and frozen[r] == 0.0:
-            w_offset[r, :] += w_hold[r, :] - w_hat_unfrozen[r, :]
-
-
-@kernel
-def _finite(v: np.ndarray) -> bool:
-    for i in range(v.shape[0]):
-        if not np.isfinite(v[i]):
-            return False
-    return True
-
-
-@compiled
-def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
-    """Classical RK4 over the whole closed loop with noise held over each step.
-
-    Parameters
-    ----------
-    x0 : ndarray, shape (STATE_SIZE,)
-        Initial packed state.
-    noise : ndarray, shape (n_steps + 1, HELD_SIZE)
-        Per-step noise samples.
-    p : LoopParams
-    dt : float
-        Step (s).
-    n_steps : int
-    stop_at_contact : bool
-        End the run when the gear meets the deck.
-    log : ndarray, shape (n_steps // log_every + 2, SIGNAL_SIZE)
-        Output: one row of signals every ``log_every`` steps, and the last step's row (rows past
-        the last logged one are left as given).
-    log_every : int
-        Steps between logged rows (1: every step).
-
-    Returns
-    -------
-    n_logged : int
-        Rows of ``log`` filled.
-    code : int
-        RUN_COMPLETED, RUN_LANDED or one of the ends of a failed run (RUN_DIVERGED,
-        RUN_TARGET_LOST, RUN_RAN_AWAY, RUN_SPUN_UP, RUN_TARGET_BEHIND).
-    x : ndarray
-        Final state.
-    """
-    n_x = x0.shape[0]
-    x = x0.copy()
-    k1 = np.empty(n_x)
-    k2 = np.empty(n_x)
-    k3 = np.empty(n_x)
-    k4 = np.empty(n_x)
-    stage = np.empty(n_x)
-    s = make_scratch()
-    no_log = np.empty(0)
-    unlogged = np.empty(log.shape[1])  # the signals of a step between logged rows
-    frozen = np.zeros(3)
-    frozen_before = np.zeros(3)
-    no_freeze = np.zeros(3)
-    w_hold = np.zeros((3, N_BASIS))
-    w_offset = np.zeros((3, N_BASIS))
-    torque_held = np.zeros(3)  # applied torque of the previous step (strapdown filter)
-    gear_prev = -np.inf  # contact needs a crossing from above, as the contact record does
-    row = 0
-    for k in range(n_steps + 1):
-        tau = k * dt
-        held = noise[k]
-        logged = k % log_every == 0
-        y = log[row] if logged else unlogged
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
-                          torque_held)
-        if p.freeze_rule:
-            frozen_before[:] = frozen
-            if _update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3], p.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, no_log,
-                          torque_held)
-                _release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
-                          torque_held)
-        for i in range(3):
-            torque_held[i] = y[Y_TORQUE + i]
-        # outcomes, judged on the state just logged
-        code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
-        gear_prev = y[Y_GEAR_HEIGHT]
-        if code != RUN_COMPLETED or k == n_steps:
-            if not logged:  # the last step is always logged
-                for i in range(unlogged.size):
-                    log[row, i] = unlogged[i]
-            return row + 1, code, x
-        if logged:
-            row += 1
-        # RK4 stages, noise and discrete logic held
-        for i in range(n_x):
-            stage[i] = x[i] + 0.5 * dt * k1[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, no_log,
-                          torque_held)
-        for i in range(n_x):
-            stage[i] = x[i] + 0.5 * dt * k2[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, no_log,
-                          torque_held)
-        for i in range(n_x):
-            stage[i] = x[i] + dt * k3[i]
-        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, no_log,
-                          torque_held)
-        for i in range(n_x):
-            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        qn = np.sqrt(x[X_QUATERNION] ** 2 + x[X_QUATERNION + 1] ** 2
-                     + x[X_QUATERNION + 2] ** 2 + x[X_QUATERNION + 3] ** 2)
-        for i in range(4):
-            x[X_QUATERNION + i] /= qn  # qn = 0 gives nan: the next step ends the run diverged
-    return row, RUN_COMPLETED, x
-
-
-@kernel
-def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
-    """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
-    signals just computed. A non-finite state with a target point at the camera's depth is put
-    down to that point (a feature divides by its depth)."""
-    if not (_finite(x) and _finite(x_dot)):
-        return RUN_TARGET_BEHIND if y[Y_MIN_DEPTH] <= MIN_DEPTH_M else RUN_DIVERGED
-    dist2 = 0.0
-    for i in range(3):
-        dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
-    if dist2 > p.divergence_distance_m ** 2:
-        return RUN_RAN_AWAY
-    rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
-    if rate > p.divergence_rate_radps:
-        return RUN_SPUN_UP
-    if y[Y_MIN_DEPTH] <= MIN_DEPTH_M:
-        return RUN_TARGET_BEHIND
-    if p.stop_when_target_lost and y[Y_H] < 0.0:
-        return RUN_TARGET_LOST
-    gear = y[Y_GEAR_HEIGHT]
-    if stop_at_contact and gear <= 0.0 < gear_prev:
-        return RUN_LANDED
-    return RUN_COMPLETED

@@ -11,6 +11,7 @@ from shipland.config.schema import ScenarioConfig
 from shipland.control.observer import filtered_observer_gains
 from shipland.control.qp import thrust_tilt_rows_into
 from shipland.ship.motion import sinusoid_tables, square_corners
+from shipland.sim.integrator import sampler_capacity
 from shipland.vision.camera import desired_area
 from shipland.vision.strapdown import camera_tilt_rotation
 
@@ -102,6 +103,10 @@ class LoopParams(NamedTuple):
     descent_overshoot_m: float
     descent_feed_forward: bool
     stop_when_target_lost: bool
+    camera_sampled: bool  # camera.frame_rate_hz set: frames held between captures
+    frame_period_s: float  # 1 / camera.frame_rate_hz (0 when not sampled)
+    camera_latency_s: float
+    frame_queue_size: int  # frames that can wait for their release at once
     divergence_distance_m: float
     divergence_rate_radps: float
 
@@ -136,6 +141,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         Switching time of the landing phase (s): roll and pitch use ``t0 + tau``.
     """
     heli, cam, dist, ctl = cfg.helicopter, cfg.camera, cfg.disturbance, cfg.controller
+    frame_period_s = 0.0 if cam.frame_rate_hz is None else 1.0 / cam.frame_rate_hz
     amps, freqs, phases = sinusoid_tables(cfg.ship)
     force_scale = dist.scale * (1.0 / heli.mass_kg if dist.force_units == "newton" else 1.0)
     limit_rows, limit_bounds = polyhedral_limits(cfg)
@@ -229,6 +235,10 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         descent_overshoot_m=ctl.descent.overshoot_m,
         descent_feed_forward=ctl.descent.feed_forward,
         stop_when_target_lost=cam.stop_when_target_lost,
+        camera_sampled=cam.frame_rate_hz is not None,
+        frame_period_s=frame_period_s,
+        camera_latency_s=cam.latency_s,
+        frame_queue_size=sampler_capacity(frame_period_s or 1.0, cam.latency_s),
         divergence_distance_m=cfg.simulation.divergence_distance_m,
         divergence_rate_radps=cfg.simulation.divergence_rate_radps,
     )

@@ -15,15 +15,19 @@ from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.jit import compile_notice
 from shipland.jsonio import finite_or_none
 from shipland.sim.closed_loop import (
+    CAMERA_FRAME_SIZE,
+    camera_frame_into,
+    closed_loop_rates,
+    make_scratch,
+)
+from shipland.sim.integrator import (
     MIN_DEPTH_M,
     RUN_DIVERGED,
     RUN_RAN_AWAY,
     RUN_SPUN_UP,
     RUN_TARGET_BEHIND,
     RUN_TARGET_LOST,
-    closed_loop_rates,
     integrate,
-    make_scratch,
 )
 from shipland.sim.layout import (
     HELD_SIZE,
@@ -125,9 +129,12 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
 
 
 def _evaluate(x: np.ndarray, held: np.ndarray, params: LoopParams) -> np.ndarray:
+    scratch = make_scratch()
+    frame = np.empty(CAMERA_FRAME_SIZE)
+    camera_frame_into(0.0, x, held, params, scratch, frame)  # a sampled camera's first frame
     y = np.empty(SIGNAL_SIZE)
     closed_loop_rates(0.0, x, held, np.zeros(3), np.zeros((3, 19)), np.zeros((3, 19)), params,
-                      make_scratch(), np.empty(STATE_SIZE), y, np.zeros(3))
+                      scratch, np.empty(STATE_SIZE), y, np.zeros(3), frame)
     return y
 
 

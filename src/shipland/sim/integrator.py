@@ -1,0 +1,254 @@
+"""RK4 integration of the closed loop: steps, events, stop reasons, and blocks sampled at a rate.
+
+``integrate`` runs classical RK4 over the packed closed-loop state (``closed_loop_rates``), with
+the noise samples of each step held over its four stages, and ends a run on contact (optional),
+divergence or loss of the target; the codes below say which, and
+``shipland.sim.simulate.END_REASONS`` turns them into a status and a reason.
+
+**Sampled blocks.** A block can run at its own rate instead of at every stage: its output is
+captured at the first step at or after each sample time ``j * period``, released ``latency``
+later (at the first step at or after that), and held in between, over every stage of the steps
+in between. The camera is the first such block (``camera.frame_rate_hz``, ``camera.latency_s``):
+its frame holds the measured features and the image points the visibility filter sees. Without a
+frame rate the camera is evaluated at every stage, as in the paper. A sampled camera is taken to
+have been running before the landing phase: the frame captured at the first step is also the one
+held until the first release.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
+from shipland.jit import compiled, kernel
+from shipland.sim.closed_loop import (
+    CAMERA_FRAME_SIZE,
+    camera_frame_into,
+    closed_loop_rates,
+    make_scratch,
+)
+from shipland.sim.layout import (
+    X_OMEGA,
+    X_QUATERNION,
+    Y_D_HAT_RAW,
+    Y_GEAR_HEIGHT,
+    Y_H,
+    Y_MIN_DEPTH,
+    Y_POSITION,
+    Y_SHIP_POSITION,
+    Y_TORQUE,
+)
+
+# How a run ended (codes of the compiled loop; the Python side maps them to RunStatus and a
+# reason, shipland.sim.simulate.END_REASONS).
+RUN_COMPLETED = 0
+RUN_LANDED = 1
+RUN_DIVERGED = 2  # the state or its rate became non-finite
+RUN_TARGET_LOST = 3  # a point left the view (camera.stop_when_target_lost)
+RUN_RAN_AWAY = 4  # farther than simulation.divergence_distance_m from the deck
+RUN_SPUN_UP = 5  # a body rate above simulation.divergence_rate_radps
+RUN_TARGET_BEHIND = 6  # a target point at or behind the camera (depth <= MIN_DEPTH_M)
+MIN_DEPTH_M = 1e-3
+
+
+
+# ---------------------------------------------------------------------------------------------
+# Sampled blocks: a queue of captured outputs waiting for their release
+# ---------------------------------------------------------------------------------------------
+
+# sampler state: [index of the next capture, head of the queue, frames in the queue]
+_NEXT, _HEAD, _COUNT = 0, 1, 2
+
+
+@kernel
+def sampler_due(state: np.ndarray, tau: float, period_s: float, tol_s: float) -> bool:
+    """Whether a capture is due at time ``tau`` (s): the next sample time has come."""
+    return tau >= state[_NEXT] * period_s - tol_s
+
+
+@kernel
+def sampler_push(state: np.ndarray, queue: np.ndarray, release_s: np.ndarray,
+                 values: np.ndarray, tau: float, period_s: float, latency_s: float,
+                 tol_s: float) -> None:
+    """Queue ``values`` captured at ``tau`` for release at ``tau + latency``; the next capture is
+    the first sample time after ``tau`` (a full queue drops its oldest frame)."""
+    capacity = queue.shape[0]
+    if state[_COUNT] >= capacity:
+        state[_HEAD] = (state[_HEAD] + 1) % capacity
+        state[_COUNT] -= 1
+    slot = int(state[_HEAD] + state[_COUNT]) % capacity
+    for i in range(values.shape[0]):
+        queue[slot, i] = values[i]
+    release_s[slot] = tau + latency_s
+    state[_COUNT] += 1
+    while state[_NEXT] * period_s <= tau + tol_s:
+        state[_NEXT] += 1.0
+
+
+@kernel
+def sampler_release_into(state: np.ndarray, queue: np.ndarray, release_s: np.ndarray,
+                         tau: float, tol_s: float, held: np.ndarray) -> bool:
+    """Move every frame whose release time has come into ``held`` (the newest wins); returns
+    whether ``held`` changed."""
+    changed = False
+    capacity = queue.shape[0]
+    while state[_COUNT] > 0 and release_s[int(state[_HEAD])] <= tau + tol_s:
+        head = int(state[_HEAD])
+        for i in range(held.shape[0]):
+            held[i] = queue[head, i]
+        state[_HEAD] = (head + 1) % capacity
+        state[_COUNT] -= 1
+        changed = True
+    return changed
+
+
+def sampler_capacity(period_s: float, latency_s: float) -> int:
+    """Frames that can wait at once: those captured within one latency, and one more."""
+    return int(np.floor(latency_s / period_s)) + 2
+
+
+@kernel
+def _finite(v: np.ndarray) -> bool:
+    for i in range(v.shape[0]):
+        if not np.isfinite(v[i]):
+            return False
+    return True
+
+
+@compiled
+def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
+    """Classical RK4 over the whole closed loop with noise held over each step.
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (STATE_SIZE,)
+        Initial packed state.
+    noise : ndarray, shape (n_steps + 1, HELD_SIZE)
+        Per-step noise samples.
+    p : LoopParams
+    dt : float
+        Step (s).
+    n_steps : int
+    stop_at_contact : bool
+        End the run when the gear meets the deck.
+    log : ndarray, shape (n_steps // log_every + 2, SIGNAL_SIZE)
+        Output: one row of signals every ``log_every`` steps, and the last step's row (rows past
+        the last logged one are left as given).
+    log_every : int
+        Steps between logged rows (1: every step).
+
+    Returns
+    -------
+    n_logged : int
+        Rows of ``log`` filled.
+    code : int
+        RUN_COMPLETED, RUN_LANDED or one of the ends of a failed run (RUN_DIVERGED,
+        RUN_TARGET_LOST, RUN_RAN_AWAY, RUN_SPUN_UP, RUN_TARGET_BEHIND).
+    x : ndarray
+        Final state.
+    """
+    n_x = x0.shape[0]
+    x = x0.copy()
+    k1 = np.empty(n_x)
+    k2 = np.empty(n_x)
+    k3 = np.empty(n_x)
+    k4 = np.empty(n_x)
+    stage = np.empty(n_x)
+    s = make_scratch()
+    no_log = np.empty(0)
+    unlogged = np.empty(log.shape[1])  # the signals of a step between logged rows
+    frozen = np.zeros(3)
+    frozen_before = np.zeros(3)
+    no_freeze = np.zeros(3)
+    w_hold = np.zeros((3, N_BASIS))
+    w_offset = np.zeros((3, N_BASIS))
+    torque_held = np.zeros(3)  # applied torque of the previous step (strapdown filter)
+    # the camera's frames (sampled camera): captured, waiting for release, and held
+    frame = np.zeros(CAMERA_FRAME_SIZE)
+    frame_held = np.zeros(CAMERA_FRAME_SIZE)
+    frame_queue = np.zeros((p.frame_queue_size, CAMERA_FRAME_SIZE))
+    frame_release = np.zeros(p.frame_queue_size)
+    frame_state = np.zeros(3)
+    tol_s = 1e-6 * dt
+    gear_prev = -np.inf  # contact needs a crossing from above, as the contact record does
+    row = 0
+    for k in range(n_steps + 1):
+        tau = k * dt
+        held = noise[k]
+        if p.camera_sampled:
+            if sampler_due(frame_state, tau, p.frame_period_s, tol_s):
+                camera_frame_into(tau, x, held, p, s, frame)
+                if k == 0:  # the camera ran before the landing phase began
+                    frame_held[:] = frame
+                sampler_push(frame_state, frame_queue, frame_release, frame, tau,
+                             p.frame_period_s, p.camera_latency_s, tol_s)
+            sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
+        logged = k % log_every == 0
+        y = log[row] if logged else unlogged
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
+                          torque_held, frame_held)
+        if p.freeze_rule:
+            frozen_before[:] = frozen
+            if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3], p.theta_d):
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, no_log,
+                                  torque_held, frame_held)
+                release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
+                                  torque_held, frame_held)
+        for i in range(3):
+            torque_held[i] = y[Y_TORQUE + i]
+        # outcomes, judged on the state just logged
+        code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
+        gear_prev = y[Y_GEAR_HEIGHT]
+        if code != RUN_COMPLETED or k == n_steps:
+            if not logged:  # the last step is always logged
+                for i in range(unlogged.size):
+                    log[row, i] = unlogged[i]
+            return row + 1, code, x
+        if logged:
+            row += 1
+        # RK4 stages, noise and discrete logic held
+        for i in range(n_x):
+            stage[i] = x[i] + 0.5 * dt * k1[i]
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, no_log,
+                          torque_held, frame_held)
+        for i in range(n_x):
+            stage[i] = x[i] + 0.5 * dt * k2[i]
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, no_log,
+                          torque_held, frame_held)
+        for i in range(n_x):
+            stage[i] = x[i] + dt * k3[i]
+        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, no_log,
+                          torque_held, frame_held)
+        for i in range(n_x):
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        qn = np.sqrt(x[X_QUATERNION] ** 2 + x[X_QUATERNION + 1] ** 2
+                     + x[X_QUATERNION + 2] ** 2 + x[X_QUATERNION + 3] ** 2)
+        for i in range(4):
+            x[X_QUATERNION + i] /= qn  # qn = 0 gives nan: the next step ends the run diverged
+    return row, RUN_COMPLETED, x
+
+
+@kernel
+def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
+    """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
+    signals just computed. A non-finite state with a target point at the camera's depth is put
+    down to that point (a feature divides by its depth)."""
+    if not (_finite(x) and _finite(x_dot)):
+        return RUN_TARGET_BEHIND if y[Y_MIN_DEPTH] <= MIN_DEPTH_M else RUN_DIVERGED
+    dist2 = 0.0
+    for i in range(3):
+        dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
+    if dist2 > p.divergence_distance_m ** 2:
+        return RUN_RAN_AWAY
+    rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
+    if rate > p.divergence_rate_radps:
+        return RUN_SPUN_UP
+    if y[Y_MIN_DEPTH] <= MIN_DEPTH_M:
+        return RUN_TARGET_BEHIND
+    if p.stop_when_target_lost and y[Y_H] < 0.0:
+        return RUN_TARGET_LOST
+    gear = y[Y_GEAR_HEIGHT]
+    if stop_at_contact and gear <= 0.0 < gear_prev:
+        return RUN_LANDED
+    return RUN_COMPLETED
