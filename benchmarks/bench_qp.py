@@ -1,4 +1,4 @@
-"""Dense QP speed: microseconds per solve of ``shipland.control.qp.solve_qp_into`` against daqp
+"""Dense QP speed: microseconds per solve of ``shipland.numerics.qp.solve_qp_into`` against daqp
 and quadprog on the same instances (3-4 variables, 4-30 rows, feasible, a few rows active).
 
 Ours is timed twice: called in a compiled loop (the closed loop's case: no Python in between)
@@ -25,7 +25,7 @@ import numpy as np
 import quadprog
 from numba import njit
 
-from shipland.control.qp import QP_OPTIMAL, make_qp_work, solve_qp_into
+from shipland.numerics.qp import QP_OPTIMAL, make_qp_work, solve_qp_into
 
 SIZES = [(3, 4), (3, 8), (3, 16), (3, 30), (4, 4), (4, 8), (4, 16), (4, 30)]
 

@@ -243,7 +243,7 @@ def test_python_only_parts_hold_no_compiled_code():
             if path.exists():
                 assert not COMPILED_MARKERS.search(path.read_text()), path
     sources = {p.relative_to(PACKAGE).as_posix() for p in compiled_sources()}
-    assert {"sim/closed_loop.py", "sim/layout.py", "control/qp.py", "jit.py"} <= sources
+    assert {"sim/closed_loop.py", "sim/layout.py", "numerics/qp.py", "jit.py"} <= sources
     assert not any(s.startswith(("campaign/", "config/")) for s in sources)
 
 

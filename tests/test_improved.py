@@ -8,12 +8,12 @@ import pytest
 
 from shipland.config import load_scenario
 from shipland.config.profiles import PROFILES
-from shipland.control.safety import (
+from shipland.control.limits import (
     limit_thrust_tilt_into,
-    project_halfspace_into,
     relax_toward_nominal_into,
     within_thrust_tilt,
 )
+from shipland.control.safety import project_halfspace_into
 from shipland.sim.simulate import simulate
 
 CASES = [("A", 95.0, 0), ("A", 95.0, 1), ("B", 130.0, 0), ("B", 130.0, 1), ("A", None, 0)]

@@ -14,20 +14,22 @@ from numba import njit
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-from shipland.control.qp import (
+from shipland.control.limits import thrust_tilt_rows_into
+from shipland.control.visibility import (
+    SlackWork,
+    filter_with_row_slacks_into,
+    filter_with_slack_into,
+    make_slack_work,
+)
+from shipland.numerics.qp import (
     QP_INFEASIBLE,
     QP_NOT_CONVEX,
     QP_OPTIMAL,
     QPWork,
-    SlackWork,
     active_count,
-    filter_with_row_slacks_into,
-    filter_with_slack_into,
     make_qp_work,
-    make_slack_work,
     max_violation,
     solve_qp_into,
-    thrust_tilt_rows_into,
 )
 
 M_MAX = 96

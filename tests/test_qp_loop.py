@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from shipland.config import load_scenario
-from shipland.control.qp import thrust_tilt_rows_into
-from shipland.control.safety import limit_thrust_tilt_into
+from shipland.control.limits import limit_thrust_tilt_into, thrust_tilt_rows_into
 from shipland.sim.params import polyhedral_limits
 from shipland.sim.simulate import simulate
 
@@ -152,7 +151,8 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
     """Inconsistent hard rows (U_z <= -1 and U_z >= 1): the QP cannot be solved, so the loop
     applies the exact thrust and tilt limits to U alone, flags the barrier as relaxed, and logs
     the slack as NaN."""
-    from shipland.sim.closed_loop import _qp_filter, make_scratch
+    from shipland.control.visibility import qp_filter
+    from shipland.sim.closed_loop import make_scratch
     from shipland.sim.params import build_params
 
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
@@ -166,7 +166,7 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
     s.v_a_hat[:] = 0.0
     s.d_hat[:] = 0.0
     s.u_nominal[:] = [8.0, 0.0, 9.81]  # 39 deg of tilt: outside the 35 deg cone
-    bound, lhs, acted, limited, relaxed, slack = _qp_filter(params, s, np.zeros(3))
+    bound, lhs, acted, limited, relaxed, slack = qp_filter(params, s, np.zeros(3))
     assert relaxed and np.isnan(slack) and acted and limited
     expected = s.u_nominal.copy()
     limit_thrust_tilt_into(expected, cfg.helicopter.thrust_max_n / cfg.helicopter.mass_kg,
@@ -177,7 +177,8 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
 def test_a_point_on_the_optical_axis_is_a_zero_row_not_a_crash():
     """A point exactly at the image centre has the barrier row F = 0 (h_dot = 0 whatever U):
     the check after the solve treats it as a row that holds."""
-    from shipland.sim.closed_loop import _qp_filter, make_scratch
+    from shipland.control.visibility import qp_filter
+    from shipland.sim.closed_loop import make_scratch
     from shipland.sim.params import build_params
 
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
@@ -189,6 +190,6 @@ def test_a_point_on_the_optical_axis_is_a_zero_row_not_a_crash():
     s.v_a_hat[:] = 0.0
     s.d_hat[:] = 0.0
     s.u_nominal[:] = [0.0, 0.0, 9.81]
-    bound, lhs, acted, limited, relaxed, slack = _qp_filter(params, s, np.zeros(3))
+    bound, lhs, acted, limited, relaxed, slack = qp_filter(params, s, np.zeros(3))
     assert not acted and not relaxed and slack == 0.0
     np.testing.assert_array_equal(s.u_applied, s.u_nominal)

@@ -31,29 +31,11 @@ from shipland.control.chebyshev import (
     weight_integral_rate_into,
 )
 from shipland.control.descent import descent_acceleration, descent_rate
+from shipland.control.limits import relax_toward_nominal_into
 from shipland.control.observer import (
     filtered_observer_rates_into,
     observer_rates_into,
     velocity_estimate_into,
-)
-from shipland.control.qp import (
-    QP_OPTIMAL,
-    QPWork,
-    SlackWork,
-    filter_with_row_slacks_into,
-    filter_with_slack_into,
-    make_qp_work,
-    make_slack_work,
-)
-from shipland.control.safety import (
-    barrier_bound,
-    barrier_gradient_into,
-    barrier_gradient_rate_into,
-    barrier_value,
-    limit_thrust_tilt_into,
-    project_halfspace_into,
-    relax_toward_nominal_into,
-    worst_point,
 )
 from shipland.control.translational import (
     control_input_into,
@@ -63,14 +45,25 @@ from shipland.control.translational import (
     zeta1_acceleration_into,
     zeta2_rate_into,
 )
+from shipland.control.visibility import (
+    MAX_LIMIT_ROWS,
+    MAX_SOFT_ROWS,
+    SlackWork,
+    gimbal_filter,
+    make_slack_work,
+    qp_filter,
+    rows_violated,
+    strapdown_filter,
+)
 from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
 from shipland.frames.quaternion import (
-    dot3,
     euler_zyx_angles,
     quat_from_euler_zyx_into,
     rotation_matrix_into,
 )
 from shipland.jit import compiled, kernel
+from shipland.numerics.arrays import put
+from shipland.numerics.qp import QPWork, make_qp_work
 from shipland.ship.motion import (
     deck_points_into,
     deck_rotation_into,
@@ -153,22 +146,14 @@ from shipland.sim.layout import (
 )
 from shipland.vision.camera import image_features_into, project_points_into
 from shipland.vision.strapdown import (
-    angular_acceleration_estimate_into,
-    camera_point_from_ray_into,
-    fov_circle_constraint_into,
-    fov_rectangle_constraint_into,
     project_strapdown_into,
-    project_two_halfspaces_into,
-    worst_point_axis,
 )
 
-MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
 #: A camera frame: the measured features q (3, m) and the image points the visibility filter
 #: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
 CAMERA_FRAME_SIZE = 11
 _make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
 _make_slack_work = compiled(make_slack_work)
-MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
 
 
 class Scratch(NamedTuple):
@@ -265,13 +250,6 @@ def make_scratch() -> Scratch:
 
 
 @kernel
-def _put(dst: np.ndarray, start: int, src: np.ndarray) -> None:
-    """``dst[start:start + len(src)] = src`` as a plain loop (no temporary copy)."""
-    for i in range(src.shape[0]):
-        dst[start + i] = src[i]
-
-
-@kernel
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
     for i in range(3):
@@ -349,13 +327,13 @@ def camera_into(x, held, p, s) -> None:
         _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
         image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
                             p.desired_area_m2, s.q_meas)
-        _put(s.seen_u, 0, s.cam_u)
-        _put(s.seen_n, 0, s.cam_n)
+        put(s.seen_u, 0, s.cam_u)
+        put(s.seen_n, 0, s.cam_n)
     else:
         for i in range(3):
             s.q_meas[i] = s.q_true[i]
-        _put(s.seen_u, 0, s.image_u)
-        _put(s.seen_n, 0, s.image_n)
+        put(s.seen_u, 0, s.image_u)
+        put(s.seen_n, 0, s.image_n)
     s.q_meas[0] += held[H_FEATURE_NOISE]
     s.q_meas[1] += held[H_FEATURE_NOISE + 1]
 
@@ -367,9 +345,9 @@ def camera_frame_into(tau, x, held, p, s, frame) -> None:
     if tau != s.exo_time[0]:
         exogenous_into(tau, p, s)
     camera_into(x, held, p, s)
-    _put(frame, 0, s.q_meas)
-    _put(frame, 3, s.seen_u)
-    _put(frame, 7, s.seen_n)
+    put(frame, 0, s.q_meas)
+    put(frame, 3, s.seen_u)
+    put(frame, 7, s.seen_n)
 
 
 @kernel
@@ -380,223 +358,6 @@ def _hold_frame(frame, s) -> None:
     for i in range(4):
         s.seen_u[i] = frame[3 + i]
         s.seen_n[i] = frame[7 + i]
-
-
-@kernel
-def _rows_violated(p, s, bound) -> bool:
-    """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
-    row's scale (checked after every solve)."""
-    if p.strapdown and p.fov_rectangle:
-        for row in range(2):
-            scale = 1e-9 * (abs(s.bounds[row]) + 1e-300)
-            if dot3(s.f_rows[row], s.u_applied) > s.bounds[row] + scale:
-                return True
-        return False
-    return dot3(s.l_row, s.u_applied) > bound + 1e-9 * (abs(bound) + 1e-300)
-
-
-@kernel
-def _gimbal_filter(p, s):
-    """Visibility filter (60)-(66) of the virtual-plane (gimbal) camera, worst point only.
-
-    Returns the worst point, ``h`` (against ``iota``), the true ``h_dot = L V_a``, ``E``,
-    ``L U_con`` and whether the filter acted; ``s.u_applied`` gets ``U_con``.
-    """
-    worst = worst_point(s.image_u, s.image_n)
-    u_w = s.image_u[worst]
-    n_w = s.image_n[worst]
-    depth = s.q_ctrl[2]
-    h = barrier_value(u_w, n_w, p.fov_radius_m)
-    barrier_gradient_into(u_w, n_w, s.q_true[2], p.focal_length_m, s.l_dot_row)
-    h_true_dot = dot3(s.l_dot_row, s.v_a)  # logged: true depth and velocity (63)
-    if p.camera_sampled:  # the filter works on the camera's last frame
-        seen = worst_point(s.seen_u, s.seen_n)
-        u_w = s.seen_u[seen]
-        n_w = s.seen_n[seen]
-    barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
-    if not p.safety_enabled:
-        _put(s.u_applied, 0, s.u_nominal)
-        return worst, h, h_true_dot, np.nan, np.nan, False
-    if p.every_point:  # the QP filter (_qp_filter) writes U_con and its row after this
-        return worst, h, h_true_dot, np.nan, np.nan, False
-    h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
-    barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
-    bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1,
-                          p.k2)
-    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
-    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
-
-
-@kernel
-def _strapdown_filter(p, s, omega, d_tau_hat, torque_held):
-    """Visibility filter of the body-fixed camera on its real image (Remark 6, SPEC.md 10):
-    ``h_c = iota^2 - c_u^2 - c_n^2`` of the worst point (or the two sides of a rectangular
-    sensor), rows from :mod:`shipland.vision.strapdown` with ``R`` measured, the worst point's
-    depth from the ray meeting the deck plane at ``q_z``, ``Omega`` from the gyro and
-    ``Omega_dot`` from the model with the previous step's torque. Returns as
-    :func:`_gimbal_filter` (``h_dot`` from the true image motion)."""
-    if p.fov_rectangle:
-        ku = worst_point_axis(s.cam_u)
-        kn = worst_point_axis(s.cam_n)
-        a, b = p.fov_half_widths_m[0], p.fov_half_widths_m[1]
-        hu = a * a - s.cam_u[ku] ** 2
-        hn = b * b - s.cam_n[kn] ** 2
-        worst = ku if hu <= hn else kn
-        h = min(hu, hn)
-    else:
-        worst = worst_point(s.cam_u, s.cam_n)
-        h = barrier_value(s.cam_u[worst], s.cam_n[worst], p.fov_radius_m)
-    # true h_dot (logging) from the true camera point and velocity
-    angular_acceleration_estimate_into(omega, torque_held, d_tau_hat, p.inertia, s.omega_dot_hat)
-    if p.fov_rectangle:
-        axis = 0 if worst == ku and hu <= hn else 1
-        _, _, h_true_dot = fov_rectangle_constraint_into(
-            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
-            s.d_hat, p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis], p.k1, p.k2,
-            s.l_row)
-    else:
-        _, _, h_true_dot = fov_circle_constraint_into(
-            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
-            s.d_hat, p.gravity, p.focal_length_m, p.fov_radius_m, p.k1, p.k2, s.l_row)
-    if not p.safety_enabled:
-        _put(s.u_applied, 0, s.u_nominal)
-        return worst, h, h_true_dot, np.nan, np.nan, False
-    if p.every_point:  # the QP filter (_qp_filter) writes U_con and its row after this
-        return worst, h, h_true_dot, np.nan, np.nan, False
-    seen = worst
-    if p.camera_sampled:  # the filter works on the camera's last frame
-        if p.fov_rectangle:
-            ku = worst_point_axis(s.seen_u)
-            kn = worst_point_axis(s.seen_n)
-        else:
-            seen = worst_point(s.seen_u, s.seen_n)
-    if p.fov_rectangle:
-        for row, (k, axis) in enumerate(((ku, 0), (kn, 1))):
-            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, p.r_bc,
-                                       p.r_c_m, p.focal_length_m, s.p_c)
-            bound, _, _ = fov_rectangle_constraint_into(
-                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
-                p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis] - p.safety_margin_m,
-                p.k1, p.k2, s.l_row)
-            _put(s.f_rows[row], 0, s.l_row)
-            s.bounds[row] = bound
-        mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
-        row = 0 if (_row_margin(s.f_rows[0], s.bounds[0], s.u_applied)
-                    <= _row_margin(s.f_rows[1], s.bounds[1], s.u_applied)) else 1  # log the
-        # row with the least margin
-        return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
-    camera_point_from_ray_into(s.seen_u[seen], s.seen_n[seen], s.q_ctrl[2], s.r_meas, p.r_bc,
-                               p.r_c_m, p.focal_length_m, s.p_c)
-    bound, _, _ = fov_circle_constraint_into(
-        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, p.gravity,
-        p.focal_length_m, p.fov_radius_m - p.safety_margin_m, p.k1, p.k2, s.l_row)
-    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
-    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
-
-
-@kernel
-def _row_margin(row, bound, u) -> float:
-    """``(E - F U) / ||F||`` (m/s^2): how far ``u`` is inside the half-space ``F U <= E``; a
-    zero row is ``+inf`` when it holds (``E >= 0``) and ``-inf`` when it cannot."""
-    norm = np.sqrt(dot3(row, row))
-    if norm == 0.0:
-        return np.inf if bound >= 0.0 else -np.inf
-    return (bound - dot3(row, u)) / norm
-
-
-@kernel
-def _soft_rows(p, s, omega) -> int:
-    """Barrier rows ``F_i U <= E_i`` of every point for the QP filter (``s.soft_rows``,
-    ``s.soft_bounds``): (62)-(66) per point for the gimbal camera, the real-image rows of
-    :mod:`shipland.vision.strapdown` per point (and per side of a rectangular sensor) for a
-    body-fixed one. Uses what the filter of the worst point left in ``s`` (``Omega_dot``).
-    Returns the number of rows."""
-    iota = p.fov_radius_m - p.safety_margin_m
-    depth = s.q_ctrl[2]
-    count = 0
-    for k in range(4):
-        if p.strapdown:
-            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], depth, s.r_meas, p.r_bc,
-                                       p.r_c_m, p.focal_length_m, s.p_c)
-            if p.fov_rectangle:
-                for axis in range(2):
-                    bound, _, _ = fov_rectangle_constraint_into(
-                        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat,
-                        s.d_hat, p.gravity, p.focal_length_m, axis,
-                        p.fov_half_widths_m[axis] - p.safety_margin_m, p.k1, p.k2, s.l_row)
-                    _put(s.soft_rows[count], 0, s.l_row)
-                    s.soft_bounds[count] = bound
-                    count += 1
-                continue
-            bound, _, _ = fov_circle_constraint_into(
-                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
-                p.gravity, p.focal_length_m, iota, p.k1, p.k2, s.l_row)
-        else:
-            u_k, n_k = s.seen_u[k], s.seen_n[k]
-            barrier_gradient_into(u_k, n_k, depth, p.focal_length_m, s.l_row)
-            barrier_gradient_rate_into(u_k, n_k, depth, s.v_a_hat, p.focal_length_m,
-                                       s.l_dot_row)
-            bound = barrier_bound(barrier_value(u_k, n_k, iota), s.l_row, s.l_dot_row,
-                                  s.v_a_hat, s.d_hat, p.gravity, p.k1, p.k2)
-        _put(s.soft_rows[count], 0, s.l_row)
-        s.soft_bounds[count] = bound
-        count += 1
-    return count
-
-
-@kernel
-def _qp_filter(p, s, omega):
-    """QP filter (``safety.rows = "every_point"``): ``U_con`` closest to ``U`` under every
-    point's barrier row and, with ``limits.limit_command``, the polyhedral thrust and tilt rows
-    (hard), solved by :func:`shipland.control.qp.filter_with_row_slacks_into` (or
-    :func:`~shipland.control.qp.filter_with_slack_into`, one shared slack). When the rows cannot
-    all hold, the barrier rows are relaxed by penalised slacks; when the solver fails (or its
-    answer does not check out), the hard limits are applied to ``U`` alone. Both are reported
-    as a relaxed barrier; the logged slack is the largest one.
-
-    Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
-    whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
-    """
-    n_soft = _soft_rows(p, s, omega)
-    n_hard = p.limit_rows.shape[0]
-    if p.per_row_slack:
-        status, slack = filter_with_row_slacks_into(
-            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
-            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
-    else:
-        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
-                                               p.limit_rows, p.limit_bounds, n_hard,
-                                               p.slack_weight, s.qp, s.u_applied)
-        for i in range(n_soft):
-            s.slacks[i] = slack
-    # check the answer: hard rows hold, barrier rows hold within the slack
-    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
-    sound = status == QP_OPTIMAL
-    limited = False
-    for i in range(n_hard):
-        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
-        sound = sound and margin >= -scale
-        limited = limited or margin <= scale
-    best = 0
-    best_margin = np.inf
-    for i in range(n_soft):
-        margin = _row_margin(s.soft_rows[i], s.soft_bounds[i], s.u_applied)
-        sound = sound and margin >= -(s.slacks[i] + scale)  # within its slack
-        if margin < best_margin:
-            best_margin = margin
-            best = i
-    relaxed = slack > 0.0
-    if not sound:
-        _put(s.u_applied, 0, s.u_nominal)
-        limited = p.limit_command and limit_thrust_tilt_into(
-            s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
-        relaxed = True
-        slack = np.nan
-    acted = False
-    for i in range(3):
-        acted = acted or s.u_applied[i] != s.u_nominal[i]
-    return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
-            relaxed, slack)
 
 
 @kernel
@@ -732,20 +493,20 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     for i in range(3):
         s.v_a[i] = velocity[i] - ship_vel[i]
     if p.strapdown:
-        worst, h, h_true_dot, bound, lhs, qp_active = _strapdown_filter(
+        worst, h, h_true_dot, bound, lhs, qp_active = strapdown_filter(
             p, s, omega, d_tau_hat, torque_held)
     else:
-        worst, h, h_true_dot, bound, lhs, qp_active = _gimbal_filter(p, s)
+        worst, h, h_true_dot, bound, lhs, qp_active = gimbal_filter(p, s)
     limited = False
     relaxed = False
     slack = 0.0
     if p.every_point and p.safety_enabled:
-        bound, lhs, qp_active, limited, relaxed, slack = _qp_filter(p, s, omega)
+        bound, lhs, qp_active, limited, relaxed, slack = qp_filter(p, s, omega)
     elif p.limit_command:
         limited = relax_toward_nominal_into(s.u_nominal, s.u_applied, p.thrust_max_n / p.mass_kg,
                                             p.max_tilt_tan)
         if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
-            relaxed = _rows_violated(p, s, bound)
+            relaxed = rows_violated(p, s, bound)
     thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
 
     # --- attitude: extraction (46), filter (49), rates (47)-(48), torque (52), law (53) ----
@@ -776,13 +537,13 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     )
 
     # --- controller, estimator and observer derivatives ----------------------------------
-    _put(xdot, X_ZETA1, zeta1_dot)
+    put(xdot, X_ZETA1, zeta1_dot)
     zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
                             p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
     if p.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
         for i in range(3):
             xdot[X_ZETA1_DOT + i] += s.u_applied[i] - s.u_nominal[i]
-    _put(xdot, X_ZETA2, s.zeta2_dot)
+    put(xdot, X_ZETA2, s.zeta2_dot)
     rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
                   xdot[X_RHO:X_RHO + 3])
     m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
@@ -796,15 +557,15 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
                 n_dot[r, j] = 0.0
             else:
                 n_dot[r, j] = s.w_hat[r, j]
-    _put(xdot, X_FILTER_X1, filter_x2)
-    _put(xdot, X_FILTER_X2, s.q_c_ddot)
+    put(xdot, X_FILTER_X1, filter_x2)
+    put(xdot, X_FILTER_X2, s.q_c_ddot)
     adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
                              xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
     if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
         for i in range(3):  # s.r is R(Q measured), from attitude_error_into above
             s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
     else:
-        _put(s.u_observer, 0, s.u_applied)
+        put(s.u_observer, 0, s.u_applied)
     if p.observer_models_filter:
         filtered_observer_rates_into(
             s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.gravity,
@@ -821,45 +582,45 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
         return
     # --- logged signals ------------------------------------------------------------------
     y[Y_TIME] = tau
-    _put(y, Y_POSITION, position)
-    _put(y, Y_VELOCITY, velocity)
-    _put(y, Y_QUATERNION, quaternion)
-    _put(y, Y_OMEGA, omega)
-    _put(y, Y_SHIP_POSITION, ship_pos)
-    _put(y, Y_SHIP_VELOCITY, ship_vel)
-    _put(y, Y_SHIP_ACCELERATION, ship_acc)
+    put(y, Y_POSITION, position)
+    put(y, Y_VELOCITY, velocity)
+    put(y, Y_QUATERNION, quaternion)
+    put(y, Y_OMEGA, omega)
+    put(y, Y_SHIP_POSITION, ship_pos)
+    put(y, Y_SHIP_VELOCITY, ship_vel)
+    put(y, Y_SHIP_ACCELERATION, ship_acc)
     y[Y_SHIP_EULER] = roll_s
     y[Y_SHIP_EULER + 1] = pitch_s
     y[Y_SHIP_EULER + 2] = yaw_s
-    _put(y, Y_FEATURE, s.q_true)
-    _put(y, Y_FEATURE_MEASURED, s.q_meas)
+    put(y, Y_FEATURE, s.q_true)
+    put(y, Y_FEATURE_MEASURED, s.q_meas)
     for i in range(3):
         y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]  # against the final q_d = [0, 0, z*]
         y[Y_D_TRUE + i] = ship_acc[i] - s.d_t[i]
-    _put(y, Y_ZETA1, zeta1)
-    _put(y, Y_ZETA1_DOT, zeta1_dot)
-    _put(y, Y_ZETA2, zeta2)
-    _put(y, Y_ZETA2_DOT, s.zeta2_dot)
-    _put(y, Y_DELTA1, s.delta1)
-    _put(y, Y_D_HAT, s.d_hat)
-    _put(y, Y_D_HAT_RAW, s.d_hat_raw)
-    _put(y, Y_V_A, s.v_a)
-    _put(y, Y_V_A_HAT, s.v_a_hat)
-    _put(y, Y_U_NOMINAL, s.u_nominal)
-    _put(y, Y_U_APPLIED, s.u_applied)
+    put(y, Y_ZETA1, zeta1)
+    put(y, Y_ZETA1_DOT, zeta1_dot)
+    put(y, Y_ZETA2, zeta2)
+    put(y, Y_ZETA2_DOT, s.zeta2_dot)
+    put(y, Y_DELTA1, s.delta1)
+    put(y, Y_D_HAT, s.d_hat)
+    put(y, Y_D_HAT_RAW, s.d_hat_raw)
+    put(y, Y_V_A, s.v_a)
+    put(y, Y_V_A_HAT, s.v_a_hat)
+    put(y, Y_U_NOMINAL, s.u_nominal)
+    put(y, Y_U_APPLIED, s.u_applied)
     y[Y_THRUST_DEMAND] = thrust_demand
     y[Y_THRUST] = thrust
-    _put(y, Y_TORQUE_DEMAND, s.torque_demand)
-    _put(y, Y_TORQUE, s.torque)
-    _put(y, Y_QUATERNION_CMD, s.q_c)
-    _put(y, Y_QUATERNION_FILTERED, filter_x1)
-    _put(y, Y_QUATERNION_MEASURED, s.q_meas_att)
-    _put(y, Y_OMEGA_CMD, s.omega_c)
-    _put(y, Y_D_TAU_HAT, d_tau_hat)
-    _put(y, Y_D_T, s.d_t)
-    _put(y, Y_D_TAU, s.d_tau)
-    _put(y, Y_IMAGE_U, s.cam_u if p.strapdown else s.image_u)
-    _put(y, Y_IMAGE_N, s.cam_n if p.strapdown else s.image_n)
+    put(y, Y_TORQUE_DEMAND, s.torque_demand)
+    put(y, Y_TORQUE, s.torque)
+    put(y, Y_QUATERNION_CMD, s.q_c)
+    put(y, Y_QUATERNION_FILTERED, filter_x1)
+    put(y, Y_QUATERNION_MEASURED, s.q_meas_att)
+    put(y, Y_OMEGA_CMD, s.omega_c)
+    put(y, Y_D_TAU_HAT, d_tau_hat)
+    put(y, Y_D_T, s.d_t)
+    put(y, Y_D_TAU, s.d_tau)
+    put(y, Y_IMAGE_U, s.cam_u if p.strapdown else s.image_u)
+    put(y, Y_IMAGE_N, s.cam_n if p.strapdown else s.image_n)
     y[Y_H] = h
     y[Y_H_DOT] = h_true_dot
     y[Y_WORST_POINT] = worst
@@ -878,8 +639,8 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     y[Y_GEAR_HEIGHT] = gear_height
     y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
     y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]
-    _put(y, Y_FEATURE_CONTROL, s.q_ctrl)
-    _put(y, Y_Q_D, s.q_d_now)
+    put(y, Y_FEATURE_CONTROL, s.q_ctrl)
+    put(y, Y_Q_D, s.q_d_now)
     y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
     y[Y_BARRIER_RELAXED] = 1.0 if relaxed else 0.0
     y[Y_BARRIER_SLACK] = slack

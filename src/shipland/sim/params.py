@@ -8,8 +8,8 @@ from typing import NamedTuple
 import numpy as np
 
 from shipland.config.schema import ScenarioConfig
+from shipland.control.limits import thrust_tilt_rows_into
 from shipland.control.observer import filtered_observer_gains
-from shipland.control.qp import thrust_tilt_rows_into
 from shipland.ship.motion import sinusoid_tables, square_corners
 from shipland.sim.integrator import sampler_capacity
 from shipland.vision.camera import desired_area
@@ -118,7 +118,7 @@ def _vec(values) -> np.ndarray:
 def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
     """Hard rows ``A U <= b`` (m/s^2) of the QP filter: a polyhedron inside the thrust ball
     ``||U|| <= T_max / m`` and the tilt cone of ``limits.max_tilt_deg``
-    (:func:`shipland.control.qp.thrust_tilt_rows_into`); no rows unless the QP filter
+    (:func:`shipland.control.limits.thrust_tilt_rows_into`); no rows unless the QP filter
     (``safety.rows = "every_point"``) and ``limits.limit_command`` are both on."""
     limits = cfg.controller.limits
     if not (limits.limit_command and cfg.controller.safety.rows == "every_point"):

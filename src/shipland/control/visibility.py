@@ -1,0 +1,581 @@
+"""Visibility safety filter (60)-(66): the command ``U_con`` closest to ``U`` that keeps the
+target in the camera's field of view, for every camera and row set.
+
+Rows ``F U <= E`` (m/s^2) come from the barrier of :mod:`shipland.control.safety` (virtual plane,
+the gimbal camera of the paper) or of :mod:`shipland.vision.strapdown` (real image of a
+body-fixed camera, circular or rectangular sensor), built on the image points the camera
+delivered (``s.seen_u/n``):
+
+- ``safety.rows = "worst_point"``: the worst point's row (Remark 5; two rows, one per side, for
+  a rectangular sensor), solved in closed form (the projection of (66));
+- ``safety.rows = "every_point"``: a row per point (two per point for a rectangular sensor) and,
+  with ``limits.limit_command``, the polyhedral thrust and tilt rows of
+  :mod:`shipland.control.limits` as hard rows, solved by the QP with penalised slacks below
+  (:func:`filter_with_row_slacks_into`, or :func:`filter_with_slack_into` with one shared
+  slack) on the dense solver of :mod:`shipland.numerics.qp`.
+
+The true barrier ``h`` and ``h_dot`` (from the true image and velocity) are returned for the
+log beside the filter's own row.
+
+``filter_with_slack_into`` is the safety filter with soft rows (a slack ``s``, two phases).
+``filter_with_row_slacks_into`` is the same filter with one slack per soft row in its second
+phase. With one shared slack, the row that is farthest from holding sets the slack for all: with
+a camera fixed to the body, the row of an image point deep inside the field of view can be
+violated by a large amount (its value is driven by the vehicle's rotation, not by the command),
+and the shared slack then relaxes the rows that could hold, such as that of the point nearest
+the edge, by as much; with a slack per row each row is relaxed only as far as its own violation
+pays for.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from shipland.control.limits import limit_thrust_tilt_into
+from shipland.control.safety import (
+    barrier_bound,
+    barrier_gradient_into,
+    barrier_gradient_rate_into,
+    barrier_value,
+    project_halfspace_into,
+    worst_point,
+)
+from shipland.frames.quaternion import dot3
+from shipland.jit import ERROR_MODEL, kernel
+from shipland.numerics.arrays import put
+from shipland.numerics.qp import (
+    QP_INFEASIBLE,
+    QP_NOT_CONVEX,
+    QP_OPTIMAL,
+    TINY_ROW,
+    QPWork,
+    make_qp_work,
+    record_solution,
+    row_norm,
+    solve_qp_into,
+)
+from shipland.vision.strapdown import (
+    angular_acceleration_estimate_into,
+    camera_point_from_ray_into,
+    fov_circle_constraint_into,
+    fov_rectangle_constraint_into,
+    project_two_halfspaces_into,
+    worst_point_axis,
+)
+
+# A kernel that numba inlines into compiled callers (in its IR): for a thin entry point whose
+# many array arguments would otherwise all be passed on every call.
+_inline_kernel = njit(cache=True, _nrt=False, inline="always", error_model=ERROR_MODEL)
+
+MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
+MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
+
+
+class SlackWork(NamedTuple):
+    """Work arrays of the phase-2 QP of :func:`filter_with_row_slacks_into` for up to
+    ``n_soft_max`` soft rows and ``m_hard_max`` hard rows (:func:`make_slack_work`): ``n_max = 3
+    + n_soft_max`` variables ``(u, s_0, ..., s_{n_soft - 1})``, ``m_max = m_hard_max + 2
+    n_soft_max`` rows (hard first, then the soft rows with their slacks, then ``-s_i <= 0``).
+    After a phase-2 solve, ``qp`` holds its active set and multipliers and ``x`` its solution."""
+
+    qp: QPWork  # work of solve_qp_into for n_max variables and m_max rows
+    hess: np.ndarray  # (n_max, n_max) diag(1, 1, 1, slack_weight, ...)
+    lin: np.ndarray  # (n_max,) (-u_nominal, 0, ...)
+    rows: np.ndarray  # (m_max, n_max)
+    bounds: np.ndarray  # (m_max,)
+    x: np.ndarray  # (n_max,) phase-2 solution (u, s)
+
+
+def make_slack_work(n_soft_max: int, m_hard_max: int) -> SlackWork:
+    """Allocate the phase-2 work of :func:`filter_with_row_slacks_into` for up to
+    ``n_soft_max`` soft rows and ``m_hard_max`` hard rows (plain Python; it also compiles with
+    ``numba.njit`` for work made inside compiled code)."""
+    n_soft_max = max(int(n_soft_max), 0)
+    m_hard_max = max(int(m_hard_max), 0)
+    n_max = 3 + n_soft_max
+    m_max = max(m_hard_max + 2 * n_soft_max, 1)
+    f8 = np.float64
+    return SlackWork(
+        make_qp_work(n_max, m_max), np.zeros((n_max, n_max), f8), np.zeros(n_max, f8),
+        np.zeros((m_max, n_max), f8), np.zeros(m_max, f8), np.zeros(n_max, f8),
+    )
+
+
+@kernel
+def _satisfied(rows: np.ndarray, bounds: np.ndarray, m: int, u: np.ndarray) -> bool:
+    """Whether ``rows[i] u <= bounds[i]`` holds exactly (in floating point) for all ``i < m``."""
+    for i in range(m):
+        if not rows[i, 0] * u[0] + rows[i, 1] * u[1] + rows[i, 2] * u[2] <= bounds[i]:
+            return False
+    return True
+
+
+@kernel
+def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds, n_hard,
+                    work, out) -> int:
+    """Phase 1 of the filters: ``out = u_nominal`` bitwise when no row is violated (no QP is
+    solved), otherwise the projection of ``u_nominal`` onto the hard and soft rows, copied into
+    ``work.rows4[:n_hard + n_soft, :3]`` (hard first, ``rows4[:n_hard, 3] = 0``) and
+    ``work.bounds4``. Returns the status of that QP (``QP_OPTIMAL`` for the short cut)."""
+    m = n_soft + n_hard
+    if _satisfied(soft_rows, soft_bounds, n_soft, u_nominal) and _satisfied(
+            hard_rows, hard_bounds, n_hard, u_nominal):
+        for i in range(3):
+            out[i] = u_nominal[i]
+        record_solution(0, m, 0, work)
+        return QP_OPTIMAL
+    rows4, b4 = work.rows4, work.bounds4
+    for i in range(n_hard):
+        for j in range(3):
+            rows4[i, j] = hard_rows[i, j]
+        rows4[i, 3] = 0.0
+        b4[i] = hard_bounds[i]
+    for i in range(n_soft):
+        for j in range(3):
+            rows4[n_hard + i, j] = soft_rows[i, j]
+        b4[n_hard + i] = soft_bounds[i]
+    for i in range(3):
+        for j in range(3):
+            work.hess3[i, j] = 1.0 if i == j else 0.0
+        work.lin3[i] = -u_nominal[i]
+    return solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
+
+
+@kernel
+def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
+                           soft_bounds: np.ndarray, n_soft: int, hard_rows: np.ndarray,
+                           hard_bounds: np.ndarray, n_hard: int, slack_weight: float,
+                           work: QPWork, out: np.ndarray) -> tuple[int, float]:
+    """Safety filter with soft rows: ``u`` (m/s^2) closest to ``u_nominal`` under hard rows,
+    with the soft rows relaxed by one slack only when they cannot all hold.
+
+    Phase 1: ``min ||u - u_nominal||^2  s.t.  soft_rows[i] u <= soft_bounds[i] (i < n_soft),
+    hard_rows[i] u <= hard_bounds[i] (i < n_hard)``. Phase 2 (only when phase 1 is not
+    optimal): ``min ||u - u_nominal||^2 + slack_weight s^2`` over ``(u, s)`` subject to the hard
+    rows, the soft rows normalised with the slack subtracted,
+    ``soft_rows[i] u / ||soft_rows[i]|| - s <= soft_bounds[i] / ||soft_rows[i]||`` (so ``s`` is
+    a distance, m/s^2; a zero soft row reads ``-s <= soft_bounds[i]``), and ``-s <= 0``.
+
+    Parameters
+    ----------
+    u_nominal : (3,) nominal command, m/s^2.
+    soft_rows, soft_bounds : (>= n_soft, 3) and (>= n_soft,), any row scale.
+    hard_rows, hard_bounds : (>= n_hard, 3) and (>= n_hard,).
+    slack_weight : weight of ``s^2`` against ``||u - u_nominal||^2``, > 0.
+    work : :class:`make_qp_work` with ``n_max >= 4``, ``m_max >= n_soft + n_hard + 1``; after
+        the call it holds the active set of the last QP solved (rows numbered hard first, then
+        soft, then ``-s <= 0``).
+    out : (3,) filtered command.
+
+    Returns
+    -------
+    ``(status, slack)``:
+
+    * no row violated by ``u_nominal``: ``(QP_OPTIMAL, 0.0)``, ``out`` is ``u_nominal``
+      bitwise (no QP is solved);
+    * phase 1 optimal: ``(QP_OPTIMAL, 0.0)``, ``out`` its solution;
+    * phase 2 optimal: ``(QP_OPTIMAL, s)`` with ``s >= 0``, ``out`` the ``u`` of phase 2 (hard
+      rows hold, soft rows within ``s``);
+    * phase 2 at the step cap: ``(QP_MAX_ITER, s)``, ``out`` and ``s`` its last iterate;
+    * phase 2 infeasible (the hard rows alone are inconsistent): ``(QP_INFEASIBLE, nan)``,
+      ``out`` the projection of ``u_nominal`` onto the hard rows if that QP solves, otherwise
+      ``u_nominal``;
+    * phase 2 needed but ``slack_weight <= 0``: ``(QP_NOT_CONVEX, nan)``, ``out`` is
+      ``u_nominal``.
+    """
+    m = n_soft + n_hard
+    if work.jmat.shape[0] < 4 or work.rows4.shape[0] < m + 1:
+        raise ValueError("filter_with_slack_into: work needs n_max >= 4, m_max >= m + 1")
+    if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
+                       n_hard, work, out) == QP_OPTIMAL:
+        return QP_OPTIMAL, 0.0
+    rows4, b4 = work.rows4, work.bounds4
+    if not slack_weight > 0.0:
+        for i in range(3):
+            out[i] = u_nominal[i]
+        return QP_NOT_CONVEX, np.nan
+
+    for i in range(n_soft):
+        row = n_hard + i
+        nrm = row_norm(rows4, row, 3)
+        inv = 1.0 / nrm if nrm > TINY_ROW else 0.0
+        for j in range(3):
+            rows4[row, j] *= inv
+        rows4[row, 3] = -1.0
+        if inv != 0.0:
+            b4[row] *= inv
+    for j in range(3):
+        rows4[m, j] = 0.0
+    rows4[m, 3] = -1.0
+    b4[m] = 0.0
+    for i in range(4):
+        for j in range(4):
+            work.hess4[i, j] = 0.0
+        work.hess4[i, i] = 1.0
+        work.lin4[i] = -u_nominal[i] if i < 3 else 0.0
+    work.hess4[3, 3] = slack_weight
+    status = solve_qp_into(work.hess4, work.lin4, rows4, b4, m + 1, work, work.x4)
+    if status == QP_INFEASIBLE:
+        if solve_qp_into(work.hess3, work.lin3, rows4, b4, n_hard, work, out) != QP_OPTIMAL:
+            for i in range(3):
+                out[i] = u_nominal[i]
+        return QP_INFEASIBLE, np.nan
+    for i in range(3):
+        out[i] = work.x4[i]
+    return status, max(work.x4[3], 0.0)
+
+
+@kernel
+def _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
+                          n_hard, slack_weight, work, slack_work, out,
+                          slacks) -> tuple[int, float]:
+    """Phase 2 of :func:`filter_with_row_slacks_into` (a function of its own, so that the
+    phase-1 path stays as small as that of :func:`filter_with_slack_into`)."""
+    n2 = 3 + n_soft
+    m2 = n_hard + 2 * n_soft
+    sw = slack_work
+    rows, bnd = sw.rows, sw.bounds
+    for i in range(n_hard):
+        for j in range(3):
+            rows[i, j] = hard_rows[i, j]
+        for j in range(3, n2):
+            rows[i, j] = 0.0
+        bnd[i] = hard_bounds[i]
+    for i in range(n_soft):
+        row = n_hard + i
+        nrm = row_norm(soft_rows, i, 3)
+        inv = 1.0 / nrm if nrm > TINY_ROW else 0.0
+        for j in range(3):
+            rows[row, j] = soft_rows[i, j] * inv
+        for j in range(3, n2):
+            rows[row, j] = 0.0
+        rows[row, 3 + i] = -1.0
+        bnd[row] = soft_bounds[i] * inv if inv != 0.0 else soft_bounds[i]
+        row = n_hard + n_soft + i
+        for j in range(n2):
+            rows[row, j] = 0.0
+        rows[row, 3 + i] = -1.0
+        bnd[row] = 0.0
+    hess, lin = sw.hess, sw.lin
+    for i in range(n2):
+        for j in range(n2):
+            hess[i, j] = 0.0
+        hess[i, i] = 1.0 if i < 3 else slack_weight
+        lin[i] = -u_nominal[i] if i < 3 else 0.0
+    status = solve_qp_into(hess, lin[:n2], rows, bnd, m2, sw.qp, sw.x)
+    if status == QP_INFEASIBLE:
+        # phase 1 copied the hard rows into work.rows4[:n_hard] and -u_nominal into work.lin3
+        if solve_qp_into(work.hess3, work.lin3, work.rows4, work.bounds4, n_hard, work,
+                         out) != QP_OPTIMAL:
+            for i in range(3):
+                out[i] = u_nominal[i]
+        for i in range(n_soft):
+            slacks[i] = np.nan
+        return QP_INFEASIBLE, np.nan
+    for i in range(3):
+        out[i] = sw.x[i]
+    worst = 0.0
+    for i in range(n_soft):
+        si = sw.x[3 + i]
+        si = si if si > 0.0 else 0.0
+        slacks[i] = si
+        worst = max(worst, si)
+    return status, worst
+
+
+@_inline_kernel
+def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
+                                soft_bounds: np.ndarray, n_soft: int, hard_rows: np.ndarray,
+                                hard_bounds: np.ndarray, n_hard: int, slack_weight: float,
+                                work: QPWork, slack_work: SlackWork, out: np.ndarray,
+                                slacks: np.ndarray) -> tuple[int, float]:
+    """Safety filter with soft rows like :func:`filter_with_slack_into`, but with one slack per
+    soft row when they cannot all hold.
+
+    Phase 1 is that of :func:`filter_with_slack_into` (the same code, the same results):
+    ``min ||u - u_nominal||^2`` under the soft and hard rows. Phase 2 (only when phase 1 is not
+    optimal): ``min ||u - u_nominal||^2 + slack_weight sum_i s_i^2`` over ``(u, s_0, ...,
+    s_{n_soft - 1})`` subject to the hard rows, each soft row normalised with its own slack
+    subtracted, ``soft_rows[i] u / ||soft_rows[i]|| - s_i <= soft_bounds[i] / ||soft_rows[i]||``
+    (so ``s_i`` is a distance, m/s^2; a zero soft row reads ``-s_i <= soft_bounds[i]``), and
+    ``-s_i <= 0``. A soft row is relaxed only as far as its own violation pays for, so a row
+    that cannot hold does not relax the others. Since ``s_i`` is its row's multiplier over
+    ``2 slack_weight``, a soft row that pushes ``u`` away from ``u_nominal`` is relaxed by a
+    little (of order its violation at ``u_nominal`` over ``1 + slack_weight``).
+
+    Parameters
+    ----------
+    u_nominal : (3,) nominal command, m/s^2.
+    soft_rows, soft_bounds : (>= n_soft, 3) and (>= n_soft,), any row scale.
+    hard_rows, hard_bounds : (>= n_hard, 3) and (>= n_hard,).
+    slack_weight : weight of each ``s_i^2`` against ``||u - u_nominal||^2``, > 0.
+    work : :class:`make_qp_work` with ``n_max >= 3``, ``m_max >= n_soft + n_hard``: phase 1
+        (rows numbered hard first, then soft), and the projection onto the hard rows when they
+        are inconsistent.
+    slack_work : :func:`make_slack_work` with ``n_soft_max >= n_soft`` and ``m_hard_max >=
+        n_hard`` (precisely: ``3 + n_soft`` variables and ``n_hard + 2 n_soft`` rows): phase 2;
+        after it, ``slack_work.qp`` holds its active set (rows numbered hard first, then soft,
+        then ``-s_i <= 0``) and ``slack_work.x`` its ``(u, s)``.
+    out : (3,) filtered command.
+    slacks : (>= n_soft,) the slack ``s_i`` of each soft row (entries past ``n_soft`` untouched).
+
+    Returns
+    -------
+    ``(status, max_i s_i)``:
+
+    * no row violated by ``u_nominal``: ``(QP_OPTIMAL, 0.0)``, ``out`` is ``u_nominal``
+      bitwise (no QP is solved), ``slacks[:n_soft] = 0.0``;
+    * phase 1 optimal: ``(QP_OPTIMAL, 0.0)``, ``out`` its solution, ``slacks[:n_soft] = 0.0``;
+    * phase 2 optimal: ``(QP_OPTIMAL, max_i s_i)`` with every ``s_i >= 0``, ``out`` the ``u``
+      of phase 2 (hard rows hold, soft row ``i`` within ``s_i``);
+    * phase 2 at the step cap: ``(QP_MAX_ITER, max_i s_i)``, ``out`` and ``slacks`` its last
+      iterate (negative slacks written as 0);
+    * phase 2 infeasible (the hard rows alone are inconsistent): ``(QP_INFEASIBLE, nan)``,
+      ``out`` the projection of ``u_nominal`` onto the hard rows if that QP solves, otherwise
+      ``u_nominal``; ``slacks[:n_soft]`` nan;
+    * phase 2 needed but ``slack_weight <= 0``: ``(QP_NOT_CONVEX, nan)``, ``out`` is
+      ``u_nominal``, ``slacks[:n_soft]`` nan.
+    """
+    m = n_soft + n_hard
+    n2 = 3 + n_soft
+    m2 = n_hard + 2 * n_soft
+    sw = slack_work
+    if work.jmat.shape[0] < 3 or work.rows4.shape[0] < m:
+        raise ValueError("filter_with_row_slacks_into: work needs n_max >= 3, m_max >= m")
+    if (sw.rows.shape[0] < m2 or sw.rows.shape[1] < n2 or sw.qp.jmat.shape[0] < n2
+            or sw.qp.mult.shape[0] < m2 or slacks.shape[0] < n_soft):
+        raise ValueError("filter_with_row_slacks_into: slack_work or slacks too small")
+    if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
+                       n_hard, work, out) == QP_OPTIMAL:
+        for i in range(n_soft):
+            slacks[i] = 0.0
+        return QP_OPTIMAL, 0.0
+    if not slack_weight > 0.0:
+        for i in range(3):
+            out[i] = u_nominal[i]
+        for i in range(n_soft):
+            slacks[i] = np.nan
+        return QP_NOT_CONVEX, np.nan
+    return _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
+                                 hard_bounds, n_hard, slack_weight, work, slack_work, out,
+                                 slacks)
+
+
+@kernel
+def rows_violated(p, s, bound) -> bool:
+    """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
+    row's scale (checked after every solve)."""
+    if p.strapdown and p.fov_rectangle:
+        for row in range(2):
+            scale = 1e-9 * (abs(s.bounds[row]) + 1e-300)
+            if dot3(s.f_rows[row], s.u_applied) > s.bounds[row] + scale:
+                return True
+        return False
+    return dot3(s.l_row, s.u_applied) > bound + 1e-9 * (abs(bound) + 1e-300)
+
+
+@kernel
+def gimbal_filter(p, s):
+    """Visibility filter (60)-(66) of the virtual-plane (gimbal) camera, worst point only.
+
+    Returns the worst point, ``h`` (against ``iota``), the true ``h_dot = L V_a``, ``E``,
+    ``L U_con`` and whether the filter acted; ``s.u_applied`` gets ``U_con``.
+    """
+    worst = worst_point(s.image_u, s.image_n)
+    u_w = s.image_u[worst]
+    n_w = s.image_n[worst]
+    depth = s.q_ctrl[2]
+    h = barrier_value(u_w, n_w, p.fov_radius_m)
+    barrier_gradient_into(u_w, n_w, s.q_true[2], p.focal_length_m, s.l_dot_row)
+    h_true_dot = dot3(s.l_dot_row, s.v_a)  # logged: true depth and velocity (63)
+    if p.camera_sampled:  # the filter works on the camera's last frame
+        seen = worst_point(s.seen_u, s.seen_n)
+        u_w = s.seen_u[seen]
+        n_w = s.seen_n[seen]
+    barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
+    if not p.safety_enabled:
+        put(s.u_applied, 0, s.u_nominal)
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    if p.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
+    barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
+    bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1,
+                          p.k2)
+    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
+    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+
+
+@kernel
+def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
+    """Visibility filter of the body-fixed camera on its real image (Remark 6, SPEC.md 10):
+    ``h_c = iota^2 - c_u^2 - c_n^2`` of the worst point (or the two sides of a rectangular
+    sensor), rows from :mod:`shipland.vision.strapdown` with ``R`` measured, the worst point's
+    depth from the ray meeting the deck plane at ``q_z``, ``Omega`` from the gyro and
+    ``Omega_dot`` from the model with the previous step's torque. Returns as
+    :func:`_gimbal_filter` (``h_dot`` from the true image motion)."""
+    if p.fov_rectangle:
+        ku = worst_point_axis(s.cam_u)
+        kn = worst_point_axis(s.cam_n)
+        a, b = p.fov_half_widths_m[0], p.fov_half_widths_m[1]
+        hu = a * a - s.cam_u[ku] ** 2
+        hn = b * b - s.cam_n[kn] ** 2
+        worst = ku if hu <= hn else kn
+        h = min(hu, hn)
+    else:
+        worst = worst_point(s.cam_u, s.cam_n)
+        h = barrier_value(s.cam_u[worst], s.cam_n[worst], p.fov_radius_m)
+    # true h_dot (logging) from the true camera point and velocity
+    angular_acceleration_estimate_into(omega, torque_held, d_tau_hat, p.inertia, s.omega_dot_hat)
+    if p.fov_rectangle:
+        axis = 0 if worst == ku and hu <= hn else 1
+        _, _, h_true_dot = fov_rectangle_constraint_into(
+            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
+            s.d_hat, p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis], p.k1, p.k2,
+            s.l_row)
+    else:
+        _, _, h_true_dot = fov_circle_constraint_into(
+            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
+            s.d_hat, p.gravity, p.focal_length_m, p.fov_radius_m, p.k1, p.k2, s.l_row)
+    if not p.safety_enabled:
+        put(s.u_applied, 0, s.u_nominal)
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    if p.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
+        return worst, h, h_true_dot, np.nan, np.nan, False
+    seen = worst
+    if p.camera_sampled:  # the filter works on the camera's last frame
+        if p.fov_rectangle:
+            ku = worst_point_axis(s.seen_u)
+            kn = worst_point_axis(s.seen_n)
+        else:
+            seen = worst_point(s.seen_u, s.seen_n)
+    if p.fov_rectangle:
+        for row, (k, axis) in enumerate(((ku, 0), (kn, 1))):
+            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, p.r_bc,
+                                       p.r_c_m, p.focal_length_m, s.p_c)
+            bound, _, _ = fov_rectangle_constraint_into(
+                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
+                p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis] - p.safety_margin_m,
+                p.k1, p.k2, s.l_row)
+            put(s.f_rows[row], 0, s.l_row)
+            s.bounds[row] = bound
+        mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
+        row = 0 if (_row_margin(s.f_rows[0], s.bounds[0], s.u_applied)
+                    <= _row_margin(s.f_rows[1], s.bounds[1], s.u_applied)) else 1  # log the
+        # row with the least margin
+        return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
+    camera_point_from_ray_into(s.seen_u[seen], s.seen_n[seen], s.q_ctrl[2], s.r_meas, p.r_bc,
+                               p.r_c_m, p.focal_length_m, s.p_c)
+    bound, _, _ = fov_circle_constraint_into(
+        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, p.gravity,
+        p.focal_length_m, p.fov_radius_m - p.safety_margin_m, p.k1, p.k2, s.l_row)
+    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
+    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+
+
+@kernel
+def _row_margin(row, bound, u) -> float:
+    """``(E - F U) / ||F||`` (m/s^2): how far ``u`` is inside the half-space ``F U <= E``; a
+    zero row is ``+inf`` when it holds (``E >= 0``) and ``-inf`` when it cannot."""
+    norm = np.sqrt(dot3(row, row))
+    if norm == 0.0:
+        return np.inf if bound >= 0.0 else -np.inf
+    return (bound - dot3(row, u)) / norm
+
+
+@kernel
+def soft_rows(p, s, omega) -> int:
+    """Barrier rows ``F_i U <= E_i`` of every point for the QP filter (``s.soft_rows``,
+    ``s.soft_bounds``): (62)-(66) per point for the gimbal camera, the real-image rows of
+    :mod:`shipland.vision.strapdown` per point (and per side of a rectangular sensor) for a
+    body-fixed one. Uses what the filter of the worst point left in ``s`` (``Omega_dot``).
+    Returns the number of rows."""
+    iota = p.fov_radius_m - p.safety_margin_m
+    depth = s.q_ctrl[2]
+    count = 0
+    for k in range(4):
+        if p.strapdown:
+            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], depth, s.r_meas, p.r_bc,
+                                       p.r_c_m, p.focal_length_m, s.p_c)
+            if p.fov_rectangle:
+                for axis in range(2):
+                    bound, _, _ = fov_rectangle_constraint_into(
+                        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat,
+                        s.d_hat, p.gravity, p.focal_length_m, axis,
+                        p.fov_half_widths_m[axis] - p.safety_margin_m, p.k1, p.k2, s.l_row)
+                    put(s.soft_rows[count], 0, s.l_row)
+                    s.soft_bounds[count] = bound
+                    count += 1
+                continue
+            bound, _, _ = fov_circle_constraint_into(
+                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
+                p.gravity, p.focal_length_m, iota, p.k1, p.k2, s.l_row)
+        else:
+            u_k, n_k = s.seen_u[k], s.seen_n[k]
+            barrier_gradient_into(u_k, n_k, depth, p.focal_length_m, s.l_row)
+            barrier_gradient_rate_into(u_k, n_k, depth, s.v_a_hat, p.focal_length_m,
+                                       s.l_dot_row)
+            bound = barrier_bound(barrier_value(u_k, n_k, iota), s.l_row, s.l_dot_row,
+                                  s.v_a_hat, s.d_hat, p.gravity, p.k1, p.k2)
+        put(s.soft_rows[count], 0, s.l_row)
+        s.soft_bounds[count] = bound
+        count += 1
+    return count
+
+
+@kernel
+def qp_filter(p, s, omega):
+    """QP filter (``safety.rows = "every_point"``): ``U_con`` closest to ``U`` under every
+    point's barrier row and, with ``limits.limit_command``, the polyhedral thrust and tilt rows
+    (hard), solved by :func:`filter_with_row_slacks_into` (or
+    :func:`filter_with_slack_into`, one shared slack). When the rows cannot
+    all hold, the barrier rows are relaxed by penalised slacks; when the solver fails (or its
+    answer does not check out), the hard limits are applied to ``U`` alone. Both are reported
+    as a relaxed barrier; the logged slack is the largest one.
+
+    Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
+    whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
+    """
+    n_soft = soft_rows(p, s, omega)
+    n_hard = p.limit_rows.shape[0]
+    if p.per_row_slack:
+        status, slack = filter_with_row_slacks_into(
+            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
+            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+    else:
+        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
+                                               p.limit_rows, p.limit_bounds, n_hard,
+                                               p.slack_weight, s.qp, s.u_applied)
+        for i in range(n_soft):
+            s.slacks[i] = slack
+    # check the answer: hard rows hold, barrier rows hold within the slack
+    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
+    sound = status == QP_OPTIMAL
+    limited = False
+    for i in range(n_hard):
+        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+        sound = sound and margin >= -scale
+        limited = limited or margin <= scale
+    best = 0
+    best_margin = np.inf
+    for i in range(n_soft):
+        margin = _row_margin(s.soft_rows[i], s.soft_bounds[i], s.u_applied)
+        sound = sound and margin >= -(s.slacks[i] + scale)  # within its slack
+        if margin < best_margin:
+            best_margin = margin
+            best = i
+    relaxed = slack > 0.0
+    if not sound:
+        put(s.u_applied, 0, s.u_nominal)
+        limited = p.limit_command and limit_thrust_tilt_into(
+            s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        relaxed = True
+        slack = np.nan
+    acted = False
+    for i in range(3):
+        acted = acted or s.u_applied[i] != s.u_nominal[i]
+    return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
+            relaxed, slack)
