@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from shipland.control.safety import barrier_gradient_into, barrier_value
+from shipland.dynamics.contact import first_touchdown
 from shipland.frames.quaternion import rotation_zyx
 
 CONVERGED_RADIUS_M = 0.05
@@ -40,10 +42,9 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
     deck plane (m), relative speed of the gear to the deck centre along the deck normal and across
     it (m/s), and the deck roll and pitch (deg).
     """
-    crossing = np.nonzero((gear_height[1:] <= 0.0) & (gear_height[:-1] > 0.0))[0]
-    if crossing.size == 0:
+    k = first_touchdown(gear_height)
+    if k is None:
         return None
-    k = int(crossing[0])
     g0, g1 = gear_height[k], gear_height[k + 1]
     frac = g0 / (g0 - g1) if g0 != g1 else 1.0
 
@@ -87,12 +88,13 @@ def barrier_at_start(signals: dict[str, np.ndarray], fov_radius_m: float, barrie
     h_dot_plus = h_dot0 + barrier_k1 * h0
     if focal_length_m is not None:
         u, n = signals["image_u"][0], signals["image_n"][0]
-        depth = signals["feature"][0, 2]
-        r2 = u * u + n * n
-        h_points = fov_radius_m ** 2 - r2
-        rows = 2.0 * np.column_stack([focal_length_m * u / depth, focal_length_m * n / depth,
-                                      -r2 / depth])
-        h_dot_points = rows @ signals["v_a"][0]
+        depth = float(signals["feature"][0, 2])
+        h_points = np.array([barrier_value(u[i], n[i], fov_radius_m) for i in range(u.size)])
+        row = np.empty(3)
+        h_dot_points = np.empty(u.size)
+        for i in range(u.size):  # the barrier row L of (63) of each point
+            barrier_gradient_into(float(u[i]), float(n[i]), depth, focal_length_m, row)
+            h_dot_points[i] = row @ signals["v_a"][0]
         h0 = float(h_points.min())
         h_dot_plus = float((h_dot_points + barrier_k1 * h_points).min())
     return {"h_m2": h0, "h_dot_plus_k1_h": h_dot_plus,

@@ -14,9 +14,9 @@ landing window, or one that ended at once) gives a figure with a "no data" note.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -25,7 +25,15 @@ from matplotlib.patches import Circle, Rectangle
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from shipland.sim.result import SimResult
+
+class SimResult(Protocol):
+    """What a figure reads of a run (:class:`shipland.sim.result.SimResult` has it); a protocol,
+    so that the figures do not depend on the simulator."""
+
+    config: Any
+    status: str
+    message: str
+    signals: Mapping[str, np.ndarray]
 
 MAX_POINTS = 2000
 DPI = 110

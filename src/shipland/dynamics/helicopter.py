@@ -11,6 +11,9 @@ inertial, scalar first), angular velocity ``Omega`` (rad/s, body axes)::
 
 from __future__ import annotations
 
+import numpy as np
+
+from shipland.frames.quaternion import body_z_axis
 from shipland.jit import kernel
 
 
@@ -43,7 +46,7 @@ def rigid_body_rates_into(velocity, quaternion, omega, thrust_n, torque_nm, d_t_
         Translational disturbance as an acceleration (m/s^2).
     """
     w, x, y, z = quaternion[0], quaternion[1], quaternion[2], quaternion[3]
-    body_z = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z)  # R e3
+    body_z = body_z_axis(quaternion)
     a = thrust_n / mass_kg
     for i in range(3):
         position_dot[i] = velocity[i]
@@ -55,6 +58,15 @@ def rigid_body_rates_into(velocity, quaternion, omega, thrust_n, torque_nm, d_t_
     quaternion_dot[1] = 0.5 * (w * p - z * q + y * r)
     quaternion_dot[2] = 0.5 * (z * p + w * q - x * r)
     quaternion_dot[3] = 0.5 * (-y * p + x * q + w * r)
+    euler_rates_into(omega, torque_nm, d_tau_nm, inertia, omega_dot)
+
+
+@kernel
+def euler_rates_into(omega: np.ndarray, torque_nm: np.ndarray, d_tau_nm: np.ndarray,
+                     inertia: np.ndarray, omega_dot: np.ndarray) -> None:
+    """Euler's equation of (11): ``Omega_dot = J^-1 (tau + d_tau - Omega x J Omega)`` (rad/s^2)
+    for a diagonal ``J`` (``inertia``, kg m^2), body rates ``omega`` (rad/s), torques (N m)."""
+    p, q, r = omega[0], omega[1], omega[2]
     j0, j1, j2 = inertia[0] * p, inertia[1] * q, inertia[2] * r
     omega_dot[0] = (-(q * j2 - r * j1) + torque_nm[0] + d_tau_nm[0]) / inertia[0]
     omega_dot[1] = (-(r * j0 - p * j2) + torque_nm[1] + d_tau_nm[1]) / inertia[1]

@@ -86,6 +86,13 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
 
 
 @kernel
+def body_z_axis(q: np.ndarray) -> tuple[float, float, float]:
+    """The body z axis in inertial axes, ``R(Q) e3`` of (11) (the thrust direction, reversed)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z
+
+
+@kernel
 def rotation_matrix_into(q: np.ndarray, r: np.ndarray) -> None:
     """Body-to-inertial rotation ``R(Q) = (eta0^2 - eta.eta) I + 2 eta eta^T + 2 eta0 S(eta)``
     of (11), written into ``r`` (3, 3)."""

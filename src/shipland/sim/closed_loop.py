@@ -55,6 +55,7 @@ from shipland.control.visibility import (
     rows_violated,
     strapdown_filter,
 )
+from shipland.dynamics.contact import gear_height
 from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
 from shipland.frames.quaternion import (
     euler_zyx_angles,
@@ -628,15 +629,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     y[Y_BARRIER_LHS] = lhs
     y[Y_QP_ACTIVE] = 1.0 if qp_active else 0.0
     y[Y_SATURATED] = 1.0 if saturated else 0.0
-    # landing gear z* below the camera along the body z axis; deck normal = R_ship e3
-    w, qx, qy, qz = quaternion[0], quaternion[1], quaternion[2], quaternion[3]
-    gear_height = 0.0
-    body_z = (2.0 * (qx * qz + w * qy), 2.0 * (qy * qz - w * qx),
-              w * w - qx * qx - qy * qy + qz * qz)
-    for i in range(3):
-        gear_i = position[i] + p.desired_depth_m * body_z[i]
-        gear_height -= s.r_ship[i, 2] * (gear_i - ship_pos[i])
-    y[Y_GEAR_HEIGHT] = gear_height
+    y[Y_GEAR_HEIGHT] = gear_height(position, quaternion, p.desired_depth_m, s.r_ship, ship_pos)
     y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
     y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]
     put(y, Y_FEATURE_CONTROL, s.q_ctrl)

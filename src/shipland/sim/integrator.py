@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
+from shipland.dynamics.contact import touched_down
 from shipland.jit import compiled, kernel
 from shipland.sim.closed_loop import (
     CAMERA_FRAME_SIZE,
@@ -248,7 +249,6 @@ def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
         return RUN_TARGET_BEHIND
     if p.stop_when_target_lost and y[Y_H] < 0.0:
         return RUN_TARGET_LOST
-    gear = y[Y_GEAR_HEIGHT]
-    if stop_at_contact and gear <= 0.0 < gear_prev:
+    if stop_at_contact and touched_down(gear_prev, y[Y_GEAR_HEIGHT]):
         return RUN_LANDED
     return RUN_COMPLETED

@@ -86,12 +86,3 @@ def image_features_into(u: np.ndarray, n: np.ndarray, focal_length_m: float,
     q[2] = desired_depth_m * np.sqrt(desired_area_m2 / a)
     q[0] = q[2] * ug / focal_length_m
     q[1] = q[2] * ng / focal_length_m
-
-
-def image_features(u: np.ndarray, n: np.ndarray, focal_length_m: float, desired_depth_m: float,
-                   desired_area_m2: float) -> np.ndarray:
-    """Image features (14) as a new array; see :func:`image_features_into`."""
-    q = np.empty(3)
-    image_features_into(np.asarray(u, float), np.asarray(n, float), focal_length_m,
-                        desired_depth_m, desired_area_m2, q)
-    return q

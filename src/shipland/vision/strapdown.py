@@ -88,6 +88,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from shipland.dynamics.helicopter import euler_rates_into
 from shipland.jit import kernel
 
 # --- small scalar helpers (tuples, no arrays) -----------------------------------------------
@@ -301,36 +302,7 @@ def angular_acceleration_estimate_into(omega: np.ndarray, torque_nm: np.ndarray,
         Diagonal of ``J`` (kg m^2).
     out : ndarray, shape (3,)
     """
-    p, q, r = omega[0], omega[1], omega[2]
-    j0, j1, j2 = inertia[0] * p, inertia[1] * q, inertia[2] * r
-    out[0] = (-(q * j2 - r * j1) + torque_nm[0] + d_tau_nm[0]) / inertia[0]
-    out[1] = (-(r * j0 - p * j2) + torque_nm[1] + d_tau_nm[1]) / inertia[1]
-    out[2] = (-(p * j1 - q * j0) + torque_nm[2] + d_tau_nm[2]) / inertia[2]
-
-
-@kernel
-def camera_point_velocity_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
-                               r_c: np.ndarray, omega: np.ndarray, v_a: np.ndarray,
-                               out: np.ndarray) -> None:
-    """(S2) ``p_c_dot = R_bc^T (-R^T V_a - Omega x (R_bc p_c + r_c))`` (m/s, camera axes).
-
-    ``v_a`` is ``V - V_P`` (m/s, inertial): the helicopter's velocity relative to the point.
-    """
-    out[0], out[1], out[2] = _camera_point_velocity(p_c, r_bi, r_bc, r_c, omega, v_a)
-
-
-@kernel
-def camera_point_acceleration_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray,
-                                   r_c: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
-                                   v_a: np.ndarray, v_a_dot: np.ndarray,
-                                   out: np.ndarray) -> None:
-    """(S4) ``p_c_ddot = R_bc^T (-R^T V_a_dot + 2 Omega x R^T V_a - Omega_dot x w
-    + Omega x (Omega x w))``, ``w = R_bc p_c + r_c`` (m/s^2, camera axes).
-
-    ``v_a_dot = V_dot - A_P`` (m/s^2, inertial); in the controller's model ``-U + g e3 - D``.
-    """
-    out[0], out[1], out[2] = _camera_point_acceleration(p_c, r_bi, r_bc, r_c, omega, omega_dot,
-                                                        v_a, v_a_dot[0], v_a_dot[1], v_a_dot[2])
+    euler_rates_into(omega, torque_nm, d_tau_nm, inertia, out)
 
 
 @kernel
