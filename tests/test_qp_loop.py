@@ -152,7 +152,7 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
     applies the exact thrust and tilt limits to U alone, flags the barrier as relaxed, and logs
     the slack as NaN."""
     from shipland.control.visibility import qp_filter
-    from shipland.sim.closed_loop import make_scratch
+    from shipland.sim.blocks import make_scratch
     from shipland.sim.params import build_params
 
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
@@ -178,7 +178,7 @@ def test_a_point_on_the_optical_axis_is_a_zero_row_not_a_crash():
     """A point exactly at the image centre has the barrier row F = 0 (h_dot = 0 whatever U):
     the check after the solve treats it as a row that holds."""
     from shipland.control.visibility import qp_filter
-    from shipland.sim.closed_loop import make_scratch
+    from shipland.sim.blocks import make_scratch
     from shipland.sim.params import build_params
 
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})

@@ -1,94 +1,52 @@
-"""The closed loop of the paper's Fig. 2 as one vector field.
+"""The closed loop of the paper's Fig. 2 as one vector field: wiring only.
 
-``closed_loop_rates`` wires, in the order of the figure: ship -> camera and features ->
-translational controller with the Chebyshev estimator -> velocity observer -> visibility safety
-filter -> attitude extraction, command filter and attitude controller -> actuator limits ->
-helicopter.
-It fills the derivative of the packed state (``sim.layout``) and one row of logged signals.
-:mod:`shipland.sim.integrator` integrates it (RK4, events, the camera's frame rate).
+``closed_loop_rates`` calls one block of :mod:`shipland.sim.blocks` per box of the figure, in
+its order: ship -> camera and features -> translational controller with the Chebyshev estimator
+-> velocity observer -> visibility safety filter -> attitude extraction, command filter and
+attitude controller -> actuator limits and helicopter; then the derivatives of the controller
+states, and one row of logged signals (``sim.layout``). :mod:`shipland.sim.integrator`
+integrates it (RK4, events, the camera's frame rate).
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
-import numpy as np
-
-from shipland.control.attitude import (
-    adaptive_bound_rate_into,
-    attitude_error_into,
-    attitude_torque_into,
-    command_attitude_into,
-    command_filter_rate_into,
-    desired_rates_into,
-)
-from shipland.control.chebyshev import (
-    N_BASIS,
-    chebyshev_basis_into,
-    chebyshev_basis_rate_into,
-    disturbance_estimate_into,
-    weight_estimate_into,
-    weight_integral_rate_into,
-)
-from shipland.control.descent import descent_acceleration, descent_rate
-from shipland.control.limits import relax_toward_nominal_into
-from shipland.control.observer import (
-    filtered_observer_rates_into,
-    observer_rates_into,
-    velocity_estimate_into,
-)
-from shipland.control.translational import (
-    control_input_into,
-    error_variable_into,
-    rho_rate_into,
-    thrust_from_input,
-    zeta1_acceleration_into,
-    zeta2_rate_into,
-)
-from shipland.control.visibility import (
-    MAX_LIMIT_ROWS,
-    MAX_SOFT_ROWS,
-    SlackWork,
-    gimbal_filter,
-    make_slack_work,
-    qp_filter,
-    rows_violated,
-    strapdown_filter,
-)
 from shipland.dynamics.contact import gear_height
-from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
-from shipland.frames.quaternion import (
-    euler_zyx_angles,
-    quat_from_euler_zyx_into,
-    rotation_matrix_into,
-)
-from shipland.jit import compiled, kernel
+from shipland.jit import kernel
 from shipland.numerics.arrays import put
-from shipland.numerics.qp import QPWork, make_qp_work
-from shipland.ship.motion import (
-    deck_points_into,
-    deck_rotation_into,
-    ship_attitude,
-    ship_translation,
+from shipland.sim.blocks import (
+    FILTER_ACTED,
+    FILTER_BOUND,
+    FILTER_H,
+    FILTER_H_DOT,
+    FILTER_LHS,
+    FILTER_LIMITED,
+    FILTER_RELAXED,
+    FILTER_SLACK,
+    FILTER_WORST,
+    PLANT_SATURATED,
+    PLANT_THRUST,
+    PLANT_THRUST_DEMAND,
+    attitude_block,
+    attitude_rates_block,
+    camera_into,
+    exogenous_into,
+    feature_filter_block,
+    hold_frame,
+    observer_block,
+    observer_rates_block,
+    plant_block,
+    set_point_block,
+    translational_block,
+    translational_rates_block,
+    visibility_block,
 )
 from shipland.sim.layout import (
-    H_ATTITUDE_NOISE,
-    H_FEATURE_NOISE,
     X_D_TAU_HAT,
-    X_DESCENT_REF,
-    X_FEATURE_FILTERED,
     X_FILTER_X1,
-    X_FILTER_X2,
     X_OMEGA,
     X_POSITION,
-    X_Q_F_HAT,
-    X_Q_HAT,
     X_QUATERNION,
-    X_RHO,
-    X_V_O,
     X_VELOCITY,
-    X_W_M,
-    X_W_N,
     X_ZETA1,
     X_ZETA1_DOT,
     X_ZETA2,
@@ -145,220 +103,6 @@ from shipland.sim.layout import (
     Y_ZETA2,
     Y_ZETA2_DOT,
 )
-from shipland.vision.camera import image_features_into, project_points_into
-from shipland.vision.strapdown import (
-    project_strapdown_into,
-)
-
-#: A camera frame: the measured features q (3, m) and the image points the visibility filter
-#: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
-CAMERA_FRAME_SIZE = 11
-_make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
-_make_slack_work = compiled(make_slack_work)
-
-
-class Scratch(NamedTuple):
-    """Work arrays of one evaluation of the closed loop, allocated once per run."""
-
-    exo_time: np.ndarray  # (1,) time of the cached exogenous signals below (NaN: none)
-    ship: np.ndarray  # (9,) deck-centre position, velocity, acceleration
-    ship_euler: np.ndarray  # (3,) roll, pitch, yaw
-    r_ship: np.ndarray  # (3, 3)
-    corners: np.ndarray  # (4, 3) inertial
-    points_v: np.ndarray  # (4, 3) virtual frame
-    image_u: np.ndarray  # (4,)
-    image_n: np.ndarray  # (4,)
-    q_true: np.ndarray
-    q_meas: np.ndarray
-    delta1: np.ndarray
-    zeta2_dot: np.ndarray
-    phi: np.ndarray  # (19,)
-    dphi: np.ndarray  # (19,)
-    w_hat: np.ndarray  # (3, 19)
-    d_hat: np.ndarray
-    d_hat_raw: np.ndarray
-    u_nominal: np.ndarray
-    v_a_hat: np.ndarray
-    q_tilde: np.ndarray
-    v_a: np.ndarray
-    l_row: np.ndarray
-    l_dot_row: np.ndarray
-    u_applied: np.ndarray
-    q_c: np.ndarray  # (4,)
-    q_c_ddot: np.ndarray  # (4,)
-    g_c: np.ndarray  # (4, 3)
-    g_c_dot: np.ndarray  # (4, 3)
-    omega_c: np.ndarray
-    omega_c_dot: np.ndarray
-    q_meas_att: np.ndarray  # (4,)
-    q_e: np.ndarray  # (4,)
-    r: np.ndarray  # (3, 3)
-    r_c: np.ndarray  # (3, 3)
-    r_e: np.ndarray  # (3, 3)
-    torque_demand: np.ndarray
-    torque: np.ndarray
-    s2: np.ndarray
-    d_t: np.ndarray
-    d_tau: np.ndarray
-    q_ctrl: np.ndarray  # features the controller uses (filtered or measured)
-    q_d_now: np.ndarray  # set-point q_d (moving z in the gated descent)
-    zeta1_n: np.ndarray  # Chebyshev inputs, scaled
-    zeta1_dot_n: np.ndarray
-    zeta2_n: np.ndarray
-    zeta2_dot_n: np.ndarray
-    q_c_used: np.ndarray  # (4,) attitude command the attitude loop tracks
-    u_observer: np.ndarray  # input of the observer's model
-    cam_points: np.ndarray  # (4, 3) target points in the body-fixed camera frame (strapdown)
-    cam_u: np.ndarray  # (4,) real image (strapdown)
-    cam_n: np.ndarray  # (4,)
-    virt_u: np.ndarray  # (4,) virtual-plane points the features are made of
-    virt_n: np.ndarray  # (4,)
-    r_true: np.ndarray  # (3, 3) R(Q)
-    r_meas: np.ndarray  # (3, 3) R(Q measured)
-    p_c: np.ndarray  # (3,) worst point in camera axes as the filter reconstructs it
-    omega_dot_hat: np.ndarray  # (3,) model-based angular acceleration
-    f_rows: np.ndarray  # (2, 3) constraint rows (rectangular sensor)
-    bounds: np.ndarray  # (2,)
-    soft_rows: np.ndarray  # (8, 3) barrier rows of the QP filter, one or two per point
-    soft_bounds: np.ndarray  # (8,)
-    qp: QPWork  # work arrays of the QP filter
-    slack_work: SlackWork  # and of its phase with a slack per row
-    slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
-    seen_u: np.ndarray  # (4,) image points the filter sees: the camera's frame (sampled) or the
-    seen_n: np.ndarray  # (4,) image now (cam_u/n for a body-fixed camera, else image_u/n)
-
-
-@compiled
-def make_scratch() -> Scratch:
-    """Allocate the work arrays of :func:`closed_loop_rates`."""
-    return Scratch(
-        np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)),
-        np.empty((4, 3)), np.empty(4),
-        np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(N_BASIS),
-        np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty(3),
-        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
-        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((4, 3)), np.empty((4, 3)),
-        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
-        np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
-        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
-        np.empty(3), np.empty((4, 3)), np.empty(4), np.empty(4), np.empty(4), np.empty(4),
-        np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty((2, 3)),
-        np.empty(2), np.empty((MAX_SOFT_ROWS, 3)), np.empty(MAX_SOFT_ROWS),
-        _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
-        _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS),
-        np.empty(4), np.empty(4),
-    )
-
-
-@kernel
-def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
-    """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
-    for i in range(3):
-        d_t[i] = p.force_scale * (p.force_sin_amp[i] * np.sin(p.force_sin_freq[i] * tau)
-                                  + p.force_cos_amp[i] * np.cos(p.force_cos_freq[i] * tau))
-        d_tau[i] = p.torque_scale * (p.torque_bias_nm[i]
-                                     + p.torque_sin_amp[i] * np.sin(p.torque_sin_freq[i] * tau)
-                                     + p.torque_cos_amp[i] * np.cos(p.torque_cos_freq[i] * tau))
-
-
-@kernel
-def exogenous_into(tau: float, p, s) -> None:
-    """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
-    deck rotation and corners, and the disturbances."""
-    ship_translation(tau, p.ship_drift_mps, p.ship_amps, p.ship_freqs, p.ship_phases, s.ship)
-    roll_s, pitch_s, yaw_s = ship_attitude(
-        p.t0_s + tau, s.ship[0], s.ship[1], p.ship_yaw_bearing,
-        p.ship_amps, p.ship_freqs, p.ship_phases,
-    )
-    s.ship_euler[0] = roll_s
-    s.ship_euler[1] = pitch_s
-    s.ship_euler[2] = yaw_s
-    deck_rotation_into(roll_s, pitch_s, yaw_s, s.r_ship)
-    deck_points_into(s.ship[0:3], s.r_ship, p.corners_ship_m, s.corners)
-    disturbances_into(tau, p, s.d_t, s.d_tau)
-    s.exo_time[0] = tau
-
-
-@kernel
-def _derotate_into(cam_u, cam_n, r_meas, r_bc, focal_length_m, virt_u, virt_n) -> None:
-    """Real-image points of the body-fixed camera onto the virtual plane with the measured
-    attitude: the ray ``[u/lambda, n/lambda, 1]`` turned by ``R R_bc`` into inertial axes."""
-    lam = focal_length_m
-    for i in range(cam_u.shape[0]):
-        c0, c1, c2 = cam_u[i] / lam, cam_n[i] / lam, 1.0
-        b0 = r_bc[0, 0] * c0 + r_bc[0, 1] * c1 + r_bc[0, 2] * c2
-        b1 = r_bc[1, 0] * c0 + r_bc[1, 1] * c1 + r_bc[1, 2] * c2
-        b2 = r_bc[2, 0] * c0 + r_bc[2, 1] * c1 + r_bc[2, 2] * c2
-        d0 = r_meas[0, 0] * b0 + r_meas[0, 1] * b1 + r_meas[0, 2] * b2
-        d1 = r_meas[1, 0] * b0 + r_meas[1, 1] * b1 + r_meas[1, 2] * b2
-        d2 = r_meas[2, 0] * b0 + r_meas[2, 1] * b1 + r_meas[2, 2] * b2
-        virt_u[i] = lam * d0 / d2
-        virt_n[i] = lam * d1 / d2
-
-
-@kernel
-def camera_into(x, held, p, s) -> None:
-    """Camera and features, (12) and (14), and the measured attitude, at the state ``x``.
-
-    Truth: target points in the virtual frame, their virtual-plane image and features ``q``
-    (``s.points_v``, ``s.image_u/n``, ``s.q_true``) and, for a body-fixed camera, its real image
-    (``s.cam_points``, ``s.cam_u/n``). Measurement: the attitude with its noise
-    (``s.q_meas_att``), the features with theirs (``s.q_meas``; a body-fixed camera's points
-    derotated onto the virtual plane with the measured attitude) and the image points the
-    filter sees (``s.seen_u/n``). Needs the deck corners of ``exogenous_into``.
-    """
-    position = x[X_POSITION:X_POSITION + 3]
-    quaternion = x[X_QUATERNION:X_QUATERNION + 4]
-    for i in range(4):  # virtual frame: inertial axes, origin at the camera
-        for j in range(3):
-            s.points_v[i, j] = s.corners[i, j] - position[j]
-    project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
-    image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
-                        p.desired_area_m2, s.q_true)
-    yaw, pitch, roll = euler_zyx_angles(quaternion)
-    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
-                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
-    if p.strapdown:
-        # real image of the body-fixed camera; the features are made of its points derotated
-        # onto the virtual plane with the measured attitude
-        rotation_matrix_into(quaternion, s.r_true)
-        rotation_matrix_into(s.q_meas_att, s.r_meas)
-        project_strapdown_into(s.corners, position, s.r_true, p.r_bc, p.r_c_m, p.focal_length_m,
-                               s.cam_points, s.cam_u, s.cam_n)
-        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
-        image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
-                            p.desired_area_m2, s.q_meas)
-        put(s.seen_u, 0, s.cam_u)
-        put(s.seen_n, 0, s.cam_n)
-    else:
-        for i in range(3):
-            s.q_meas[i] = s.q_true[i]
-        put(s.seen_u, 0, s.image_u)
-        put(s.seen_n, 0, s.image_n)
-    s.q_meas[0] += held[H_FEATURE_NOISE]
-    s.q_meas[1] += held[H_FEATURE_NOISE + 1]
-
-
-@kernel
-def camera_frame_into(tau, x, held, p, s, frame) -> None:
-    """The frame a sampled camera captures at ``tau`` (s) in state ``x``: ``q`` measured, then
-    the image points it sees (:data:`CAMERA_FRAME_SIZE`)."""
-    if tau != s.exo_time[0]:
-        exogenous_into(tau, p, s)
-    camera_into(x, held, p, s)
-    put(frame, 0, s.q_meas)
-    put(frame, 3, s.seen_u)
-    put(frame, 7, s.seen_n)
-
-
-@kernel
-def _hold_frame(frame, s) -> None:
-    """What the camera delivered last (``sim.integrator``) replaces the measurement of now."""
-    for i in range(3):
-        s.q_meas[i] = frame[i]
-    for i in range(4):
-        s.seen_u[i] = frame[3 + i]
-        s.seen_n[i] = frame[7 + i]
 
 
 @kernel
@@ -384,8 +128,8 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
         (``s.w_hat`` is ``W_hat``).
     xdot : ndarray, shape (STATE_SIZE,)
         Output: the derivative.
-    y : ndarray, shape (SIGNAL_SIZE,)
-        Output: the logged signals at this state.
+    y : ndarray, shape (SIGNAL_SIZE,) or (0,)
+        Output: the logged signals at this state (nothing when empty).
     torque_held : ndarray, shape (3,)
         Applied torque of the previous step (N m), for the strapdown filter's model-based
         angular acceleration (nothing measures it; the torque of this evaluation depends on the
@@ -394,213 +138,49 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
         The last frame of a sampled camera (``camera.frame_rate_hz``), used instead of the
         measurement at ``x``; ignored when the camera is evaluated at every stage.
     """
-    # --- state -----------------------------------------------------------------------------
-    position = x[X_POSITION:X_POSITION + 3]
-    velocity = x[X_VELOCITY:X_VELOCITY + 3]
-    quaternion = x[X_QUATERNION:X_QUATERNION + 4]
-    omega = x[X_OMEGA:X_OMEGA + 3]
-    zeta1 = x[X_ZETA1:X_ZETA1 + 3]
-    zeta1_dot = x[X_ZETA1_DOT:X_ZETA1_DOT + 3]
-    zeta2 = x[X_ZETA2:X_ZETA2 + 3]
-    rho = x[X_RHO:X_RHO + 3]
-    w_m = x[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
-    w_n = x[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
-    filter_x1 = x[X_FILTER_X1:X_FILTER_X1 + 4]
-    filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
-    d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
-    q_hat = x[X_Q_HAT:X_Q_HAT + 3]
-    v_o = x[X_V_O:X_V_O + 3]
-    q_filtered = x[X_FEATURE_FILTERED:X_FEATURE_FILTERED + 3]
-    q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
-
-    # --- ship, deck and disturbances (Section V): functions of time alone ---------------
-    if tau != s.exo_time[0]:  # RK4 stages 2-3 and 4-1 share their times: compute once
+    if tau != s.exo_time[0]:  # ship, deck, disturbances: time alone; RK4 stages share times
         exogenous_into(tau, p, s)
-    ship_pos = s.ship[0:3]
-    ship_vel = s.ship[3:6]
-    ship_acc = s.ship[6:9]
-    roll_s, pitch_s, yaw_s = s.ship_euler[0], s.ship_euler[1], s.ship_euler[2]
-
-    # --- camera and features (virtual plane, (12), (14)), measured attitude -------------
-    camera_into(x, held, p, s)
+    camera_into(x, held, p, s)  # camera and features (12), (14); the measured attitude
     if p.camera_sampled:
-        _hold_frame(frame, s)
+        hold_frame(frame, s)
+    feature_filter_block(x, xdot, p, s)
+    set_point_accel = set_point_block(x, xdot, p, s)
+    translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel)  # (22)-(33)
+    observer_block(x, p, s)  # (65)
+    visibility_block(x, p, s, torque_held)  # (60)-(66), limits
+    attitude_block(x, p, s)  # (46)-(52)
+    plant_block(x, xdot, p, s)  # actuators, (11)
+    translational_rates_block(x, xdot, p, s, frozen)  # (23), (24), (30)
+    attitude_rates_block(x, xdot, p, s)  # (49), (53)
+    observer_rates_block(x, xdot, p, s)  # (65)
+    if y.shape[0] != 0:
+        log_signals_into(tau, x, p, s, frozen, y)
 
-    # --- feature low-pass (improved profile; paper: the measured features) ----------------
-    if p.feature_filter_tau_s > 0.0:
-        for i in range(3):
-            s.q_ctrl[i] = q_filtered[i]
-            xdot[X_FEATURE_FILTERED + i] = (s.q_meas[i] - q_filtered[i]) / p.feature_filter_tau_s
-    else:
-        for i in range(3):
-            s.q_ctrl[i] = s.q_meas[i]
-            xdot[X_FEATURE_FILTERED + i] = 0.0
 
-    # --- set-point q_d: fixed (paper) or gated descent (improved) -------------------------
-    s.q_d_now[0] = p.q_d[0]
-    s.q_d_now[1] = p.q_d[1]
-    set_point_accel = 0.0
-    if p.descent_enabled:
-        s.q_d_now[2] = x[X_DESCENT_REF]
-        rate = descent_rate(
-            np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],
-            p.desired_depth_m, p.descent_gate_min_m, p.descent_gate_slope,
-            p.descent_rate_min_mps, p.descent_rate_max_mps, p.descent_rate_gain,
-            p.descent_overshoot_m)
-        xdot[X_DESCENT_REF] = -rate
-        if p.descent_feed_forward:
-            set_point_accel = descent_acceleration(
-                rate, x[X_DESCENT_REF], p.desired_depth_m, p.descent_rate_min_mps,
-                p.descent_rate_max_mps, p.descent_rate_gain)
-    else:
-        s.q_d_now[2] = p.q_d[2]
-        xdot[X_DESCENT_REF] = 0.0
-
-    # --- translational controller (23)-(28) and estimator (29)-(33) -----------------------
-    error_variable_into(s.q_ctrl, s.q_d_now, zeta1, zeta2, s.delta1)
-    zeta2_rate_into(rho, s.delta1, p.k_gamma, s.zeta2_dot)
-    for i in range(3):  # Chebyshev inputs, scaled to order one (1 m: unscaled, as the paper)
-        s.zeta1_n[i] = zeta1[i] / p.zeta1_scale
-        s.zeta1_dot_n[i] = zeta1_dot[i] / p.zeta1_scale
-        s.zeta2_n[i] = zeta2[i] / p.zeta2_scale
-        s.zeta2_dot_n[i] = s.zeta2_dot[i] / p.zeta2_scale
-        if p.bounded_inputs:  # x = tanh(zeta / scale), x_dot = (1 - x^2) zeta_dot / scale
-            s.zeta1_n[i] = np.tanh(s.zeta1_n[i])
-            s.zeta1_dot_n[i] *= 1.0 - s.zeta1_n[i] ** 2
-            s.zeta2_n[i] = np.tanh(s.zeta2_n[i])
-            s.zeta2_dot_n[i] *= 1.0 - s.zeta2_n[i] ** 2
-    chebyshev_basis_into(s.zeta1_n, s.zeta2_n, s.phi)
-    chebyshev_basis_rate_into(s.zeta1_n, s.zeta1_dot_n, s.zeta2_n, s.zeta2_dot_n, s.dphi)
-    weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.chi, p.k_gamma, p.sigma, s.w_hat)
-    if p.freeze_rule:
-        for r in range(3):
-            for j in range(N_BASIS):
-                s.w_hat[r, j] = w_hold[r, j] if frozen[r] > 0.0 else s.w_hat[r, j] + w_offset[r, j]
-    disturbance_estimate_into(s.w_hat, s.phi, p.theta_d, s.d_hat, s.d_hat_raw)
-    control_input_into(zeta1, zeta1_dot, s.d_hat, p.gravity, p.k_alpha, p.k_beta, p.k_m, p.k_n,
-                       s.u_nominal)
-    s.u_nominal[2] += set_point_accel  # q_ddot = U - g e3 + D must also follow q_d_ddot
-
-    # --- velocity observer (65) -----------------------------------------------------------
-    if p.observer_models_filter:  # V_a_hat is a state; q_tilde is the innovation on q_f
-        for i in range(3):
-            s.v_a_hat[i] = v_o[i]
-            s.q_tilde[i] = s.q_ctrl[i] - q_f_hat[i]
-    else:
-        q_observed = s.q_ctrl if p.observer_filtered_features else s.q_meas
-        velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
-
-    # --- visibility safety filter (60)-(66) -----------------------------------------------
-    for i in range(3):
-        s.v_a[i] = velocity[i] - ship_vel[i]
-    if p.strapdown:
-        worst, h, h_true_dot, bound, lhs, qp_active = strapdown_filter(
-            p, s, omega, d_tau_hat, torque_held)
-    else:
-        worst, h, h_true_dot, bound, lhs, qp_active = gimbal_filter(p, s)
-    limited = False
-    relaxed = False
-    slack = 0.0
-    if p.every_point and p.safety_enabled:
-        bound, lhs, qp_active, limited, relaxed, slack = qp_filter(p, s, omega)
-    elif p.limit_command:
-        limited = relax_toward_nominal_into(s.u_nominal, s.u_applied, p.thrust_max_n / p.mass_kg,
-                                            p.max_tilt_tan)
-        if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
-            relaxed = rows_violated(p, s, bound)
-    thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
-
-    # --- attitude: extraction (46), filter (49), rates (47)-(48), torque (52), law (53) ----
-    command_attitude_into(s.u_applied, s.q_c)
-    command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.filter_damping,
-                             p.filter_frequency_radps, s.q_c_ddot)
-    if p.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
-        norm_x1 = np.sqrt(filter_x1[0] ** 2 + filter_x1[1] ** 2 + filter_x1[2] ** 2
-                          + filter_x1[3] ** 2)
-        for i in range(4):
-            s.q_c_used[i] = filter_x1[i] / norm_x1
-    else:
-        for i in range(4):
-            s.q_c_used[i] = s.q_c[i]
-    desired_rates_into(s.q_c_used, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c,
-                       s.omega_c_dot)
-    attitude_error_into(s.q_c_used, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
-    attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat, p.inertia,
-                         p.beta, p.k_s, p.varpi, s.torque_demand, s.s2)
-
-    # --- actuators and plant (11) ---------------------------------------------------------
-    thrust, saturated = saturate_actuators_into(thrust_demand, s.torque_demand, p.thrust_max_n,
-                                                p.torque_max_nm, s.torque)
-    rigid_body_rates_into(
-        velocity, quaternion, omega, thrust, s.torque, s.d_t, s.d_tau, p.mass_kg, p.inertia,
-        p.gravity, xdot[X_POSITION:X_POSITION + 3], xdot[X_VELOCITY:X_VELOCITY + 3],
-        xdot[X_QUATERNION:X_QUATERNION + 4], xdot[X_OMEGA:X_OMEGA + 3],
-    )
-
-    # --- controller, estimator and observer derivatives ----------------------------------
-    put(xdot, X_ZETA1, zeta1_dot)
-    zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
-                            p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
-    if p.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
-        for i in range(3):
-            xdot[X_ZETA1_DOT + i] += s.u_applied[i] - s.u_nominal[i]
-    put(xdot, X_ZETA2, s.zeta2_dot)
-    rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
-                  xdot[X_RHO:X_RHO + 3])
-    m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
-    n_dot = xdot[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
-    weight_integral_rate_into(zeta2, s.zeta2_dot, s.delta1, s.phi, s.dphi, p.alpha, p.l1, p.l2,
-                              m_dot)
-    for r in range(3):
-        for j in range(N_BASIS):
-            if frozen[r] > 0.0:
-                m_dot[r, j] = 0.0
-                n_dot[r, j] = 0.0
-            else:
-                n_dot[r, j] = s.w_hat[r, j]
-    put(xdot, X_FILTER_X1, filter_x2)
-    put(xdot, X_FILTER_X2, s.q_c_ddot)
-    adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
-                             xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
-    if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
-        for i in range(3):  # s.r is R(Q measured), from attitude_error_into above
-            s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
-    else:
-        put(s.u_observer, 0, s.u_applied)
-    if p.observer_models_filter:
-        filtered_observer_rates_into(
-            s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.gravity,
-            p.feature_filter_tau_s, p.observer_gains[0], p.observer_gains[1],
-            p.observer_gains[2], xdot[X_Q_F_HAT:X_Q_F_HAT + 3], xdot[X_Q_HAT:X_Q_HAT + 3],
-            xdot[X_V_O:X_V_O + 3])
-    else:
-        observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.gravity, p.lambda1,
-                            p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
-        for i in range(3):
-            xdot[X_Q_F_HAT + i] = 0.0
-
-    if y.shape[0] == 0:
-        return
-    # --- logged signals ------------------------------------------------------------------
+@kernel
+def log_signals_into(tau, x, p, s, frozen, y) -> None:
+    """One row of the signals of ``sim.layout.SIGNAL_FIELDS`` after an evaluation."""
+    position = x[X_POSITION:X_POSITION + 3]
+    quaternion = x[X_QUATERNION:X_QUATERNION + 4]
+    ship_pos = s.ship[0:3]
+    ship_acc = s.ship[6:9]
     y[Y_TIME] = tau
     put(y, Y_POSITION, position)
-    put(y, Y_VELOCITY, velocity)
+    put(y, Y_VELOCITY, x[X_VELOCITY:X_VELOCITY + 3])
     put(y, Y_QUATERNION, quaternion)
-    put(y, Y_OMEGA, omega)
+    put(y, Y_OMEGA, x[X_OMEGA:X_OMEGA + 3])
     put(y, Y_SHIP_POSITION, ship_pos)
-    put(y, Y_SHIP_VELOCITY, ship_vel)
+    put(y, Y_SHIP_VELOCITY, s.ship[3:6])
     put(y, Y_SHIP_ACCELERATION, ship_acc)
-    y[Y_SHIP_EULER] = roll_s
-    y[Y_SHIP_EULER + 1] = pitch_s
-    y[Y_SHIP_EULER + 2] = yaw_s
+    put(y, Y_SHIP_EULER, s.ship_euler)
     put(y, Y_FEATURE, s.q_true)
     put(y, Y_FEATURE_MEASURED, s.q_meas)
     for i in range(3):
         y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]  # against the final q_d = [0, 0, z*]
         y[Y_D_TRUE + i] = ship_acc[i] - s.d_t[i]
-    put(y, Y_ZETA1, zeta1)
-    put(y, Y_ZETA1_DOT, zeta1_dot)
-    put(y, Y_ZETA2, zeta2)
+    put(y, Y_ZETA1, x[X_ZETA1:X_ZETA1 + 3])
+    put(y, Y_ZETA1_DOT, x[X_ZETA1_DOT:X_ZETA1_DOT + 3])
+    put(y, Y_ZETA2, x[X_ZETA2:X_ZETA2 + 3])
     put(y, Y_ZETA2_DOT, s.zeta2_dot)
     put(y, Y_DELTA1, s.delta1)
     put(y, Y_D_HAT, s.d_hat)
@@ -609,31 +189,32 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     put(y, Y_V_A_HAT, s.v_a_hat)
     put(y, Y_U_NOMINAL, s.u_nominal)
     put(y, Y_U_APPLIED, s.u_applied)
-    y[Y_THRUST_DEMAND] = thrust_demand
-    y[Y_THRUST] = thrust
+    y[Y_THRUST_DEMAND] = s.plant_out[PLANT_THRUST_DEMAND]
+    y[Y_THRUST] = s.plant_out[PLANT_THRUST]
     put(y, Y_TORQUE_DEMAND, s.torque_demand)
     put(y, Y_TORQUE, s.torque)
     put(y, Y_QUATERNION_CMD, s.q_c)
-    put(y, Y_QUATERNION_FILTERED, filter_x1)
+    put(y, Y_QUATERNION_FILTERED, x[X_FILTER_X1:X_FILTER_X1 + 4])
     put(y, Y_QUATERNION_MEASURED, s.q_meas_att)
     put(y, Y_OMEGA_CMD, s.omega_c)
-    put(y, Y_D_TAU_HAT, d_tau_hat)
+    put(y, Y_D_TAU_HAT, x[X_D_TAU_HAT:X_D_TAU_HAT + 3])
     put(y, Y_D_T, s.d_t)
     put(y, Y_D_TAU, s.d_tau)
     put(y, Y_IMAGE_U, s.cam_u if p.strapdown else s.image_u)
     put(y, Y_IMAGE_N, s.cam_n if p.strapdown else s.image_n)
-    y[Y_H] = h
-    y[Y_H_DOT] = h_true_dot
-    y[Y_WORST_POINT] = worst
-    y[Y_BARRIER_BOUND] = bound
-    y[Y_BARRIER_LHS] = lhs
-    y[Y_QP_ACTIVE] = 1.0 if qp_active else 0.0
-    y[Y_SATURATED] = 1.0 if saturated else 0.0
+    out = s.filter_out
+    y[Y_H] = out[FILTER_H]
+    y[Y_H_DOT] = out[FILTER_H_DOT]
+    y[Y_WORST_POINT] = out[FILTER_WORST]
+    y[Y_BARRIER_BOUND] = out[FILTER_BOUND]
+    y[Y_BARRIER_LHS] = out[FILTER_LHS]
+    y[Y_QP_ACTIVE] = out[FILTER_ACTED]
+    y[Y_SATURATED] = s.plant_out[PLANT_SATURATED]
     y[Y_GEAR_HEIGHT] = gear_height(position, quaternion, p.desired_depth_m, s.r_ship, ship_pos)
     y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
     y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]
     put(y, Y_FEATURE_CONTROL, s.q_ctrl)
     put(y, Y_Q_D, s.q_d_now)
-    y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
-    y[Y_BARRIER_RELAXED] = 1.0 if relaxed else 0.0
-    y[Y_BARRIER_SLACK] = slack
+    y[Y_COMMAND_LIMITED] = out[FILTER_LIMITED]
+    y[Y_BARRIER_RELAXED] = out[FILTER_RELAXED]
+    y[Y_BARRIER_SLACK] = out[FILTER_SLACK]

@@ -22,12 +22,8 @@ import numpy as np
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
 from shipland.dynamics.contact import touched_down
 from shipland.jit import compiled, kernel
-from shipland.sim.closed_loop import (
-    CAMERA_FRAME_SIZE,
-    camera_frame_into,
-    closed_loop_rates,
-    make_scratch,
-)
+from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into, make_scratch
+from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.layout import (
     X_OMEGA,
     X_QUATERNION,

@@ -14,12 +14,8 @@ from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.jit import compile_notice
 from shipland.jsonio import finite_or_none
-from shipland.sim.closed_loop import (
-    CAMERA_FRAME_SIZE,
-    camera_frame_into,
-    closed_loop_rates,
-    make_scratch,
-)
+from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into, make_scratch
+from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.integrator import (
     MIN_DEPTH_M,
     RUN_DIVERGED,

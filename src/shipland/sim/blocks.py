@@ -1,0 +1,576 @@
+"""The blocks of the paper's Fig. 2, in its order, as the closed loop calls them.
+
+Each block reads the packed state ``x`` (its own slice and the signals of the blocks before it,
+which it finds in the work arrays ``s``), writes its outputs into ``s`` and the derivative of its
+own slice into ``xdot``:
+
+==========================  ==========================================  =====================
+block                       equations                                   state it owns
+==========================  ==========================================  =====================
+``exogenous_into``          Sec. V: deck motion, disturbances           (time alone)
+``camera_into``             (12), (14); the measured attitude           (none; frames held by
+                                                                        the integrator)
+``feature_filter_block``    low-pass on the features (improved)         ``feature_filtered``
+``set_point_block``         gated descent of q_d (improved)             ``descent_ref``
+``translational_block``     (22)-(28), Chebyshev estimator (29)-(33)    ``zeta1, zeta1_dot,
+                                                                        zeta2, rho, w_m, w_n``
+``observer_block``          velocity estimate of (65)                   ``q_hat, v_o, q_f_hat``
+``visibility_block``        (60)-(66), the limits                       (none)
+``attitude_block``          (46)-(53)                                   ``filter_x1, filter_x2,
+                                                                        d_tau_hat``
+``plant_block``             actuator limits and (11)                    ``position, velocity,
+                                                                        quaternion, omega``
+==========================  ==========================================  =====================
+
+The ``*_rates_block`` functions write the derivatives of the controller, estimator and observer
+states once the applied command and thrust are known. :mod:`shipland.sim.closed_loop` wires them.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from shipland.control.attitude import (
+    adaptive_bound_rate_into,
+    attitude_error_into,
+    attitude_torque_into,
+    command_attitude_into,
+    command_filter_rate_into,
+    desired_rates_into,
+)
+from shipland.control.chebyshev import (
+    N_BASIS,
+    chebyshev_basis_into,
+    chebyshev_basis_rate_into,
+    disturbance_estimate_into,
+    weight_estimate_into,
+    weight_integral_rate_into,
+)
+from shipland.control.descent import descent_acceleration, descent_rate
+from shipland.control.limits import relax_toward_nominal_into
+from shipland.control.observer import (
+    filtered_observer_rates_into,
+    observer_rates_into,
+    velocity_estimate_into,
+)
+from shipland.control.translational import (
+    control_input_into,
+    error_variable_into,
+    rho_rate_into,
+    thrust_from_input,
+    zeta1_acceleration_into,
+    zeta2_rate_into,
+)
+from shipland.control.visibility import (
+    MAX_LIMIT_ROWS,
+    MAX_SOFT_ROWS,
+    SlackWork,
+    gimbal_filter,
+    make_slack_work,
+    qp_filter,
+    rows_violated,
+    strapdown_filter,
+)
+from shipland.dynamics.helicopter import rigid_body_rates_into, saturate_actuators_into
+from shipland.frames.quaternion import (
+    euler_zyx_angles,
+    quat_from_euler_zyx_into,
+    rotation_matrix_into,
+)
+from shipland.jit import compiled, kernel
+from shipland.numerics.arrays import put
+from shipland.numerics.qp import QPWork, make_qp_work
+from shipland.ship.motion import (
+    deck_points_into,
+    deck_rotation_into,
+    ship_attitude,
+    ship_translation,
+)
+from shipland.sim.layout import (
+    H_ATTITUDE_NOISE,
+    H_FEATURE_NOISE,
+    X_D_TAU_HAT,
+    X_DESCENT_REF,
+    X_FEATURE_FILTERED,
+    X_FILTER_X1,
+    X_FILTER_X2,
+    X_OMEGA,
+    X_POSITION,
+    X_Q_F_HAT,
+    X_Q_HAT,
+    X_QUATERNION,
+    X_RHO,
+    X_V_O,
+    X_VELOCITY,
+    X_W_M,
+    X_W_N,
+    X_ZETA1,
+    X_ZETA1_DOT,
+    X_ZETA2,
+)
+from shipland.vision.camera import image_features_into, project_points_into
+from shipland.vision.strapdown import (
+    project_strapdown_into,
+)
+
+#: A camera frame: the measured features q (3, m) and the image points the visibility filter
+#: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
+CAMERA_FRAME_SIZE = 11
+# What the visibility block reports (s.filter_out): worst point, true h (m^2) and h_dot (m^2/s),
+# E and F U_con of the row with the least margin (m^2/s^2), whether it acted, whether the limits
+# changed the command, whether the barrier was relaxed (1/0), the largest slack (m/s^2).
+(FILTER_WORST, FILTER_H, FILTER_H_DOT, FILTER_BOUND, FILTER_LHS, FILTER_ACTED, FILTER_LIMITED,
+ FILTER_RELAXED, FILTER_SLACK) = range(9)
+# What the plant block reports (s.plant_out).
+PLANT_THRUST_DEMAND, PLANT_THRUST, PLANT_SATURATED = range(3)
+_make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
+_make_slack_work = compiled(make_slack_work)
+
+
+class Scratch(NamedTuple):
+    """Work arrays of one evaluation of the closed loop, allocated once per run."""
+
+    exo_time: np.ndarray  # (1,) time of the cached exogenous signals below (NaN: none)
+    ship: np.ndarray  # (9,) deck-centre position, velocity, acceleration
+    ship_euler: np.ndarray  # (3,) roll, pitch, yaw
+    r_ship: np.ndarray  # (3, 3)
+    corners: np.ndarray  # (4, 3) inertial
+    points_v: np.ndarray  # (4, 3) virtual frame
+    image_u: np.ndarray  # (4,)
+    image_n: np.ndarray  # (4,)
+    q_true: np.ndarray
+    q_meas: np.ndarray
+    delta1: np.ndarray
+    zeta2_dot: np.ndarray
+    phi: np.ndarray  # (19,)
+    dphi: np.ndarray  # (19,)
+    w_hat: np.ndarray  # (3, 19)
+    d_hat: np.ndarray
+    d_hat_raw: np.ndarray
+    u_nominal: np.ndarray
+    v_a_hat: np.ndarray
+    q_tilde: np.ndarray
+    v_a: np.ndarray
+    l_row: np.ndarray
+    l_dot_row: np.ndarray
+    u_applied: np.ndarray
+    q_c: np.ndarray  # (4,)
+    q_c_ddot: np.ndarray  # (4,)
+    g_c: np.ndarray  # (4, 3)
+    g_c_dot: np.ndarray  # (4, 3)
+    omega_c: np.ndarray
+    omega_c_dot: np.ndarray
+    q_meas_att: np.ndarray  # (4,)
+    q_e: np.ndarray  # (4,)
+    r: np.ndarray  # (3, 3)
+    r_c: np.ndarray  # (3, 3)
+    r_e: np.ndarray  # (3, 3)
+    torque_demand: np.ndarray
+    torque: np.ndarray
+    s2: np.ndarray
+    d_t: np.ndarray
+    d_tau: np.ndarray
+    q_ctrl: np.ndarray  # features the controller uses (filtered or measured)
+    q_d_now: np.ndarray  # set-point q_d (moving z in the gated descent)
+    zeta1_n: np.ndarray  # Chebyshev inputs, scaled
+    zeta1_dot_n: np.ndarray
+    zeta2_n: np.ndarray
+    zeta2_dot_n: np.ndarray
+    q_c_used: np.ndarray  # (4,) attitude command the attitude loop tracks
+    u_observer: np.ndarray  # input of the observer's model
+    cam_points: np.ndarray  # (4, 3) target points in the body-fixed camera frame (strapdown)
+    cam_u: np.ndarray  # (4,) real image (strapdown)
+    cam_n: np.ndarray  # (4,)
+    virt_u: np.ndarray  # (4,) virtual-plane points the features are made of
+    virt_n: np.ndarray  # (4,)
+    r_true: np.ndarray  # (3, 3) R(Q)
+    r_meas: np.ndarray  # (3, 3) R(Q measured)
+    p_c: np.ndarray  # (3,) worst point in camera axes as the filter reconstructs it
+    omega_dot_hat: np.ndarray  # (3,) model-based angular acceleration
+    f_rows: np.ndarray  # (2, 3) constraint rows (rectangular sensor)
+    bounds: np.ndarray  # (2,)
+    soft_rows: np.ndarray  # (8, 3) barrier rows of the QP filter, one or two per point
+    soft_bounds: np.ndarray  # (8,)
+    qp: QPWork  # work arrays of the QP filter
+    slack_work: SlackWork  # and of its phase with a slack per row
+    slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
+    seen_u: np.ndarray  # (4,) image points the filter sees: the camera's frame (sampled) or the
+    seen_n: np.ndarray  # (4,) image now (cam_u/n for a body-fixed camera, else image_u/n)
+    filter_out: np.ndarray  # (9,) of the visibility block, see FILTER_* below
+    plant_out: np.ndarray  # (3,) thrust demand (N), applied thrust (N), saturated (1/0)
+
+
+@compiled
+def make_scratch() -> Scratch:
+    """Allocate the work arrays of the blocks (one set per run)."""
+    return Scratch(
+        np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)),
+        np.empty((4, 3)), np.empty(4),
+        np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(N_BASIS),
+        np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((4, 3)), np.empty((4, 3)),
+        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
+        np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
+        np.empty(3), np.empty((4, 3)), np.empty(4), np.empty(4), np.empty(4), np.empty(4),
+        np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty((2, 3)),
+        np.empty(2), np.empty((MAX_SOFT_ROWS, 3)), np.empty(MAX_SOFT_ROWS),
+        _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
+        _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS),
+        np.empty(4), np.empty(4), np.zeros(9), np.zeros(3),
+    )
+
+
+@kernel
+def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
+    """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
+    for i in range(3):
+        d_t[i] = p.force_scale * (p.force_sin_amp[i] * np.sin(p.force_sin_freq[i] * tau)
+                                  + p.force_cos_amp[i] * np.cos(p.force_cos_freq[i] * tau))
+        d_tau[i] = p.torque_scale * (p.torque_bias_nm[i]
+                                     + p.torque_sin_amp[i] * np.sin(p.torque_sin_freq[i] * tau)
+                                     + p.torque_cos_amp[i] * np.cos(p.torque_cos_freq[i] * tau))
+
+
+@kernel
+def exogenous_into(tau: float, p, s) -> None:
+    """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
+    deck rotation and corners, and the disturbances."""
+    ship_translation(tau, p.ship_drift_mps, p.ship_amps, p.ship_freqs, p.ship_phases, s.ship)
+    roll_s, pitch_s, yaw_s = ship_attitude(
+        p.t0_s + tau, s.ship[0], s.ship[1], p.ship_yaw_bearing,
+        p.ship_amps, p.ship_freqs, p.ship_phases,
+    )
+    s.ship_euler[0] = roll_s
+    s.ship_euler[1] = pitch_s
+    s.ship_euler[2] = yaw_s
+    deck_rotation_into(roll_s, pitch_s, yaw_s, s.r_ship)
+    deck_points_into(s.ship[0:3], s.r_ship, p.corners_ship_m, s.corners)
+    disturbances_into(tau, p, s.d_t, s.d_tau)
+    s.exo_time[0] = tau
+
+
+@kernel
+def _derotate_into(cam_u, cam_n, r_meas, r_bc, focal_length_m, virt_u, virt_n) -> None:
+    """Real-image points of the body-fixed camera onto the virtual plane with the measured
+    attitude: the ray ``[u/lambda, n/lambda, 1]`` turned by ``R R_bc`` into inertial axes."""
+    lam = focal_length_m
+    for i in range(cam_u.shape[0]):
+        c0, c1, c2 = cam_u[i] / lam, cam_n[i] / lam, 1.0
+        b0 = r_bc[0, 0] * c0 + r_bc[0, 1] * c1 + r_bc[0, 2] * c2
+        b1 = r_bc[1, 0] * c0 + r_bc[1, 1] * c1 + r_bc[1, 2] * c2
+        b2 = r_bc[2, 0] * c0 + r_bc[2, 1] * c1 + r_bc[2, 2] * c2
+        d0 = r_meas[0, 0] * b0 + r_meas[0, 1] * b1 + r_meas[0, 2] * b2
+        d1 = r_meas[1, 0] * b0 + r_meas[1, 1] * b1 + r_meas[1, 2] * b2
+        d2 = r_meas[2, 0] * b0 + r_meas[2, 1] * b1 + r_meas[2, 2] * b2
+        virt_u[i] = lam * d0 / d2
+        virt_n[i] = lam * d1 / d2
+
+
+@kernel
+def camera_into(x, held, p, s) -> None:
+    """Camera and features, (12) and (14), and the measured attitude, at the state ``x``.
+
+    Truth: target points in the virtual frame, their virtual-plane image and features ``q``
+    (``s.points_v``, ``s.image_u/n``, ``s.q_true``) and, for a body-fixed camera, its real image
+    (``s.cam_points``, ``s.cam_u/n``). Measurement: the attitude with its noise
+    (``s.q_meas_att``), the features with theirs (``s.q_meas``; a body-fixed camera's points
+    derotated onto the virtual plane with the measured attitude) and the image points the
+    filter sees (``s.seen_u/n``). Needs the deck corners of ``exogenous_into``.
+    """
+    position = x[X_POSITION:X_POSITION + 3]
+    quaternion = x[X_QUATERNION:X_QUATERNION + 4]
+    for i in range(4):  # virtual frame: inertial axes, origin at the camera
+        for j in range(3):
+            s.points_v[i, j] = s.corners[i, j] - position[j]
+    project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
+    image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
+                        p.desired_area_m2, s.q_true)
+    yaw, pitch, roll = euler_zyx_angles(quaternion)
+    quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
+                             roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
+    if p.strapdown:
+        # real image of the body-fixed camera; the features are made of its points derotated
+        # onto the virtual plane with the measured attitude
+        rotation_matrix_into(quaternion, s.r_true)
+        rotation_matrix_into(s.q_meas_att, s.r_meas)
+        project_strapdown_into(s.corners, position, s.r_true, p.r_bc, p.r_c_m, p.focal_length_m,
+                               s.cam_points, s.cam_u, s.cam_n)
+        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
+        image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
+                            p.desired_area_m2, s.q_meas)
+        put(s.seen_u, 0, s.cam_u)
+        put(s.seen_n, 0, s.cam_n)
+    else:
+        for i in range(3):
+            s.q_meas[i] = s.q_true[i]
+        put(s.seen_u, 0, s.image_u)
+        put(s.seen_n, 0, s.image_n)
+    s.q_meas[0] += held[H_FEATURE_NOISE]
+    s.q_meas[1] += held[H_FEATURE_NOISE + 1]
+
+
+@kernel
+def camera_frame_into(tau, x, held, p, s, frame) -> None:
+    """The frame a sampled camera captures at ``tau`` (s) in state ``x``: ``q`` measured, then
+    the image points it sees (:data:`CAMERA_FRAME_SIZE`)."""
+    if tau != s.exo_time[0]:
+        exogenous_into(tau, p, s)
+    camera_into(x, held, p, s)
+    put(frame, 0, s.q_meas)
+    put(frame, 3, s.seen_u)
+    put(frame, 7, s.seen_n)
+
+
+@kernel
+def hold_frame(frame, s) -> None:
+    """What the camera delivered last (``sim.integrator``) replaces the measurement of now."""
+    for i in range(3):
+        s.q_meas[i] = frame[i]
+    for i in range(4):
+        s.seen_u[i] = frame[3 + i]
+        s.seen_n[i] = frame[7 + i]
+
+
+@kernel
+def feature_filter_block(x, xdot, p, s) -> None:
+    """Features the controller uses, ``s.q_ctrl``: the measured ones (paper) or their first-order
+    low-pass of ``camera.feature_filter_time_constant_s`` (state ``feature_filtered``)."""
+    q_filtered = x[X_FEATURE_FILTERED:X_FEATURE_FILTERED + 3]
+    if p.feature_filter_tau_s > 0.0:
+        for i in range(3):
+            s.q_ctrl[i] = q_filtered[i]
+            xdot[X_FEATURE_FILTERED + i] = (s.q_meas[i] - q_filtered[i]) / p.feature_filter_tau_s
+    else:
+        for i in range(3):
+            s.q_ctrl[i] = s.q_meas[i]
+            xdot[X_FEATURE_FILTERED + i] = 0.0
+
+
+@kernel
+def set_point_block(x, xdot, p, s) -> float:
+    """Set-point ``q_d`` (``s.q_d_now``, m): fixed (paper) or the gated descent of its height
+    (state ``descent_ref``, :mod:`shipland.control.descent`). Returns the set-point's vertical
+    acceleration to feed forward (m/s^2; 0 without ``descent.feed_forward``)."""
+    s.q_d_now[0] = p.q_d[0]
+    s.q_d_now[1] = p.q_d[1]
+    set_point_accel = 0.0
+    if p.descent_enabled:
+        s.q_d_now[2] = x[X_DESCENT_REF]
+        rate = descent_rate(
+            np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],
+            p.desired_depth_m, p.descent_gate_min_m, p.descent_gate_slope,
+            p.descent_rate_min_mps, p.descent_rate_max_mps, p.descent_rate_gain,
+            p.descent_overshoot_m)
+        xdot[X_DESCENT_REF] = -rate
+        if p.descent_feed_forward:
+            set_point_accel = descent_acceleration(
+                rate, x[X_DESCENT_REF], p.desired_depth_m, p.descent_rate_min_mps,
+                p.descent_rate_max_mps, p.descent_rate_gain)
+    else:
+        s.q_d_now[2] = p.q_d[2]
+        xdot[X_DESCENT_REF] = 0.0
+    return set_point_accel
+
+
+@kernel
+def translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel) -> None:
+    """Translational controller (22)-(28) with the Chebyshev estimator (29)-(33): the error
+    ``delta1``, ``zeta2_dot`` (24), the basis ``Phi`` and its rate, ``W_hat`` (30) (rows frozen
+    by the literal rule held), ``D_hat`` (29) and the nominal input ``U`` (28) in
+    ``s.u_nominal`` (m/s^2)."""
+    zeta1 = x[X_ZETA1:X_ZETA1 + 3]
+    zeta1_dot = x[X_ZETA1_DOT:X_ZETA1_DOT + 3]
+    zeta2 = x[X_ZETA2:X_ZETA2 + 3]
+    rho = x[X_RHO:X_RHO + 3]
+    w_m = x[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
+    w_n = x[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
+    error_variable_into(s.q_ctrl, s.q_d_now, zeta1, zeta2, s.delta1)
+    zeta2_rate_into(rho, s.delta1, p.k_gamma, s.zeta2_dot)
+    for i in range(3):  # Chebyshev inputs, scaled to order one (1 m: unscaled, as the paper)
+        s.zeta1_n[i] = zeta1[i] / p.zeta1_scale
+        s.zeta1_dot_n[i] = zeta1_dot[i] / p.zeta1_scale
+        s.zeta2_n[i] = zeta2[i] / p.zeta2_scale
+        s.zeta2_dot_n[i] = s.zeta2_dot[i] / p.zeta2_scale
+        if p.bounded_inputs:  # x = tanh(zeta / scale), x_dot = (1 - x^2) zeta_dot / scale
+            s.zeta1_n[i] = np.tanh(s.zeta1_n[i])
+            s.zeta1_dot_n[i] *= 1.0 - s.zeta1_n[i] ** 2
+            s.zeta2_n[i] = np.tanh(s.zeta2_n[i])
+            s.zeta2_dot_n[i] *= 1.0 - s.zeta2_n[i] ** 2
+    chebyshev_basis_into(s.zeta1_n, s.zeta2_n, s.phi)
+    chebyshev_basis_rate_into(s.zeta1_n, s.zeta1_dot_n, s.zeta2_n, s.zeta2_dot_n, s.dphi)
+    weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.chi, p.k_gamma, p.sigma, s.w_hat)
+    if p.freeze_rule:
+        for r in range(3):
+            for j in range(N_BASIS):
+                s.w_hat[r, j] = w_hold[r, j] if frozen[r] > 0.0 else s.w_hat[r, j] + w_offset[r, j]
+    disturbance_estimate_into(s.w_hat, s.phi, p.theta_d, s.d_hat, s.d_hat_raw)
+    control_input_into(zeta1, zeta1_dot, s.d_hat, p.gravity, p.k_alpha, p.k_beta, p.k_m, p.k_n,
+                       s.u_nominal)
+    s.u_nominal[2] += set_point_accel  # q_ddot = U - g e3 + D must also follow q_d_ddot
+
+
+@kernel
+def observer_block(x, p, s) -> None:
+    """Velocity estimate ``V_a_hat`` of the observer (65) (``s.v_a_hat``, m/s) and its
+    innovation ``s.q_tilde``; with the filter-aware model, ``V_a_hat`` is its state ``v_o``."""
+    q_hat = x[X_Q_HAT:X_Q_HAT + 3]
+    v_o = x[X_V_O:X_V_O + 3]
+    q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
+    if p.observer_models_filter:  # V_a_hat is a state; q_tilde is the innovation on q_f
+        for i in range(3):
+            s.v_a_hat[i] = v_o[i]
+            s.q_tilde[i] = s.q_ctrl[i] - q_f_hat[i]
+    else:
+        q_observed = s.q_ctrl if p.observer_filtered_features else s.q_meas
+        velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
+
+
+@kernel
+def visibility_block(x, p, s, torque_held) -> None:
+    """Visibility safety filter (60)-(66) and the thrust and tilt limits
+    (:mod:`shipland.control.visibility`): ``U_con`` in ``s.u_applied`` (m/s^2), what the
+    filter did in ``s.filter_out``."""
+    velocity = x[X_VELOCITY:X_VELOCITY + 3]
+    omega = x[X_OMEGA:X_OMEGA + 3]
+    d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
+    for i in range(3):
+        s.v_a[i] = velocity[i] - s.ship[3 + i]
+    if p.strapdown:
+        worst, h, h_true_dot, bound, lhs, qp_active = strapdown_filter(
+            p, s, omega, d_tau_hat, torque_held)
+    else:
+        worst, h, h_true_dot, bound, lhs, qp_active = gimbal_filter(p, s)
+    limited = False
+    relaxed = False
+    slack = 0.0
+    if p.every_point and p.safety_enabled:
+        bound, lhs, qp_active, limited, relaxed, slack = qp_filter(p, s, omega)
+    elif p.limit_command:
+        limited = relax_toward_nominal_into(s.u_nominal, s.u_applied, p.thrust_max_n / p.mass_kg,
+                                            p.max_tilt_tan)
+        if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
+            relaxed = rows_violated(p, s, bound)
+    out = s.filter_out
+    out[FILTER_WORST] = worst
+    out[FILTER_H] = h
+    out[FILTER_H_DOT] = h_true_dot
+    out[FILTER_BOUND] = bound
+    out[FILTER_LHS] = lhs
+    out[FILTER_ACTED] = 1.0 if qp_active else 0.0
+    out[FILTER_LIMITED] = 1.0 if limited else 0.0
+    out[FILTER_RELAXED] = 1.0 if relaxed else 0.0
+    out[FILTER_SLACK] = slack
+
+
+@kernel
+def attitude_block(x, p, s) -> None:
+    """Attitude loop: extraction (46) of ``Q_c`` from ``U_con``, command filter (49), desired
+    rates (47)-(48), attitude error (50) and the torque demand (52) in ``s.torque_demand``
+    (N m)."""
+    omega = x[X_OMEGA:X_OMEGA + 3]
+    filter_x1 = x[X_FILTER_X1:X_FILTER_X1 + 4]
+    filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
+    d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
+    command_attitude_into(s.u_applied, s.q_c)
+    command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.filter_damping,
+                             p.filter_frequency_radps, s.q_c_ddot)
+    if p.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
+        norm_x1 = np.sqrt(filter_x1[0] ** 2 + filter_x1[1] ** 2 + filter_x1[2] ** 2
+                          + filter_x1[3] ** 2)
+        for i in range(4):
+            s.q_c_used[i] = filter_x1[i] / norm_x1
+    else:
+        for i in range(4):
+            s.q_c_used[i] = s.q_c[i]
+    desired_rates_into(s.q_c_used, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c,
+                       s.omega_c_dot)
+    attitude_error_into(s.q_c_used, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
+    attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat, p.inertia,
+                         p.beta, p.k_s, p.varpi, s.torque_demand, s.s2)
+
+
+@kernel
+def plant_block(x, xdot, p, s) -> None:
+    """Actuator limits and the helicopter (11): thrust ``m ||U_con||`` (31) and the torque
+    demand saturated (``s.torque``, ``s.plant_out``), the rigid body's derivatives."""
+    thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
+    thrust, saturated = saturate_actuators_into(thrust_demand, s.torque_demand, p.thrust_max_n,
+                                                p.torque_max_nm, s.torque)
+    rigid_body_rates_into(
+        x[X_VELOCITY:X_VELOCITY + 3], x[X_QUATERNION:X_QUATERNION + 4], x[X_OMEGA:X_OMEGA + 3],
+        thrust, s.torque, s.d_t, s.d_tau, p.mass_kg, p.inertia,
+        p.gravity, xdot[X_POSITION:X_POSITION + 3], xdot[X_VELOCITY:X_VELOCITY + 3],
+        xdot[X_QUATERNION:X_QUATERNION + 4], xdot[X_OMEGA:X_OMEGA + 3],
+    )
+    s.plant_out[PLANT_THRUST_DEMAND] = thrust_demand
+    s.plant_out[PLANT_THRUST] = thrust
+    s.plant_out[PLANT_SATURATED] = 1.0 if saturated else 0.0
+
+
+@kernel
+def translational_rates_block(x, xdot, p, s, frozen) -> None:
+    """Derivatives of the auxiliary systems (23)-(24) and of the weight-law integrals (30)."""
+    zeta1 = x[X_ZETA1:X_ZETA1 + 3]
+    zeta1_dot = x[X_ZETA1_DOT:X_ZETA1_DOT + 3]
+    zeta2 = x[X_ZETA2:X_ZETA2 + 3]
+    put(xdot, X_ZETA1, zeta1_dot)
+    zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
+                            p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
+    if p.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
+        for i in range(3):
+            xdot[X_ZETA1_DOT + i] += s.u_applied[i] - s.u_nominal[i]
+    put(xdot, X_ZETA2, s.zeta2_dot)
+    rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
+                  xdot[X_RHO:X_RHO + 3])
+    m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
+    n_dot = xdot[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
+    weight_integral_rate_into(zeta2, s.zeta2_dot, s.delta1, s.phi, s.dphi, p.alpha, p.l1, p.l2,
+                              m_dot)
+    for r in range(3):
+        for j in range(N_BASIS):
+            if frozen[r] > 0.0:
+                m_dot[r, j] = 0.0
+                n_dot[r, j] = 0.0
+            else:
+                n_dot[r, j] = s.w_hat[r, j]
+
+
+@kernel
+def attitude_rates_block(x, xdot, p, s) -> None:
+    """Derivatives of the command filter (49) and of the adaptive torque bound (53)."""
+    filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
+    d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
+    put(xdot, X_FILTER_X1, filter_x2)
+    put(xdot, X_FILTER_X2, s.q_c_ddot)
+    adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
+                             xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
+
+
+@kernel
+def observer_rates_block(x, xdot, p, s) -> None:
+    """Derivatives of the velocity observer (65) (or of its filter-aware model), driven by the
+    applied command or the thrust along the measured body axis."""
+    q_hat = x[X_Q_HAT:X_Q_HAT + 3]
+    v_o = x[X_V_O:X_V_O + 3]
+    q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
+    thrust = s.plant_out[PLANT_THRUST]
+    if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
+        for i in range(3):  # s.r is R(Q measured), from attitude_error_into above
+            s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
+    else:
+        put(s.u_observer, 0, s.u_applied)
+    if p.observer_models_filter:
+        filtered_observer_rates_into(
+            s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.gravity,
+            p.feature_filter_tau_s, p.observer_gains[0], p.observer_gains[1],
+            p.observer_gains[2], xdot[X_Q_F_HAT:X_Q_F_HAT + 3], xdot[X_Q_HAT:X_Q_HAT + 3],
+            xdot[X_V_O:X_V_O + 3])
+    else:
+        observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.gravity, p.lambda1,
+                            p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
+        for i in range(3):
+            xdot[X_Q_F_HAT + i] = 0.0
