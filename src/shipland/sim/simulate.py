@@ -11,11 +11,16 @@ import numpy as np
 
 from shipland.config.loader import ConfigError, load_scenario
 from shipland.config.schema import ScenarioConfig
+from shipland.control.chebyshev import N_BASIS
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.jit import compile_notice
 from shipland.jsonio import finite_or_none
-from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into, make_scratch
-from shipland.sim.closed_loop import closed_loop_rates
+from shipland.sim.blocks import (
+    CAMERA_FRAME_SIZE,
+    camera_frame_into,
+    initial_command_into,
+    make_scratch,
+)
 from shipland.sim.integrator import (
     MIN_DEPTH_M,
     RUN_DIVERGED,
@@ -105,12 +110,10 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
     x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
     x[STATE_SLICES["omega"]] = heli.initial_angular_velocity_radps
-    x[STATE_SLICES["filter_x1"]] = [1.0, 0.0, 0.0, 0.0]
-    # placeholders with a positive depth for the first evaluation, which only reads q(0)
-    x[STATE_SLICES["feature_filtered"]] = [0.0, 0.0, 1.0]
-    x[STATE_SLICES["descent_ref"]] = 1.0
-    y = _evaluate(x, first_noise, params)
-    q0 = y[SIGNAL_SLICES["feature_measured"]]
+    # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
+    scratch = make_scratch()
+    camera_frame_into(0.0, x, first_noise, params, scratch, np.empty(CAMERA_FRAME_SIZE))
+    q0 = scratch.q_meas.copy()
     x[STATE_SLICES["feature_filtered"]] = q0
     q_d0 = params.q_d.copy()
     if params.descent_enabled:  # the height set-point starts at the initial height
@@ -119,19 +122,11 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     x[STATE_SLICES["zeta1"]] = q0 - q_d0
     x[STATE_SLICES["q_hat"]] = q0
     x[STATE_SLICES["q_f_hat"]] = q0
-    y = _evaluate(x, first_noise, params)
-    x[STATE_SLICES["filter_x1"]] = y[SIGNAL_SLICES["quaternion_cmd"]]
+    # the command filter starts at the attitude command of the blocks before it
+    initial_command_into(x, params, scratch, np.empty(STATE_SIZE), np.zeros(3),
+                         np.zeros((3, N_BASIS)), np.zeros((3, N_BASIS)), np.zeros(3))
+    x[STATE_SLICES["filter_x1"]] = scratch.q_c
     return x
-
-
-def _evaluate(x: np.ndarray, held: np.ndarray, params: LoopParams) -> np.ndarray:
-    scratch = make_scratch()
-    frame = np.empty(CAMERA_FRAME_SIZE)
-    camera_frame_into(0.0, x, held, params, scratch, frame)  # a sampled camera's first frame
-    y = np.empty(SIGNAL_SIZE)
-    closed_loop_rates(0.0, x, held, np.zeros(3), np.zeros((3, 19)), np.zeros((3, 19)), params,
-                      scratch, np.empty(STATE_SIZE), y, np.zeros(3), frame)
-    return y
 
 
 def resolve_t0(cfg: ScenarioConfig):
@@ -185,7 +180,7 @@ def simulate(
     if stop_at_contact is None:
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
-    with compile_notice((closed_loop_rates, integrate)):
+    with compile_notice((initial_command_into, integrate)):
         x0 = initial_state(cfg, params, noise[0])
         n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact,
                                       log, log_every)
