@@ -13,6 +13,14 @@ from shipland.frames.quaternion import (
     rotation_matrix_into,
 )
 from shipland.jit import kernel
+from shipland.sim.fields import Field
+
+#: State of the command filter (49) and the adaptive law (53) (a slice of the packed state).
+ATTITUDE_STATE = (
+    Field("filter_x1", 4, "1", "command-filter state X1 ~ Q_c (49)"),
+    Field("filter_x2", 4, "1/s", "command-filter state X2 ~ Q_c_dot (49)"),
+    Field("d_tau_hat", 3, "N m", "adaptive torque-disturbance bound (53)"),
+)
 
 
 @kernel

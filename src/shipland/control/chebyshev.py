@@ -17,6 +17,13 @@ from __future__ import annotations
 import numpy as np
 
 from shipland.jit import compiled, kernel
+from shipland.sim.fields import Field
+
+#: State of the weight law (30) (a slice of the packed state, ``sim.layout``).
+ESTIMATOR_STATE = (
+    Field("w_m", 57, "1", "weight-law integral M (30), 3x19 row-major"),
+    Field("w_n", 57, "s", "weight-law integral N (30), 3x19 row-major"),
+)
 
 N_BASIS = 19
 

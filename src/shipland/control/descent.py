@@ -24,6 +24,12 @@ leaves ``rate_max``). :func:`descent_acceleration` is the feed-forward for it.
 from __future__ import annotations
 
 from shipland.jit import kernel
+from shipland.sim.fields import Field
+
+#: State of the gated descent (a slice of the packed state, ``sim.layout``).
+DESCENT_STATE = (
+    Field("descent_ref", 1, "m", "height set-point q_d,z of the gated descent (improved)"),
+)
 
 
 @kernel

@@ -26,6 +26,14 @@ from __future__ import annotations
 import numpy as np
 
 from shipland.jit import kernel
+from shipland.sim.fields import Field
+
+#: State of the velocity observer (65) (a slice of the packed state, ``sim.layout``).
+OBSERVER_STATE = (
+    Field("q_hat", 3, "m", "observer feature estimate (65)"),
+    Field("v_o", 3, "m/s", "observer internal state (65)"),
+    Field("q_f_hat", 3, "m", "estimate of the low-passed features (filter-aware observer)"),
+)
 
 
 @kernel

@@ -10,6 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 from shipland.jit import kernel
+from shipland.sim.fields import Field
+
+#: State of the auxiliary systems (23)-(24) (a slice of the packed state, ``sim.layout``).
+TRANSLATIONAL_STATE = (
+    Field("zeta1", 3, "m", "auxiliary state zeta1 (23)"),
+    Field("zeta1_dot", 3, "m/s", "auxiliary state rate zeta1_dot (23)"),
+    Field("zeta2", 3, "m", "auxiliary state zeta2 (24)"),
+    Field("rho", 3, "m/s", "auxiliary state rho (24)"),
+)
 
 
 @kernel

@@ -15,6 +15,15 @@ import numpy as np
 
 from shipland.frames.quaternion import body_z_axis
 from shipland.jit import kernel
+from shipland.sim.fields import Field
+
+#: State of the rigid body of (11) (a slice of the packed state, ``sim.layout``).
+HELICOPTER_STATE = (
+    Field("position", 3, "m", "helicopter position xi, inertial NED"),
+    Field("velocity", 3, "m/s", "helicopter velocity V, inertial"),
+    Field("quaternion", 4, "1", "attitude Q, body to inertial, scalar first"),
+    Field("omega", 3, "rad/s", "angular velocity Omega, body axes"),
+)
 
 
 @kernel

@@ -1,43 +1,33 @@
 """Layouts of the packed closed-loop state and of the logged signals, declared once.
 
 The state vector ``x`` (float64) holds the plant and every controller, estimator and observer
-state, so that RK4 integrates the whole closed loop (SPEC.md 2). The log holds one row of named
+state, so that RK4 integrates the whole closed loop; each block declares its own slice beside
+its equations (``HELICOPTER_STATE`` in ``dynamics/helicopter.py``, ...) and the offsets follow
+from the sizes. The log holds one row of named
 signals per step. Both layouts give each name a slice; the compiled code uses the integer offsets
 exported here (``X_<NAME>``, ``Y_<NAME>``), the result object uses the names and units.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from shipland.control.attitude import ATTITUDE_STATE
+from shipland.control.chebyshev import ESTIMATOR_STATE
+from shipland.control.descent import DESCENT_STATE
+from shipland.control.observer import OBSERVER_STATE
+from shipland.control.translational import TRANSLATIONAL_STATE
+from shipland.dynamics.helicopter import HELICOPTER_STATE
+from shipland.sim.fields import Field
+from shipland.vision.camera import FEATURE_FILTER_STATE
 
-
-@dataclass(frozen=True)
-class Field:
-    name: str
-    size: int
-    unit: str
-    description: str
-
-
+#: The packed state: each block's own slice, declared with the block, in the order of Fig. 2.
 STATE_FIELDS: tuple[Field, ...] = (
-    Field("position", 3, "m", "helicopter position xi, inertial NED"),
-    Field("velocity", 3, "m/s", "helicopter velocity V, inertial"),
-    Field("quaternion", 4, "1", "attitude Q, body to inertial, scalar first"),
-    Field("omega", 3, "rad/s", "angular velocity Omega, body axes"),
-    Field("zeta1", 3, "m", "auxiliary state zeta1 (23)"),
-    Field("zeta1_dot", 3, "m/s", "auxiliary state rate zeta1_dot (23)"),
-    Field("zeta2", 3, "m", "auxiliary state zeta2 (24)"),
-    Field("rho", 3, "m/s", "auxiliary state rho (24)"),
-    Field("w_m", 57, "1", "weight-law integral M (30), 3x19 row-major"),
-    Field("w_n", 57, "s", "weight-law integral N (30), 3x19 row-major"),
-    Field("filter_x1", 4, "1", "command-filter state X1 ~ Q_c (49)"),
-    Field("filter_x2", 4, "1/s", "command-filter state X2 ~ Q_c_dot (49)"),
-    Field("d_tau_hat", 3, "N m", "adaptive torque-disturbance bound (53)"),
-    Field("q_hat", 3, "m", "observer feature estimate (65)"),
-    Field("v_o", 3, "m/s", "observer internal state (65)"),
-    Field("feature_filtered", 3, "m", "low-passed features (improved profile; unused in paper)"),
-    Field("descent_ref", 1, "m", "height set-point q_d,z of the gated descent (improved)"),
-    Field("q_f_hat", 3, "m", "estimate of the low-passed features (filter-aware observer)"),
+    *FEATURE_FILTER_STATE,  # camera and features
+    *DESCENT_STATE,  # set-point
+    *TRANSLATIONAL_STATE,  # translational controller (23)-(24)
+    *ESTIMATOR_STATE,  # Chebyshev estimator (30)
+    *OBSERVER_STATE,  # velocity observer (65)
+    *ATTITUDE_STATE,  # command filter (49), adaptive law (53)
+    *HELICOPTER_STATE,  # the helicopter (11)
 )
 
 SIGNAL_FIELDS: tuple[Field, ...] = (

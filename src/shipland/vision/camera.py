@@ -10,6 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from shipland.jit import kernel
+from shipland.sim.fields import Field
+
+#: State of the low-pass on the measured features (a slice of the packed state, ``sim.layout``).
+FEATURE_FILTER_STATE = (
+    Field("feature_filtered", 3, "m", "low-passed features (improved profile; unused in paper)"),
+)
 
 
 @kernel
