@@ -1,0 +1,53 @@
+"""What a camera at 30 frames per second with 30 ms of latency does to the paper's design and to
+ours: the README's table (gimbal camera, paper noise, t0 fixed at 95 s / 130 s, seeds 0 and 1).
+
+    python examples/camera_rate.py [--rate 30] [--latency 0.03]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from shipland.sim.simulate import simulate
+
+
+def _fmt(value, digits=2):
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rate", type=float, default=30.0, help="frames per second")
+    parser.add_argument("--latency", type=float, default=0.03, help="latency (s)")
+    args = parser.parse_args()
+    camera = f"{args.rate:g} Hz, {1e3 * args.latency:g} ms"
+    print("| scenario | profile | camera | seed | status | time to 5 cm (s) | touchdown (s) | "
+          "contact error (cm) | min h (mm^2) | time h < 0 (s) | D_hat RMSE / RMS(D), x y z | "
+          "V_hat RMSE (m/s), x y z |")
+    print("|" + "---|" * 12)
+    for scenario, t0 in (("A", 95.0), ("B", 130.0)):
+        for profile in ("paper", "improved"):
+            for sampled in (False, True):
+                for seed in (0, 1):
+                    over = {"simulation.t0_s": t0, "simulation.profile": profile,
+                            "simulation.seed": seed}
+                    if sampled:
+                        over.update({"camera.frame_rate_hz": args.rate,
+                                     "camera.latency_s": args.latency})
+                    m = simulate(scenario, overrides=over).metrics
+                    contact = m["contact"] or {}
+                    ratios = [e / d for e, d in zip(m["d_hat_rmse_after_3s"], m["d_rms_after_3s"],
+                                                    strict=True)]
+                    error = contact.get("position_error_m")
+                    print(f"| {scenario} | {profile} | {camera if sampled else 'every step'} | "
+                          f"{seed} | {m['status']} | {_fmt(m['time_to_5cm_s'])} | "
+                          f"{_fmt(contact.get('time_s'))} | "
+                          f"{_fmt(None if error is None else 100 * error, 1)} | "
+                          f"{_fmt(1e6 * m['min_h_m2'], 1)} | {_fmt(m['time_h_negative_s'])} | "
+                          f"{' '.join(_fmt(r) for r in ratios)} | "
+                          f"{' '.join(_fmt(v, 3) for v in m['v_hat_rmse_after_1s'])} |",
+                          flush=True)
+
+
+if __name__ == "__main__":
+    main()
