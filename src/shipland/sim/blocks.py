@@ -91,6 +91,7 @@ from shipland.ship.motion import (
 from shipland.sim.layout import (
     H_ATTITUDE_NOISE,
     H_FEATURE_NOISE,
+    SIGNAL_SIZE,
     X_D_TAU_HAT,
     X_DESCENT_REF,
     X_FEATURE_FILTERED,
@@ -109,6 +110,39 @@ from shipland.sim.layout import (
     X_ZETA1,
     X_ZETA1_DOT,
     X_ZETA2,
+    Y_BARRIER_BOUND,
+    Y_BARRIER_LHS,
+    Y_BARRIER_RELAXED,
+    Y_BARRIER_SLACK,
+    Y_COMMAND_LIMITED,
+    Y_D_HAT,
+    Y_D_HAT_RAW,
+    Y_D_T,
+    Y_D_TAU,
+    Y_DELTA1,
+    Y_FEATURE,
+    Y_FEATURE_CONTROL,
+    Y_FEATURE_MEASURED,
+    Y_H,
+    Y_H_DOT,
+    Y_OMEGA_CMD,
+    Y_Q_D,
+    Y_QP_ACTIVE,
+    Y_QUATERNION_CMD,
+    Y_QUATERNION_MEASURED,
+    Y_SATURATED,
+    Y_SHIP_EULER,
+    Y_SHIP_POSITION,
+    Y_THRUST,
+    Y_THRUST_DEMAND,
+    Y_TORQUE,
+    Y_TORQUE_DEMAND,
+    Y_U_APPLIED,
+    Y_U_NOMINAL,
+    Y_V_A,
+    Y_V_A_HAT,
+    Y_WORST_POINT,
+    Y_ZETA2_DOT,
 )
 from shipland.vision.camera import image_features_into, project_points_into
 from shipland.vision.strapdown import (
@@ -118,19 +152,20 @@ from shipland.vision.strapdown import (
 #: A camera frame: the measured features q (3, m) and the image points the visibility filter
 #: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
 CAMERA_FRAME_SIZE = 11
-# What the visibility block reports (s.filter_out): worst point, true h (m^2) and h_dot (m^2/s),
-# E and F U_con of the row with the least margin (m^2/s^2), whether it acted, whether the limits
-# changed the command, whether the barrier was relaxed (1/0), the largest slack (m/s^2).
-(FILTER_WORST, FILTER_H, FILTER_H_DOT, FILTER_BOUND, FILTER_LHS, FILTER_ACTED, FILTER_LIMITED,
- FILTER_RELAXED, FILTER_SLACK) = range(9)
-# What the plant block reports (s.plant_out).
-PLANT_THRUST_DEMAND, PLANT_THRUST, PLANT_SATURATED = range(3)
+
 _make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
 _make_slack_work = compiled(make_slack_work)
 
 
 class Scratch(NamedTuple):
-    """Work arrays of one evaluation of the closed loop, allocated once per run."""
+    """Work arrays of one evaluation of the closed loop, allocated once per run.
+
+    ``row`` is one row of the logged signals (``sim.layout.SIGNAL_FIELDS``); the work arrays of
+    the signals that are logged as they are (``q_true`` is ``feature``, ``u_applied`` is
+    ``u_applied``, ...: see :func:`make_scratch`) are views into it, so a block's outputs are
+    in the row as soon as it has run, and logging copies the row."""
+
+    row: np.ndarray  # (SIGNAL_SIZE,) the logged signals of the last evaluation
 
     exo_time: np.ndarray  # (1,) time of the cached exogenous signals below (NaN: none)
     ship: np.ndarray  # (9,) deck-centre position, velocity, acceleration
@@ -198,29 +233,33 @@ class Scratch(NamedTuple):
     slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
     seen_u: np.ndarray  # (4,) image points the filter sees: the camera's frame (sampled) or the
     seen_n: np.ndarray  # (4,) image now (cam_u/n for a body-fixed camera, else image_u/n)
-    filter_out: np.ndarray  # (9,) of the visibility block, see FILTER_* below
-    plant_out: np.ndarray  # (3,) thrust demand (N), applied thrust (N), saturated (1/0)
 
 
 @compiled
 def make_scratch() -> Scratch:
     """Allocate the work arrays of the blocks (one set per run)."""
+    row = np.full(SIGNAL_SIZE, np.nan)  # the logged signals: the blocks write into views of it
     return Scratch(
-        np.full(1, np.nan), np.empty(9), np.empty(3), np.empty((3, 3)), np.empty((4, 3)),
-        np.empty((4, 3)), np.empty(4),
-        np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(N_BASIS),
-        np.empty(N_BASIS), np.empty((3, N_BASIS)), np.empty(3),
-        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
-        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((4, 3)), np.empty((4, 3)),
-        np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
-        np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
-        np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(4),
-        np.empty(3), np.empty((4, 3)), np.empty(4), np.empty(4), np.empty(4), np.empty(4),
-        np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty((2, 3)),
-        np.empty(2), np.empty((MAX_SOFT_ROWS, 3)), np.empty(MAX_SOFT_ROWS),
-        _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
-        _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS),
-        np.empty(4), np.empty(4), np.zeros(9), np.zeros(3),
+        row, np.full(1, np.nan), row[Y_SHIP_POSITION:Y_SHIP_POSITION + 9],
+        row[Y_SHIP_EULER:Y_SHIP_EULER + 3], np.empty((3, 3)), np.empty((4, 3)), np.empty((4, 3)),
+        np.empty(4), np.empty(4), row[Y_FEATURE:Y_FEATURE + 3],
+        row[Y_FEATURE_MEASURED:Y_FEATURE_MEASURED + 3], row[Y_DELTA1:Y_DELTA1 + 3],
+        row[Y_ZETA2_DOT:Y_ZETA2_DOT + 3], np.empty(N_BASIS), np.empty(N_BASIS),
+        np.empty((3, N_BASIS)), row[Y_D_HAT:Y_D_HAT + 3], row[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
+        row[Y_U_NOMINAL:Y_U_NOMINAL + 3], row[Y_V_A_HAT:Y_V_A_HAT + 3], np.empty(3),
+        row[Y_V_A:Y_V_A + 3], np.empty(3), np.empty(3), row[Y_U_APPLIED:Y_U_APPLIED + 3],
+        row[Y_QUATERNION_CMD:Y_QUATERNION_CMD + 4], np.empty(4), np.empty((4, 3)),
+        np.empty((4, 3)), row[Y_OMEGA_CMD:Y_OMEGA_CMD + 3], np.empty(3),
+        row[Y_QUATERNION_MEASURED:Y_QUATERNION_MEASURED + 4], np.empty(4), np.empty((3, 3)),
+        np.empty((3, 3)), np.empty((3, 3)), row[Y_TORQUE_DEMAND:Y_TORQUE_DEMAND + 3],
+        row[Y_TORQUE:Y_TORQUE + 3], np.empty(3), row[Y_D_T:Y_D_T + 3], row[Y_D_TAU:Y_D_TAU + 3],
+        row[Y_FEATURE_CONTROL:Y_FEATURE_CONTROL + 3], row[Y_Q_D:Y_Q_D + 3], np.empty(3),
+        np.empty(3), np.empty(3), np.empty(3), np.empty(4), np.empty(3), np.empty((4, 3)),
+        np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
+        np.empty(3), np.empty(3), np.empty((2, 3)), np.empty(2), np.empty((MAX_SOFT_ROWS, 3)),
+        np.empty(MAX_SOFT_ROWS), _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
+        _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
+        np.empty(4),
     )
 
 
@@ -433,7 +472,8 @@ def observer_block(x, p, s) -> None:
 def visibility_block(x, p, s, torque_held) -> None:
     """Visibility safety filter (60)-(66) and the thrust and tilt limits
     (:mod:`shipland.control.visibility`): ``U_con`` in ``s.u_applied`` (m/s^2), what the
-    filter did in ``s.filter_out``."""
+    filter did in the signals ``h``, ``h_dot``, ``worst_point``, ``barrier_*``, ``qp_active``,
+    ``command_limited`` of ``s.row``."""
     velocity = x[X_VELOCITY:X_VELOCITY + 3]
     omega = x[X_OMEGA:X_OMEGA + 3]
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
@@ -454,16 +494,16 @@ def visibility_block(x, p, s, torque_held) -> None:
                                             p.max_tilt_tan)
         if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
             relaxed = rows_violated(p, s, bound)
-    out = s.filter_out
-    out[FILTER_WORST] = worst
-    out[FILTER_H] = h
-    out[FILTER_H_DOT] = h_true_dot
-    out[FILTER_BOUND] = bound
-    out[FILTER_LHS] = lhs
-    out[FILTER_ACTED] = 1.0 if qp_active else 0.0
-    out[FILTER_LIMITED] = 1.0 if limited else 0.0
-    out[FILTER_RELAXED] = 1.0 if relaxed else 0.0
-    out[FILTER_SLACK] = slack
+    y = s.row
+    y[Y_WORST_POINT] = worst
+    y[Y_H] = h
+    y[Y_H_DOT] = h_true_dot
+    y[Y_BARRIER_BOUND] = bound
+    y[Y_BARRIER_LHS] = lhs
+    y[Y_QP_ACTIVE] = 1.0 if qp_active else 0.0
+    y[Y_COMMAND_LIMITED] = 1.0 if limited else 0.0
+    y[Y_BARRIER_RELAXED] = 1.0 if relaxed else 0.0
+    y[Y_BARRIER_SLACK] = slack
 
 
 @kernel
@@ -496,7 +536,8 @@ def attitude_block(x, p, s) -> None:
 @kernel
 def plant_block(x, xdot, p, s) -> None:
     """Actuator limits and the helicopter (11): thrust ``m ||U_con||`` (31) and the torque
-    demand saturated (``s.torque``, ``s.plant_out``), the rigid body's derivatives."""
+    demand saturated (``s.torque``; ``thrust_demand``, ``thrust``, ``saturated`` of ``s.row``),
+    the rigid body's derivatives."""
     thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
     thrust, saturated = saturate_actuators_into(thrust_demand, s.torque_demand, p.thrust_max_n,
                                                 p.torque_max_nm, s.torque)
@@ -506,9 +547,9 @@ def plant_block(x, xdot, p, s) -> None:
         p.gravity, xdot[X_POSITION:X_POSITION + 3], xdot[X_VELOCITY:X_VELOCITY + 3],
         xdot[X_QUATERNION:X_QUATERNION + 4], xdot[X_OMEGA:X_OMEGA + 3],
     )
-    s.plant_out[PLANT_THRUST_DEMAND] = thrust_demand
-    s.plant_out[PLANT_THRUST] = thrust
-    s.plant_out[PLANT_SATURATED] = 1.0 if saturated else 0.0
+    s.row[Y_THRUST_DEMAND] = thrust_demand
+    s.row[Y_THRUST] = thrust
+    s.row[Y_SATURATED] = 1.0 if saturated else 0.0
 
 
 @kernel
@@ -557,7 +598,7 @@ def observer_rates_block(x, xdot, p, s) -> None:
     q_hat = x[X_Q_HAT:X_Q_HAT + 3]
     v_o = x[X_V_O:X_V_O + 3]
     q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
-    thrust = s.plant_out[PLANT_THRUST]
+    thrust = s.row[Y_THRUST]
     if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
         for i in range(3):  # s.r is R(Q measured), from attitude_error_into above
             s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]

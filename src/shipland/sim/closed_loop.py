@@ -14,18 +14,6 @@ from shipland.dynamics.contact import gear_height
 from shipland.jit import kernel
 from shipland.numerics.arrays import put
 from shipland.sim.blocks import (
-    FILTER_ACTED,
-    FILTER_BOUND,
-    FILTER_H,
-    FILTER_H_DOT,
-    FILTER_LHS,
-    FILTER_LIMITED,
-    FILTER_RELAXED,
-    FILTER_SLACK,
-    FILTER_WORST,
-    PLANT_SATURATED,
-    PLANT_THRUST,
-    PLANT_THRUST_DEMAND,
     attitude_block,
     attitude_rates_block,
     camera_into,
@@ -41,72 +29,22 @@ from shipland.sim.blocks import (
     visibility_block,
 )
 from shipland.sim.layout import (
-    X_D_TAU_HAT,
-    X_FILTER_X1,
-    X_OMEGA,
+    LOG_FROM_STATE,
     X_POSITION,
     X_QUATERNION,
-    X_VELOCITY,
-    X_ZETA1,
-    X_ZETA1_DOT,
-    X_ZETA2,
-    Y_BARRIER_BOUND,
-    Y_BARRIER_LHS,
-    Y_BARRIER_RELAXED,
-    Y_BARRIER_SLACK,
-    Y_COMMAND_LIMITED,
-    Y_D_HAT,
-    Y_D_HAT_RAW,
-    Y_D_T,
-    Y_D_TAU,
-    Y_D_TAU_HAT,
     Y_D_TRUE,
-    Y_DELTA1,
-    Y_FEATURE,
-    Y_FEATURE_CONTROL,
     Y_FEATURE_ERROR,
-    Y_FEATURE_MEASURED,
     Y_FROZEN_ROWS,
     Y_GEAR_HEIGHT,
-    Y_H,
-    Y_H_DOT,
     Y_IMAGE_N,
     Y_IMAGE_U,
     Y_MIN_DEPTH,
-    Y_OMEGA,
-    Y_OMEGA_CMD,
-    Y_POSITION,
-    Y_Q_D,
-    Y_QP_ACTIVE,
-    Y_QUATERNION,
-    Y_QUATERNION_CMD,
-    Y_QUATERNION_FILTERED,
-    Y_QUATERNION_MEASURED,
-    Y_SATURATED,
-    Y_SHIP_ACCELERATION,
-    Y_SHIP_EULER,
-    Y_SHIP_POSITION,
-    Y_SHIP_VELOCITY,
-    Y_THRUST,
-    Y_THRUST_DEMAND,
     Y_TIME,
-    Y_TORQUE,
-    Y_TORQUE_DEMAND,
-    Y_U_APPLIED,
-    Y_U_NOMINAL,
-    Y_V_A,
-    Y_V_A_HAT,
-    Y_VELOCITY,
-    Y_WORST_POINT,
-    Y_ZETA1,
-    Y_ZETA1_DOT,
-    Y_ZETA2,
-    Y_ZETA2_DOT,
 )
 
 
 @kernel
-def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
+def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, log_now,
                       torque_held, frame) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).
 
@@ -125,11 +63,12 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     p : LoopParams
     s : Scratch
         Work arrays; after the call they hold this evaluation's intermediate values
-        (``s.w_hat`` is ``W_hat``).
+        (``s.w_hat`` is ``W_hat``), and ``s.row`` the signals the blocks log.
     xdot : ndarray, shape (STATE_SIZE,)
         Output: the derivative.
-    y : ndarray, shape (SIGNAL_SIZE,) or (0,)
-        Output: the logged signals at this state (nothing when empty).
+    log_now : bool
+        Complete ``s.row`` with the signals that are not a block's own output (the state, the
+        derived ones), so that it is the logged row of this state.
     torque_held : ndarray, shape (3,)
         Applied torque of the previous step (N m), for the strapdown filter's model-based
         angular acceleration (nothing measures it; the torque of this evaluation depends on the
@@ -153,68 +92,28 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, y,
     translational_rates_block(x, xdot, p, s, frozen)  # (23), (24), (30)
     attitude_rates_block(x, xdot, p, s)  # (49), (53)
     observer_rates_block(x, xdot, p, s)  # (65)
-    if y.shape[0] != 0:
-        log_signals_into(tau, x, p, s, frozen, y)
+    if log_now:
+        log_signals_into(tau, x, p, s, frozen)
 
 
 @kernel
-def log_signals_into(tau, x, p, s, frozen, y) -> None:
-    """One row of the signals of ``sim.layout.SIGNAL_FIELDS`` after an evaluation."""
-    position = x[X_POSITION:X_POSITION + 3]
-    quaternion = x[X_QUATERNION:X_QUATERNION + 4]
-    ship_pos = s.ship[0:3]
-    ship_acc = s.ship[6:9]
+def log_signals_into(tau, x, p, s, frozen) -> None:
+    """Complete the row of signals ``s.row`` (``sim.layout.SIGNAL_FIELDS``): the blocks have
+    written their own outputs into it; add the state's slices (``SIGNALS_OF_STATE``) and the
+    signals derived from several blocks."""
+    y = s.row
+    for k in range(LOG_FROM_STATE.shape[0]):
+        dst, src, size = LOG_FROM_STATE[k, 0], LOG_FROM_STATE[k, 1], LOG_FROM_STATE[k, 2]
+        for i in range(size):
+            y[dst + i] = x[src + i]
     y[Y_TIME] = tau
-    put(y, Y_POSITION, position)
-    put(y, Y_VELOCITY, x[X_VELOCITY:X_VELOCITY + 3])
-    put(y, Y_QUATERNION, quaternion)
-    put(y, Y_OMEGA, x[X_OMEGA:X_OMEGA + 3])
-    put(y, Y_SHIP_POSITION, ship_pos)
-    put(y, Y_SHIP_VELOCITY, s.ship[3:6])
-    put(y, Y_SHIP_ACCELERATION, ship_acc)
-    put(y, Y_SHIP_EULER, s.ship_euler)
-    put(y, Y_FEATURE, s.q_true)
-    put(y, Y_FEATURE_MEASURED, s.q_meas)
     for i in range(3):
         y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]  # against the final q_d = [0, 0, z*]
-        y[Y_D_TRUE + i] = ship_acc[i] - s.d_t[i]
-    put(y, Y_ZETA1, x[X_ZETA1:X_ZETA1 + 3])
-    put(y, Y_ZETA1_DOT, x[X_ZETA1_DOT:X_ZETA1_DOT + 3])
-    put(y, Y_ZETA2, x[X_ZETA2:X_ZETA2 + 3])
-    put(y, Y_ZETA2_DOT, s.zeta2_dot)
-    put(y, Y_DELTA1, s.delta1)
-    put(y, Y_D_HAT, s.d_hat)
-    put(y, Y_D_HAT_RAW, s.d_hat_raw)
-    put(y, Y_V_A, s.v_a)
-    put(y, Y_V_A_HAT, s.v_a_hat)
-    put(y, Y_U_NOMINAL, s.u_nominal)
-    put(y, Y_U_APPLIED, s.u_applied)
-    y[Y_THRUST_DEMAND] = s.plant_out[PLANT_THRUST_DEMAND]
-    y[Y_THRUST] = s.plant_out[PLANT_THRUST]
-    put(y, Y_TORQUE_DEMAND, s.torque_demand)
-    put(y, Y_TORQUE, s.torque)
-    put(y, Y_QUATERNION_CMD, s.q_c)
-    put(y, Y_QUATERNION_FILTERED, x[X_FILTER_X1:X_FILTER_X1 + 4])
-    put(y, Y_QUATERNION_MEASURED, s.q_meas_att)
-    put(y, Y_OMEGA_CMD, s.omega_c)
-    put(y, Y_D_TAU_HAT, x[X_D_TAU_HAT:X_D_TAU_HAT + 3])
-    put(y, Y_D_T, s.d_t)
-    put(y, Y_D_TAU, s.d_tau)
+        y[Y_D_TRUE + i] = s.ship[6 + i] - s.d_t[i]
     put(y, Y_IMAGE_U, s.cam_u if p.strapdown else s.image_u)
     put(y, Y_IMAGE_N, s.cam_n if p.strapdown else s.image_n)
-    out = s.filter_out
-    y[Y_H] = out[FILTER_H]
-    y[Y_H_DOT] = out[FILTER_H_DOT]
-    y[Y_WORST_POINT] = out[FILTER_WORST]
-    y[Y_BARRIER_BOUND] = out[FILTER_BOUND]
-    y[Y_BARRIER_LHS] = out[FILTER_LHS]
-    y[Y_QP_ACTIVE] = out[FILTER_ACTED]
-    y[Y_SATURATED] = s.plant_out[PLANT_SATURATED]
-    y[Y_GEAR_HEIGHT] = gear_height(position, quaternion, p.desired_depth_m, s.r_ship, ship_pos)
+    y[Y_GEAR_HEIGHT] = gear_height(x[X_POSITION:X_POSITION + 3],
+                                   x[X_QUATERNION:X_QUATERNION + 4], p.desired_depth_m,
+                                   s.r_ship, s.ship[0:3])
     y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
     y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]
-    put(y, Y_FEATURE_CONTROL, s.q_ctrl)
-    put(y, Y_Q_D, s.q_d_now)
-    y[Y_COMMAND_LIMITED] = out[FILTER_LIMITED]
-    y[Y_BARRIER_RELAXED] = out[FILTER_RELAXED]
-    y[Y_BARRIER_SLACK] = out[FILTER_SLACK]

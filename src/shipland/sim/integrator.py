@@ -152,8 +152,6 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     k4 = np.empty(n_x)
     stage = np.empty(n_x)
     s = make_scratch()
-    no_log = np.empty(0)
-    unlogged = np.empty(log.shape[1])  # the signals of a step between logged rows
     frozen = np.zeros(3)
     frozen_before = np.zeros(3)
     no_freeze = np.zeros(3)
@@ -180,42 +178,41 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
                 sampler_push(frame_state, frame_queue, frame_release, frame, tau,
                              p.frame_period_s, p.camera_latency_s, tol_s)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
-        logged = k % log_every == 0
-        y = log[row] if logged else unlogged
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
                           torque_held, frame_held)
+        y = s.row  # the signals of this step
         if p.freeze_rule:
             frozen_before[:] = frozen
             if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3], p.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, no_log,
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, False,
                                   torque_held, frame_held)
                 release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, y,
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
                                   torque_held, frame_held)
         for i in range(3):
             torque_held[i] = y[Y_TORQUE + i]
         # outcomes, judged on the state just logged
         code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
         gear_prev = y[Y_GEAR_HEIGHT]
-        if code != RUN_COMPLETED or k == n_steps:
-            if not logged:  # the last step is always logged
-                for i in range(unlogged.size):
-                    log[row, i] = unlogged[i]
-            return row + 1, code, x
-        if logged:
+        last = code != RUN_COMPLETED or k == n_steps
+        if last or k % log_every == 0:  # the last step is always logged
+            for i in range(y.size):
+                log[row, i] = y[i]
             row += 1
+        if last:
+            return row, code, x
         # RK4 stages, noise and discrete logic held
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k1[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, no_log,
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, False,
                           torque_held, frame_held)
         for i in range(n_x):
             stage[i] = x[i] + 0.5 * dt * k2[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, no_log,
+        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, False,
                           torque_held, frame_held)
         for i in range(n_x):
             stage[i] = x[i] + dt * k3[i]
-        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, no_log,
+        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, False,
                           torque_held, frame_held)
         for i in range(n_x):
             x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

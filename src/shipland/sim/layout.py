@@ -10,6 +10,8 @@ exported here (``X_<NAME>``, ``Y_<NAME>``), the result object uses the names and
 
 from __future__ import annotations
 
+import numpy as np
+
 from shipland.control.attitude import ATTITUDE_STATE
 from shipland.control.chebyshev import ESTIMATOR_STATE
 from shipland.control.descent import DESCENT_STATE
@@ -104,6 +106,17 @@ SIGNAL_SLICES, SIGNAL_SIZE = _offsets(SIGNAL_FIELDS)
 STATE_UNITS = {f.name: f.unit for f in STATE_FIELDS}
 SIGNAL_UNITS = {f.name: f.unit for f in SIGNAL_FIELDS}
 SIGNAL_DESCRIPTIONS = {f.name: f.description for f in SIGNAL_FIELDS}
+
+#: Signals that are slices of the state, logged as they are: (signal, state).
+SIGNALS_OF_STATE = (
+    ("position", "position"), ("velocity", "velocity"), ("quaternion", "quaternion"),
+    ("omega", "omega"), ("zeta1", "zeta1"), ("zeta1_dot", "zeta1_dot"), ("zeta2", "zeta2"),
+    ("quaternion_filtered", "filter_x1"), ("d_tau_hat", "d_tau_hat"),
+)
+#: The same as rows (signal offset, state offset, size) for the compiled logger.
+LOG_FROM_STATE = np.array([(SIGNAL_SLICES[signal].start, STATE_SLICES[state].start,
+                            SIGNAL_SLICES[signal].stop - SIGNAL_SLICES[signal].start)
+                           for signal, state in SIGNALS_OF_STATE], dtype=np.int64)
 
 # Integer offsets for compiled code (numba freezes module globals as constants).
 X_POSITION = STATE_SLICES["position"].start
