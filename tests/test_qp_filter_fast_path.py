@@ -27,7 +27,7 @@ from shipland.control.visibility import (
 from shipland.frames.quaternion import dot3
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import QP_OPTIMAL, make_qp_work, solve_qp_into
-from shipland.sim.closed_loop import make_scratch
+from shipland.sim.blocks import make_scratch
 from shipland.sim.params import build_params
 
 TRIALS = 600
