@@ -13,15 +13,23 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-EXIT_BAD_INPUT = 2
-EXIT_INTERNAL = 1
-ERROR_LOG_NAME = "shipland-error.log"
+from shipland.commands import (  # noqa: F401  (part of this module's interface)
+    _SUBCOMMANDS,
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    add_run_options,
+    default_out,
+    output_dir,
+    overrides_from_args,
+    prepare_output_dir,
+    subcommand,
+)
 
-_SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+ERROR_LOG_NAME = "shipland-error.log"
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -33,102 +41,6 @@ class OneLineParser(argparse.ArgumentParser):
         where = f"{command}: " if command else ""
         print(f"shipland: error: {where}{message} (see '{self.prog} --help')", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
-
-
-def subcommand(register: Callable[[argparse._SubParsersAction], None]):
-    """Register a function that adds a sub-parser (with ``set_defaults(func=...)``)."""
-    _SUBCOMMANDS.append(register)
-    return register
-
-
-def add_run_options(parser: argparse.ArgumentParser) -> None:
-    """Options shared by every command that simulates landings (run, campaign, compare)."""
-    parser.add_argument("scenario", help="A, B or the path of a scenario TOML file")
-    parser.add_argument("--profile", choices=["paper", "improved"], default=None,
-                        help="controller profile (default: the scenario's, paper)")
-    vis = parser.add_mutually_exclusive_group()
-    vis.add_argument("--visibility", dest="visibility", action="store_true", default=None,
-                     help="visibility safety filter on (default: the scenario's, on)")
-    vis.add_argument("--no-visibility", dest="visibility", action="store_false",
-                     help="visibility safety filter off")
-    parser.add_argument("--noise", choices=["paper", "centered", "none"], default=None,
-                        help="measurement-noise model (default: the scenario's, paper)")
-    parser.add_argument("--camera", choices=["gimbal", "strapdown"], default=None,
-                        help="gimbal (virtual plane, the paper's case) or a camera fixed to the "
-                             "body (default: the scenario's, gimbal)")
-    parser.add_argument("--t0", type=float, default=None, metavar="SECONDS",
-                        help="fixed switching time (95 for A, 130 for B reproduce the paper's "
-                             "figures); default: from the ship-motion predictor")
-    parser.add_argument("--seed", type=int, default=None, metavar="N", help="noise seed")
-    parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
-                        help="landing-phase duration (default 20 s)")
-    parser.add_argument("--dt", type=float, default=None, metavar="SECONDS",
-                        help="integration step (default 0.001 s)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="override any config field by dotted name, "
-                        "e.g. --set helicopter.mass_kg=8.0 (repeatable)")
-
-
-def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
-    """The ``--set`` overrides plus the dedicated flags, as dotted names."""
-    from shipland.config import parse_override
-
-    out: dict[str, Any] = dict(parse_override(text) for text in args.overrides)
-    named = {
-        "simulation.profile": args.profile,
-        "controller.safety.enabled": args.visibility,
-        "simulation.noise": args.noise,
-        "camera.model": args.camera,
-        "simulation.t0_s": args.t0,
-        "simulation.seed": args.seed,
-        "simulation.duration_s": args.duration,
-        "simulation.dt_s": args.dt,
-    }
-    out.update({k: v for k, v in named.items() if v is not None})
-    return out
-
-
-def _default_out(scenario: str, kind: str) -> Path:
-    stem = Path(scenario).stem if scenario.upper() not in ("A", "B") else scenario.upper()
-    return Path("results") / f"{kind}-{stem}"
-
-
-def prepare_output_dir(path: Path, option: str = "--out") -> Path:
-    """Create the output folder ``path`` and check that files can be written there, before
-    any work is done.
-
-    Raises
-    ------
-    ConfigError
-        ``path`` names a file, or the folder cannot be made or written (permissions, a
-        read-only file system), in one line.
-    """
-    import tempfile
-
-    from shipland.config import ConfigError
-
-    if path.exists() and not path.is_dir():
-        raise ConfigError(f"{option} {path}: is a file, not a folder (give a folder to write in)")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"{option} {path}: cannot create the folder "
-                          f"({exc.strerror or exc})") from None
-    try:
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".shipland-write-test-"):
-            pass
-    except OSError as exc:
-        raise ConfigError(f"{option} {path}: cannot write in the folder "
-                          f"({exc.strerror or exc})") from None
-    return path
-
-
-def output_dir(args: argparse.Namespace, kind: str) -> Path:
-    """The command's output folder (``--out`` or the default), made and checked; it is also
-    where an internal fault's log goes."""
-    out = prepare_output_dir(args.out or _default_out(args.scenario, kind))
-    args.error_log_dir = out
-    return out
 
 
 def print_metrics_summary(metrics: dict[str, Any]) -> None:

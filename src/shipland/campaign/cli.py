@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from shipland.cli import _default_out, add_run_options, overrides_from_args, subcommand
+from shipland.commands import add_run_options, default_out, overrides_from_args, subcommand
 
 
 def _positive_int(text: str) -> int:
@@ -100,7 +100,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
     master_seed = args.seed
     args.seed = None  # the master seed is not a run's noise seed
-    out = args.out or _default_out(args.scenario, "campaign")
+    out = args.out or default_out(args.scenario, "campaign")
     result = run_campaign(
         args.scenario, args.runs, out_dir=out, overrides=overrides_from_args(args),
         vary=args.vary, master_seed=master_seed, workers=args.workers, scheduler=args.scheduler,

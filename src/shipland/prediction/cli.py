@@ -6,7 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
-from shipland.cli import subcommand
+from shipland.commands import subcommand
 
 
 def save_prediction_figures(cfg, window, out: Path) -> list[Path]:
@@ -49,7 +49,7 @@ def _register_predict(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:
-    from shipland.cli import output_dir
+    from shipland.commands import output_dir
     from shipland.config import load_scenario, parse_override
     from shipland.jsonio import dumps
     from shipland.prediction.schedule import predict_landing_window
