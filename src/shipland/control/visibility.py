@@ -526,39 +526,31 @@ def soft_rows(p, s, omega) -> int:
     return count
 
 
-@kernel
-def qp_filter(p, s, omega):
-    """QP filter (``safety.rows = "every_point"``): ``U_con`` closest to ``U`` under every
-    point's barrier row and, with ``limits.limit_command``, the polyhedral thrust and tilt rows
-    (hard), solved by :func:`filter_with_row_slacks_into` (or
-    :func:`filter_with_slack_into`, one shared slack). When the rows cannot
-    all hold, the barrier rows are relaxed by penalised slacks; when the solver fails (or its
-    answer does not check out), the hard limits are applied to ``U`` alone. Both are reported
-    as a relaxed barrier; the logged slack is the largest one.
-
-    Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
-    whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
-    """
-    n_soft = soft_rows(p, s, omega)
-    n_hard = p.limit_rows.shape[0]
-    if p.per_row_slack:
-        status, slack = filter_with_row_slacks_into(
-            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
-            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
-    else:
-        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
-                                               p.limit_rows, p.limit_bounds, n_hard,
-                                               p.slack_weight, s.qp, s.u_applied)
-        for i in range(n_soft):
-            s.slacks[i] = slack
-    # check the answer: hard rows hold, barrier rows hold within the slack
-    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
-    sound = status == QP_OPTIMAL
+@_inline_kernel
+def _limit_rows_at_nominal(u, rows, bounds, n, scale) -> tuple[bool, bool, bool]:
+    """The hard rows at the nominal command, in one pass: ``(holds, limited, sound)`` with
+    ``holds`` whether ``rows[i] u <= bounds[i]`` for all ``i < n`` (the test of phase 1), and,
+    when it does, ``limited`` whether a margin ``bounds[i] - rows[i] u`` is ``<= scale`` and
+    ``sound`` whether every margin is ``>= -scale`` (the check after the solve, with
+    ``U_con = u``); each value is computed by the same operations as there."""
     limited = False
-    for i in range(n_hard):
-        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+    sound = True
+    for i in range(n):
+        lhs = rows[i, 0] * u[0] + rows[i, 1] * u[1] + rows[i, 2] * u[2]
+        if not lhs <= bounds[i]:
+            return False, False, False
+        margin = bounds[i] - lhs
         sound = sound and margin >= -scale
         limited = limited or margin <= scale
+    return True, limited, sound
+
+
+@_inline_kernel
+def _report(p, s, n_soft, sound, limited, slack):
+    """End of :func:`qp_filter`: the barrier row with the least margin at ``U_con``, the soft
+    rows checked within their slacks, the fall-back to the exact limits when the answer does not
+    check out, and whether ``U_con`` differs from ``U``."""
+    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
     best = 0
     best_margin = np.inf
     for i in range(n_soft):
@@ -579,3 +571,60 @@ def qp_filter(p, s, omega):
         acted = acted or s.u_applied[i] != s.u_nominal[i]
     return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
             relaxed, slack)
+
+
+@kernel
+def _qp_filter_solve(p, s, n_soft):
+    """:func:`qp_filter` when ``U`` violates a row: the filter's QP, then the check of its
+    answer (a function of its own, called only then, so that the common path stays small)."""
+    n_hard = p.limit_rows.shape[0]
+    if p.per_row_slack:
+        status, slack = filter_with_row_slacks_into(
+            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
+            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+    else:
+        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
+                                               p.limit_rows, p.limit_bounds, n_hard,
+                                               p.slack_weight, s.qp, s.u_applied)
+        for i in range(n_soft):
+            s.slacks[i] = slack
+    # check the answer: hard rows hold, barrier rows hold within the slack
+    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
+    sound = status == QP_OPTIMAL
+    limited = False
+    for i in range(n_hard):
+        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+        sound = sound and margin >= -scale
+        limited = limited or margin <= scale
+    return _report(p, s, n_soft, sound, limited, slack)
+
+
+@_inline_kernel
+def qp_filter(p, s, omega):
+    """QP filter (``safety.rows = "every_point"``): ``U_con`` closest to ``U`` under every
+    point's barrier row and, with ``limits.limit_command``, the polyhedral thrust and tilt rows
+    (hard), solved by :func:`filter_with_row_slacks_into` (or
+    :func:`filter_with_slack_into`, one shared slack). When the rows cannot
+    all hold, the barrier rows are relaxed by penalised slacks; when the solver fails (or its
+    answer does not check out), the hard limits are applied to ``U`` alone. Both are reported
+    as a relaxed barrier; the logged slack is the largest one.
+
+    When ``U`` already satisfies every row (most calls), the filters return ``U`` bitwise
+    without a QP; that case is taken here directly, with the hard rows read once for the test
+    and the check of the answer, and the same results. Otherwise :func:`_qp_filter_solve`.
+
+    Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
+    whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
+    """
+    n_soft = soft_rows(p, s, omega)
+    u = s.u_nominal
+    if _satisfied(s.soft_rows, s.soft_bounds, n_soft, u):
+        scale = 1e-9 * (1.0 + np.sqrt(dot3(u, u)))
+        holds, limited, sound = _limit_rows_at_nominal(u, p.limit_rows, p.limit_bounds,
+                                                       p.limit_rows.shape[0], scale)
+        if holds:  # the filters' short cut: U_con = U, no slack
+            put(s.u_applied, 0, u)
+            for i in range(n_soft):
+                s.slacks[i] = 0.0
+            return _report(p, s, n_soft, sound, limited, 0.0)
+    return _qp_filter_solve(p, s, n_soft)

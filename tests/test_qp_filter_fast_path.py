@@ -1,0 +1,143 @@
+"""The QP filter's short cuts give exactly the results of the plain path.
+
+``qp_filter`` takes the common case (``U`` satisfies every row, so the filters return it bitwise
+without a QP) itself, reading the hard rows once for the test and for the check of the answer.
+Here it is compared, bit for bit, with the plain composition it replaces (the filter with slacks,
+then the check over every row) on many random states: commands far inside the limits, outside
+them, and within a few ``1e-9`` of a face, where the ``limited`` flag and the soundness check
+change."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numba import njit
+
+from shipland.config import load_scenario
+from shipland.control.limits import limit_thrust_tilt_into
+from shipland.control.visibility import (
+    _row_margin,
+    filter_with_row_slacks_into,
+    filter_with_slack_into,
+    qp_filter,
+    soft_rows,
+)
+from shipland.frames.quaternion import dot3
+from shipland.numerics.arrays import put
+from shipland.numerics.qp import QP_OPTIMAL
+from shipland.sim.closed_loop import make_scratch
+from shipland.sim.params import build_params
+
+TRIALS = 600
+
+
+@njit(cache=False)
+def _plain_qp_filter(p, s, omega):
+    """``qp_filter`` without its short cut: the filter, then the check of its answer."""
+    n_soft = soft_rows(p, s, omega)
+    n_hard = p.limit_rows.shape[0]
+    if p.per_row_slack:
+        status, slack = filter_with_row_slacks_into(
+            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
+            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+    else:
+        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
+                                               p.limit_rows, p.limit_bounds, n_hard,
+                                               p.slack_weight, s.qp, s.u_applied)
+        for i in range(n_soft):
+            s.slacks[i] = slack
+    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
+    sound = status == QP_OPTIMAL
+    limited = False
+    for i in range(n_hard):
+        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+        sound = sound and margin >= -scale
+        limited = limited or margin <= scale
+    best = 0
+    best_margin = np.inf
+    for i in range(n_soft):
+        margin = _row_margin(s.soft_rows[i], s.soft_bounds[i], s.u_applied)
+        sound = sound and margin >= -(s.slacks[i] + scale)
+        if margin < best_margin:
+            best_margin = margin
+            best = i
+    relaxed = slack > 0.0
+    if not sound:
+        put(s.u_applied, 0, s.u_nominal)
+        limited = p.limit_command and limit_thrust_tilt_into(
+            s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        relaxed = True
+        slack = np.nan
+    acted = False
+    for i in range(3):
+        acted = acted or s.u_applied[i] != s.u_nominal[i]
+    return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
+            relaxed, slack)
+
+
+@njit(cache=False)
+def _fast_qp_filter(p, s, omega):
+    return qp_filter(p, s, omega)
+
+
+def _command(rng, rows, bounds):
+    """A command inside the limits, outside them, or within a few 1e-9 of a face."""
+    hover = np.array([0.0, 0.0, 9.81])
+    kind = rng.integers(4)
+    u = hover + rng.normal(0.0, [1.5, 1.5, 1.0])
+    if kind == 0 or rows.shape[0] == 0:
+        return u
+    if kind == 1:
+        return hover + rng.normal(0.0, 5.0, 3)
+    i = rng.integers(rows.shape[0])  # onto face i, then a few 1e-9 either side
+    a = rows[i]
+    u = u + (bounds[i] - a @ u) / (a @ a) * a
+    return u + rng.choice([-3e-8, -1e-8, -5e-9, 0.0, 5e-9, 1e-8]) * a / np.linalg.norm(a)
+
+
+def _same(a, b):
+    return all((x == y) or (np.isnan(x) and np.isnan(y)) for x, y in zip(a, b, strict=True))
+
+
+CASES = {
+    "improved": {},
+    "shared-slack": {"controller.safety.slack": "shared"},
+    "no-limits": {"controller.limits.limit_command": False},
+    "fine-polytope": {"controller.limits.polytope_azimuths": 32,
+                      "controller.limits.polytope_elevations": 3},
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fast_path_is_the_plain_path_bitwise(case):
+    cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0,
+                              **CASES[case]})
+    p = build_params(cfg, 95.0)
+    rng = np.random.default_rng(sorted(CASES).index(case))
+    fast, plain = make_scratch(), make_scratch()
+    omega = np.zeros(3)
+    kinds = set()
+    for _ in range(TRIALS):
+        seen_u = rng.uniform(-5.5e-3, 5.5e-3, 4)
+        seen_n = rng.uniform(-5.5e-3, 5.5e-3, 4)
+        q_ctrl = np.array([*rng.normal(0.0, 0.2, 2), rng.uniform(0.5, 4.0)])
+        v_a_hat = rng.normal(0.0, 1.0, 3)
+        d_hat = rng.normal(0.0, 0.5, 3)
+        u_nominal = _command(rng, p.limit_rows, p.limit_bounds)
+        for s in (fast, plain):
+            s.seen_u[:], s.seen_n[:], s.q_ctrl[:] = seen_u, seen_n, q_ctrl
+            s.v_a_hat[:], s.d_hat[:], s.u_nominal[:] = v_a_hat, d_hat, u_nominal
+            s.u_applied[:] = np.nan
+            s.slacks[:] = np.nan
+        got = _fast_qp_filter(p, fast, omega)
+        want = _plain_qp_filter(p, plain, omega)
+        assert _same(got, want), (got, want)
+        np.testing.assert_array_equal(fast.u_applied, plain.u_applied)
+        np.testing.assert_array_equal(fast.slacks[:4], plain.slacks[:4])
+        kinds.add((got[2], got[3], got[4]))  # acted, limited, relaxed
+    # the trials reach the short cut (untouched), a limit row within the tolerance of U
+    # (limited, untouched), and the QP (acted)
+    assert (False, False, False) in kinds
+    assert any(acted for acted, _, _ in kinds)
+    if p.limit_rows.shape[0]:
+        assert (False, True, False) in kinds
