@@ -1,11 +1,12 @@
 """The QP filter's short cuts give exactly the results of the plain path.
 
 ``qp_filter`` takes the common case (``U`` satisfies every row, so the filters return it bitwise
-without a QP) itself, reading the hard rows once for the test and for the check of the answer.
-Here it is compared, bit for bit, with the plain composition it replaces (the filter with slacks,
-then the check over every row) on many random states: commands far inside the limits, outside
-them, and within a few ``1e-9`` of a face, where the ``limited`` flag and the soundness check
-change."""
+without a QP) itself: it skips the hard rows when ``U`` is inside the ball of
+``control.limits.inner_ball``, and otherwise reads them once for the test and for the check of
+the answer. Here it is compared, bit for bit, with the plain composition it replaces (the filter
+with slacks, then the check over every row) on many random states: commands inside the ball,
+outside the limits, and within a few ``1e-9`` of a face, where the ``limited`` flag and the
+soundness check change; and the ball's claim is checked on its own."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import pytest
 from numba import njit
 
 from shipland.config import load_scenario
-from shipland.control.limits import limit_thrust_tilt_into
+from shipland.control.limits import inner_ball, limit_thrust_tilt_into, thrust_tilt_rows_into
 from shipland.control.visibility import (
     _row_margin,
     filter_with_row_slacks_into,
@@ -117,6 +118,7 @@ def test_fast_path_is_the_plain_path_bitwise(case):
     fast, plain = make_scratch(), make_scratch()
     omega = np.zeros(3)
     kinds = set()
+    in_ball = 0
     for _ in range(TRIALS):
         seen_u = rng.uniform(-5.5e-3, 5.5e-3, 4)
         seen_n = rng.uniform(-5.5e-3, 5.5e-3, 4)
@@ -135,9 +137,79 @@ def test_fast_path_is_the_plain_path_bitwise(case):
         np.testing.assert_array_equal(fast.u_applied, plain.u_applied)
         np.testing.assert_array_equal(fast.slacks[:4], plain.slacks[:4])
         kinds.add((got[2], got[3], got[4]))  # acted, limited, relaxed
+        e = u_nominal - p.limit_ball[:3]
+        in_ball += e @ e <= p.limit_ball[3]
     # the trials reach the short cut (untouched), a limit row within the tolerance of U
     # (limited, untouched), and the QP (acted)
     assert (False, False, False) in kinds
     assert any(acted for acted, _, _ in kinds)
     if p.limit_rows.shape[0]:
         assert (False, True, False) in kinds
+        assert in_ball > TRIALS // 10
+
+
+def _polytope(rng):
+    """Thrust and tilt rows of a random size and shape, in a random row scale."""
+    accel = rng.uniform(5.0, 30.0)
+    tilt = np.radians(rng.uniform(5.0, 70.0))
+    n_az, n_el = int(rng.integers(3, 65)), int(rng.integers(1, 9))
+    rows = np.zeros((n_az * (1 + n_el), 3))
+    bounds = np.zeros(rows.shape[0])
+    thrust_tilt_rows_into(accel, np.tan(tilt), n_az, n_el, rows, bounds, 0)
+    scale = 10.0 ** rng.uniform(-4.0, 4.0, rows.shape[0])
+    return rows * scale[:, None], bounds * scale
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_inner_ball_proves_every_row_with_room(seed):
+    """The claim the short cut rests on: wherever the computed ball test passes (at its boundary
+    too, and towards the nearest face), every computed margin ``b_i - a_i U`` (same operations
+    as the filter) exceeds the tolerance ``1e-9 (1 + ||U||)`` of the filter's check."""
+    rng = np.random.default_rng(seed)
+    rows, bounds = _polytope(rng)
+    ball = inner_ball(rows, bounds)
+    assert ball[3] > 0.0
+    c, r = ball[:3], np.sqrt(ball[3])
+    norm = np.linalg.norm(rows, axis=1)
+    nearest = np.argsort((bounds - rows @ c) / norm)[:8]
+    directions = np.vstack([rng.normal(size=(400, 3)), rows[nearest]])
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    radii = r * np.r_[1.0 + 1e-15 * rng.integers(-2, 3, 200), rng.uniform(0.0, 1.0, 208)]
+    tested = 0
+    for d, rad in zip(directions, radii, strict=True):
+        u = c + rad * d
+        e = u - c
+        if not e[0] * e[0] + e[1] * e[1] + e[2] * e[2] <= ball[3]:
+            continue  # the filter would not take the short cut here
+        tested += 1
+        lhs = rows[:, 0] * u[0] + rows[:, 1] * u[1] + rows[:, 2] * u[2]
+        scale = 1e-9 * (1.0 + np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]))
+        assert (bounds - lhs > scale).all()
+    assert tested > 250
+
+
+def test_inner_ball_none():
+    """No ball (the test never passes) where none is proved: no rows, rows that cannot all hold,
+    a zero or non-finite row, no face above or below the axis."""
+    up = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    cases = [
+        (np.zeros((0, 3)), np.zeros(0)),
+        (up, np.array([-1.0, -1.0])),  # U_z <= -1 and U_z >= 1
+        (up, np.array([1.0, -1.0])),  # a single point: no room
+        (np.vstack([up, np.zeros((1, 3))]), np.array([1.0, 1.0, 1.0])),
+        (up, np.array([1.0, np.inf])),
+        (up[:1], np.array([1.0])),
+    ]
+    for rows, bounds in cases:
+        assert inner_ball(rows, bounds)[3] == -1.0
+    ball = inner_ball(up, np.array([3.0, -1.0]))  # 1 <= U_z <= 3
+    np.testing.assert_allclose(ball, [0.0, 0.0, 2.0, 1.0], rtol=1e-5)
+    assert np.sqrt(ball[3]) < 1.0 - 1e-6
+
+
+def test_the_improved_runs_take_the_ball():
+    """The improved profile's limits have a ball, and hover is inside it."""
+    cfg = load_scenario("A", {"simulation.profile": "improved"})
+    p = build_params(cfg, 95.0)
+    e = np.array([0.0, 0.0, cfg.helicopter.gravity_mps2]) - p.limit_ball[:3]
+    assert e @ e <= p.limit_ball[3]

@@ -8,7 +8,11 @@ import numpy as np
 import pytest
 
 from shipland.config import load_scenario
-from shipland.control.limits import limit_thrust_tilt_into, thrust_tilt_rows_into
+from shipland.control.limits import (
+    inner_ball,
+    limit_thrust_tilt_into,
+    thrust_tilt_rows_into,
+)
 from shipland.sim.params import polyhedral_limits
 from shipland.sim.simulate import simulate
 
@@ -156,9 +160,9 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
     from shipland.sim.params import build_params
 
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
-    params = build_params(cfg, 95.0)._replace(
-        limit_rows=np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]),
-        limit_bounds=np.array([-1.0, -1.0]))
+    rows, bounds = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]), np.array([-1.0, -1.0])
+    params = build_params(cfg, 95.0)._replace(limit_rows=rows, limit_bounds=bounds,
+                                              limit_ball=inner_ball(rows, bounds))
     s = make_scratch()
     s.seen_u[:] = [2e-3, -2e-3, -2e-3, 2e-3]  # the image points the filter sees
     s.seen_n[:] = [2e-3, 2e-3, -2e-3, -2e-3]

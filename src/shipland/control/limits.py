@@ -155,3 +155,61 @@ def thrust_tilt_rows_into(accel_max_mps2: float, max_tilt_tan: float, n_azimuth:
             bounds[row] = accel_max_mps2 * _elevation_bound(alpha, 0.5 * width, kappa)
             row += 1
     return count
+
+
+#: Margin (m/s^2, relative to 1 + ||U||) that :func:`inner_ball` keeps from every face: far
+#: above the tolerance ``1e-9 (1 + ||U||)`` of the QP filter's check and the rounding errors.
+BALL_MARGIN = 1e-6
+
+
+def inner_ball(rows: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """A ball ``||U - c||^2 <= r2`` inside the polyhedron ``rows U <= bounds`` with room to
+    spare, as ``[c_x, c_y, c_z, r2]`` (``r2 = -1``: none, the test never passes).
+
+    The QP filter (:func:`shipland.control.visibility.qp_filter`) reads it to skip the rows at
+    a command ``U`` inside it: when the computed ``(U_x - c_x)^2 + (U_y - c_y)^2 +
+    (U_z - c_z)^2 <= r2``, every row's computed margin ``bounds[i] - rows[i] U`` exceeds
+    ``1e-9 (1 + ||U||)``, so every row holds and none is within that tolerance. Proof: with
+    ``s_i = (b_i - a_i c) / ||a_i||`` and ``W = ||c|| + max(min_i s_i, 0)`` (a bound on
+    ``||U||``), the radius is ``r = min_i (s_i - delta_i)`` with ``||a_i|| delta_i =
+    BALL_MARGIN (1 + W) + 1e-12 (|b_i| + ||a_i|| W)``, shrunk by ``1e-12`` (relative) before
+    squaring. The computed test passing gives ``||U - c|| <= r`` (its rounding is relative,
+    about ``1e-16``); then ``b_i - a_i U >= ||a_i|| (s_i - r) >= ||a_i|| delta_i`` exactly, up
+    to the rounding of ``s_i`` (covered by the ``1e-12`` term). The computed ``a_i U`` is within
+    about ``1e-15 ||a_i|| W`` of the exact one and the subtraction rounds relatively, so the
+    computed margin exceeds ``BALL_MARGIN (1 + W) (1 - 1e-9) > 1e-9 (1 + ||U||)``.
+
+    The centre is on the ``U_z`` axis (the axis of the thrust and tilt polyhedron of
+    :func:`thrust_tilt_rows_into`), at the height that maximises the smallest ``s_i`` (over the
+    crossings of the lines ``s_i(z)``). No ball when there are no rows, a row is not finite or
+    (nearly) zero, or no such point is inside with room to spare. Plain Python, run once per
+    run (:func:`shipland.sim.params.build_params`); the ball belongs to these rows and must be
+    rebuilt with them.
+    """
+    rows = np.asarray(rows, dtype=np.float64)
+    bounds = np.asarray(bounds, dtype=np.float64)
+    none = np.array([0.0, 0.0, 0.0, -1.0])
+    if rows.shape[0] == 0 or not (np.isfinite(rows).all() and np.isfinite(bounds).all()):
+        return none
+    norm = np.linalg.norm(rows[:, :3], axis=1)
+    if not (norm > 1e-150).all():
+        return none
+    beta = bounds / norm  # s_i(z) = beta_i - gamma_i z at c = (0, 0, z)
+    gamma = rows[:, 2] / norm
+    up, down = gamma < 0.0, gamma > 0.0
+    if not (up.any() and down.any()):
+        return none
+    # the maximum of min_i s_i(z) is where a rising line crosses a falling one
+    bi, gi = beta[up][:, None], gamma[up][:, None]
+    bj, gj = beta[down][None, :], gamma[down][None, :]
+    candidates = ((bi - bj) / (gi - gj)).ravel()
+    heights = np.min(beta[None, :] - gamma[None, :] * candidates[:, None], axis=1)
+    z = float(candidates[np.argmax(heights)])
+    centre = np.array([0.0, 0.0, z])
+    s = (bounds - rows[:, :3] @ centre) / norm
+    w = abs(z) + max(float(s.min()), 0.0)
+    delta = (BALL_MARGIN * (1.0 + w) + 1e-12 * (np.abs(bounds) + norm * w)) / norm
+    radius = float(np.min(s - delta)) * (1.0 - 1e-12)
+    if not radius > 0.0:
+        return none
+    return np.array([0.0, 0.0, z, radius * radius])

@@ -610,8 +610,10 @@ def qp_filter(p, s, omega):
     as a relaxed barrier; the logged slack is the largest one.
 
     When ``U`` already satisfies every row (most calls), the filters return ``U`` bitwise
-    without a QP; that case is taken here directly, with the hard rows read once for the test
-    and the check of the answer, and the same results. Otherwise :func:`_qp_filter_solve`.
+    without a QP; that case is taken here directly, with the same results: the hard rows are
+    not read at all when ``U`` is inside ``p.limit_ball`` (:func:`~shipland.control.limits.
+    inner_ball`: every hard margin then exceeds the tolerance of the check), otherwise once for
+    the test and the check of the answer. Otherwise :func:`_qp_filter_solve`.
 
     Returns ``E`` and ``F U_con`` of the row with the least margin, whether the filter acted,
     whether a hard row is active, whether the barrier was relaxed, and the slack (m/s^2).
@@ -619,9 +621,14 @@ def qp_filter(p, s, omega):
     n_soft = soft_rows(p, s, omega)
     u = s.u_nominal
     if _satisfied(s.soft_rows, s.soft_bounds, n_soft, u):
-        scale = 1e-9 * (1.0 + np.sqrt(dot3(u, u)))
-        holds, limited, sound = _limit_rows_at_nominal(u, p.limit_rows, p.limit_bounds,
-                                                       p.limit_rows.shape[0], scale)
+        ball = p.limit_ball
+        d0, d1, d2 = u[0] - ball[0], u[1] - ball[1], u[2] - ball[2]
+        if d0 * d0 + d1 * d1 + d2 * d2 <= ball[3]:  # every hard margin > the tolerance
+            holds, limited, sound = True, False, True
+        else:
+            scale = 1e-9 * (1.0 + np.sqrt(dot3(u, u)))
+            holds, limited, sound = _limit_rows_at_nominal(u, p.limit_rows, p.limit_bounds,
+                                                           p.limit_rows.shape[0], scale)
         if holds:  # the filters' short cut: U_con = U, no slack
             put(s.u_applied, 0, u)
             for i in range(n_soft):

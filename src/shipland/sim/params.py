@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from shipland.config.schema import ScenarioConfig
-from shipland.control.limits import thrust_tilt_rows_into
+from shipland.control.limits import inner_ball, thrust_tilt_rows_into
 from shipland.control.observer import filtered_observer_gains
 from shipland.ship.motion import sinusoid_tables, square_corners
 from shipland.sim.integrator import sampler_capacity
@@ -94,6 +94,8 @@ class LoopParams(NamedTuple):
     per_row_slack: bool
     limit_rows: np.ndarray  # (K, 3) polyhedral thrust and tilt rows, K = 0 without limits
     limit_bounds: np.ndarray  # (K,) m/s^2
+    limit_ball: np.ndarray  # (4,) ball inside those rows (control.limits.inner_ball): rebuild
+    # it with them
     descent_enabled: bool
     descent_gate_min_m: float
     descent_gate_slope: float
@@ -226,6 +228,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         per_row_slack=ctl.safety.slack == "per_row",
         limit_rows=limit_rows,
         limit_bounds=limit_bounds,
+        limit_ball=inner_ball(limit_rows, limit_bounds),
         descent_enabled=ctl.descent.enabled,
         descent_gate_min_m=ctl.descent.gate_min_m,
         descent_gate_slope=ctl.descent.gate_slope,
