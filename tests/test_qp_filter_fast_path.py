@@ -6,7 +6,8 @@ without a QP) itself: it skips the hard rows when ``U`` is inside the ball of
 the answer. Here it is compared, bit for bit, with the plain composition it replaces (the filter
 with slacks, then the check over every row) on many random states: commands inside the ball,
 outside the limits, and within a few ``1e-9`` of a face, where the ``limited`` flag and the
-soundness check change; and the ball's claim is checked on its own."""
+soundness check change; the ball's claim is checked on its own, and the solver told of it (it
+then passes over the hard rows at iterates inside it) against the solver untold."""
 
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ from shipland.control.visibility import (
 )
 from shipland.frames.quaternion import dot3
 from shipland.numerics.arrays import put
-from shipland.numerics.qp import QP_OPTIMAL
+from shipland.numerics.qp import QP_OPTIMAL, make_qp_work, solve_qp_into
 from shipland.sim.closed_loop import make_scratch
 from shipland.sim.params import build_params
 
@@ -213,3 +214,55 @@ def test_the_improved_runs_take_the_ball():
     p = build_params(cfg, 95.0)
     e = np.array([0.0, 0.0, cfg.helicopter.gravity_mps2]) - p.limit_ball[:3]
     assert e @ e <= p.limit_ball[3]
+
+
+@njit(cache=False)
+def _solve_both(hess, lin, rows, bounds, m, plain, told, x_plain, x_told):
+    return (solve_qp_into(hess, lin, rows, bounds, m, plain, x_plain),
+            solve_qp_into(hess, lin, rows, bounds, m, told, x_told))
+
+
+@pytest.mark.parametrize("n_extra", [0, 1, 4])
+def test_solver_told_of_the_ball_solves_alike(n_extra):
+    """``solve_qp_into`` told that the first rows hold inside a ball (``QPWork.n_ball``)
+    returns what it returns untold, bit for bit (solution, status, active set, multipliers,
+    steps), with 3, 4 and 7 variables (the extra ones with zero columns in the ball's rows,
+    as the slacks of the filter)."""
+    rng = np.random.default_rng(n_extra)
+    n = 3 + n_extra
+    hard, hard_b = _polytope(rng)
+    ball = inner_ball(hard, hard_b)
+    k = hard.shape[0]
+    plain, told = make_qp_work(n, k + 12), make_qp_work(n, k + 12)
+    told.ball[:] = ball
+    told.n_ball[0] = k
+    c, r = ball[:3], np.sqrt(ball[3])
+    reached = 0
+    for _ in range(300):
+        n_soft = int(rng.integers(1, 6))
+        rows = np.zeros((k + 12, n))
+        bounds = np.zeros(k + 12)
+        rows[:k, :3], bounds[:k] = hard, hard_b
+        soft = rng.normal(size=(n_soft, n))
+        target = c + r * rng.uniform(0.0, 1.3) * rng.normal(size=3) / np.sqrt(3.0)
+        rows[k:k + n_soft] = soft
+        bounds[k:k + n_soft] = soft[:, :3] @ target + rng.normal(0.0, 0.5, n_soft)
+        if n_extra:  # -s_i <= 0
+            for i in range(n_extra):
+                rows[k + n_soft + i, 3 + i] = -1.0
+        m = k + n_soft + n_extra
+        hess = np.diag(np.r_[np.ones(3), rng.uniform(1.0, 1e4, n_extra)])
+        lin = np.r_[-(c + r * rng.uniform(0.0, 1.2) * rng.normal(size=3) / np.sqrt(3.0)),
+                    np.zeros(n_extra)]
+        x_plain, x_told = np.zeros(n), np.zeros(n)
+        status = _solve_both(hess, lin, rows, bounds, m, plain, told, x_plain, x_told)
+        assert status[0] == status[1]
+        np.testing.assert_array_equal(x_plain, x_told)
+        assert plain.iterations[0] == told.iterations[0]
+        q = plain.n_active[0]
+        assert q == told.n_active[0]
+        np.testing.assert_array_equal(plain.active[:q], told.active[:q])
+        np.testing.assert_array_equal(plain.mult[:m], told.mult[:m])
+        e = x_told[:3] - c
+        reached += plain.iterations[0] > 0 and e @ e <= ball[3]
+    assert reached > 30  # solutions inside the ball, where the hard rows were passed over

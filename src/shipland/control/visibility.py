@@ -573,11 +573,31 @@ def _report(p, s, n_soft, sound, limited, slack):
             relaxed, slack)
 
 
+@_inline_kernel
+def _in_ball(u, ball) -> bool:
+    """Whether ``u`` is inside ``ball = [c, r2]`` (:func:`shipland.control.limits.inner_ball`)."""
+    d0, d1, d2 = u[0] - ball[0], u[1] - ball[1], u[2] - ball[2]
+    return d0 * d0 + d1 * d1 + d2 * d2 <= ball[3]
+
+
+@kernel
+def _set_ball(work, ball, n_rows) -> None:
+    """Tell the solver that the first ``n_rows`` rows of the problems it solves with ``work``
+    hold strictly inside ``ball`` (:class:`shipland.numerics.qp.QPWork`)."""
+    for i in range(4):
+        work.ball[i] = ball[i]
+    work.n_ball[0] = n_rows
+
+
 @kernel
 def _qp_filter_solve(p, s, n_soft):
     """:func:`qp_filter` when ``U`` violates a row: the filter's QP, then the check of its
-    answer (a function of its own, called only then, so that the common path stays small)."""
+    answer (a function of its own, called only then, so that the common path stays small).
+    Every QP of the filter has the hard rows first, so the solver is told that they hold
+    inside ``p.limit_ball`` (it then passes them over there, with the same result)."""
     n_hard = p.limit_rows.shape[0]
+    _set_ball(s.qp, p.limit_ball, n_hard)
+    _set_ball(s.slack_work.qp, p.limit_ball, n_hard)
     if p.per_row_slack:
         status, slack = filter_with_row_slacks_into(
             s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
@@ -592,10 +612,11 @@ def _qp_filter_solve(p, s, n_soft):
     scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
     sound = status == QP_OPTIMAL
     limited = False
-    for i in range(n_hard):
-        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
-        sound = sound and margin >= -scale
-        limited = limited or margin <= scale
+    if not _in_ball(s.u_applied, p.limit_ball):  # else every hard margin exceeds the scale
+        for i in range(n_hard):
+            margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+            sound = sound and margin >= -scale
+            limited = limited or margin <= scale
     return _report(p, s, n_soft, sound, limited, slack)
 
 
@@ -621,9 +642,7 @@ def qp_filter(p, s, omega):
     n_soft = soft_rows(p, s, omega)
     u = s.u_nominal
     if _satisfied(s.soft_rows, s.soft_bounds, n_soft, u):
-        ball = p.limit_ball
-        d0, d1, d2 = u[0] - ball[0], u[1] - ball[1], u[2] - ball[2]
-        if d0 * d0 + d1 * d1 + d2 * d2 <= ball[3]:  # every hard margin > the tolerance
+        if _in_ball(u, p.limit_ball):  # every hard margin exceeds the tolerance
             holds, limited, sound = True, False, True
         else:
             scale = 1e-9 * (1.0 + np.sqrt(dot3(u, u)))

@@ -87,6 +87,10 @@ class QPWork(NamedTuple):
     hess4: np.ndarray  # (4, 4) phase-2 Hessian diag(1, 1, 1, slack_weight)
     lin4: np.ndarray  # (4,)
     x4: np.ndarray  # (4,) phase-2 solution (u, s)
+    ball: np.ndarray  # (4,) [c_x, c_y, c_z, r2]: see n_ball
+    n_ball: np.ndarray  # (1,) int64: rows[:n_ball] of the problems solved with this work hold
+    # strictly (negative computed residuals) wherever (x[:3] - c)^2 <= r2
+    # (shipland.control.limits.inner_ball); 0: none known
 
 
 @register_jitable  # callable from compiled code (make_slack_work); still plain Python
@@ -99,6 +103,8 @@ def make_qp_work(n_max: int, m_max: int) -> QPWork:
     n_max = max(int(n_max), 1)
     m_max = max(int(m_max), 1)
     f8, i8 = np.float64, np.int64
+    ball = np.zeros(4, f8)
+    ball[3] = -1.0  # no ball (and n_ball = 0)
     return QPWork(
         np.zeros((n_max, n_max), f8), np.zeros((n_max, n_max), f8),
         np.zeros((n_max, n_max), f8), np.zeros(n_max, f8), np.zeros(n_max, f8),
@@ -106,7 +112,7 @@ def make_qp_work(n_max: int, m_max: int) -> QPWork:
         np.zeros(1, i8), np.zeros(m_max, f8), np.zeros(m_max, f8), np.zeros(m_max, i8),
         np.zeros(m_max, f8),
         np.zeros((3, 3), f8), np.zeros(3, f8), np.zeros((m_max, 4), f8), np.zeros(m_max, f8),
-        np.zeros((4, 4), f8), np.zeros(4, f8), np.zeros(4, f8),
+        np.zeros((4, 4), f8), np.zeros(4, f8), np.zeros(4, f8), ball, np.zeros(1, i8),
     )
 
 
@@ -225,34 +231,51 @@ def _inverse_norm(rows, i, n, inv_norm) -> float:
 
 
 @kernel
-def _residuals_into(rows, bounds, m, n, x, residual) -> None:
-    """``residual[i] = rows[i] x - bounds[i]`` for ``i < m``; written out for 3 and 4 variables
-    (with ``x`` in registers this is several times faster than the loop over ``n``)."""
+def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
+    """``residual[i] = rows[i] x - bounds[i]`` for ``first <= i < m``; written out for 3 and 4
+    variables (with ``x`` in registers this is several times faster than the loop over ``n``)."""
     if n == 3:
         x0, x1, x2 = x[0], x[1], x[2]
-        for i in range(m):
+        for i in range(first, m):
             residual[i] = rows[i, 0] * x0 + rows[i, 1] * x1 + rows[i, 2] * x2 - bounds[i]
     elif n == 4:
         x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
-        for i in range(m):
+        for i in range(first, m):
             residual[i] = (rows[i, 0] * x0 + rows[i, 1] * x1 + rows[i, 2] * x2
                            + rows[i, 3] * x3 - bounds[i])
     else:
-        for i in range(m):
+        for i in range(first, m):
             residual[i] = _row_dot(rows, i, x, n) - bounds[i]
 
 
 @kernel
-def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual,
-                   x_unc_norm) -> tuple[int, float]:
+def _first_row(x, m, work) -> int:
+    """First row that may be violated at ``x``: ``min(n_ball, m)`` when ``x[:3]`` is inside the
+    work's ball (the rows before hold strictly there, so their residuals are negative and they
+    are passed over anyway), else 0."""
+    first = work.n_ball[0]
+    if first <= 0:
+        return 0
+    ball = work.ball
+    e0, e1, e2 = x[0] - ball[0], x[1] - ball[1], x[2] - ball[2]
+    if e0 * e0 + e1 * e1 + e2 * e2 <= ball[3]:
+        return min(first, m)
+    return 0
+
+
+@kernel
+def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_norm,
+                   work) -> tuple[int, float]:
     """Inactive row with the largest normalised violation beyond the tolerance, and that
     violation: ``(-1, 0.0)`` when none, ``(i, inf)`` for a zero row with a negative bound.
-    Rows with ``a x <= b`` are passed over without computing their norm."""
-    _residuals_into(rows, bounds, m, n, x, residual)
+    Rows with ``a x <= b`` are passed over without computing their norm, and rows the work's
+    ball proves to hold (:func:`_first_row`) without computing their residual."""
+    first = _first_row(x, m, work)
+    _residuals_into(rows, bounds, first, m, n, x, residual)
     x_norm = _norm(x, n)
     best = -1
     best_v = 0.0
-    for i in range(m):
+    for i in range(first, m):
         v = residual[i]
         if not v > 0.0 or is_active[i] != 0:
             continue
@@ -408,7 +431,11 @@ def solve_qp_into(hessian: np.ndarray, linear: np.ndarray, rows: np.ndarray,
     bounds : (m_max,) ``b_i``, in the units of ``a_i x``.
     m : number of rows used, ``0 <= m <= min(m_max, work m_max)``.
     work : :class:`QPWork`; gets the active set and multipliers (``n_active``, ``active``,
-        ``lam``, ``mult``, ``iterations``).
+        ``lam``, ``mult``, ``iterations``). When its ``n_ball`` is positive, the caller knows
+        that ``rows[:n_ball]`` hold strictly wherever ``||x[:3] - c||^2 <= r2`` (``ball =
+        [c, r2]``, computed as ``(x_0 - c_0)^2 + (x_1 - c_1)^2 + (x_2 - c_2)^2``; see
+        :func:`shipland.control.limits.inner_ball`): at an iterate inside the ball they are
+        not read (they could not be chosen), which changes nothing in the result.
     x : (n,) output.
 
     Returns
@@ -426,6 +453,8 @@ def solve_qp_into(hessian: np.ndarray, linear: np.ndarray, rows: np.ndarray,
         raise ValueError("solve_qp_into: m exceeds the rows, bounds or work arrays")
     if m > 0 and rows.shape[1] < n:
         raise ValueError("solve_qp_into: rows have fewer than n columns")
+    if work.n_ball[0] > 0 and n < 3:
+        raise ValueError("solve_qp_into: a ball of rows needs n >= 3")
     if not _factor_into(hessian, n, work.chol, work.jmat):
         record_solution(0, m, 0, work)
         return QP_NOT_CONVEX
@@ -441,7 +470,7 @@ def solve_qp_into(hessian: np.ndarray, linear: np.ndarray, rows: np.ndarray,
     max_iter = 4 * (m + n) + 10
     while True:
         p, viol = _most_violated(rows, bounds, m, n, x, inv_norm, is_active, work.residual,
-                                 x_unc_norm)
+                                 x_unc_norm, work)
         if p < 0:
             break
         if viol == np.inf:  # zero row with a negative bound
