@@ -590,34 +590,37 @@ def _set_ball(work, ball, n_rows) -> None:
 
 
 @kernel
-def _qp_filter_solve(p, s, n_soft):
-    """:func:`qp_filter` when ``U`` violates a row: the filter's QP, then the check of its
-    answer (a function of its own, called only then, so that the common path stays small).
-    Every QP of the filter has the hard rows first, so the solver is told that they hold
-    inside ``p.limit_ball`` (it then passes them over there, with the same result)."""
-    n_hard = p.limit_rows.shape[0]
-    _set_ball(s.qp, p.limit_ball, n_hard)
-    _set_ball(s.slack_work.qp, p.limit_ball, n_hard)
-    if p.per_row_slack:
+def _qp_filter_solve(u_nominal, rows, bounds, n_soft, hard_rows, hard_bounds, hard_ball,
+                     per_row_slack, slack_weight, work, slack_work, out,
+                     slacks) -> tuple[bool, bool, float]:
+    """:func:`qp_filter` when ``U`` violates a row: the filter's QP and the check of its answer
+    against the hard rows, ``(sound, limited, slack)`` (a function of its own, called only
+    then, so that the common path stays small; it is given only the arrays it needs, since
+    every array passed costs on every call). Every QP of the filter has the hard rows first, so
+    the solver is told that they hold inside ``hard_ball`` (it then passes them over there,
+    with the same result)."""
+    n_hard = hard_rows.shape[0]
+    _set_ball(work, hard_ball, n_hard)
+    _set_ball(slack_work.qp, hard_ball, n_hard)
+    if per_row_slack:
         status, slack = filter_with_row_slacks_into(
-            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
-            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+            u_nominal, rows, bounds, n_soft, hard_rows, hard_bounds, n_hard, slack_weight, work,
+            slack_work, out, slacks)
     else:
-        status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
-                                               p.limit_rows, p.limit_bounds, n_hard,
-                                               p.slack_weight, s.qp, s.u_applied)
+        status, slack = filter_with_slack_into(u_nominal, rows, bounds, n_soft, hard_rows,
+                                               hard_bounds, n_hard, slack_weight, work, out)
         for i in range(n_soft):
-            s.slacks[i] = slack
-    # check the answer: hard rows hold, barrier rows hold within the slack
-    scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
+            slacks[i] = slack
+    # check the answer: hard rows hold (the barrier rows are checked by _report)
+    scale = 1e-9 * (1.0 + np.sqrt(dot3(out, out)))
     sound = status == QP_OPTIMAL
     limited = False
-    if not _in_ball(s.u_applied, p.limit_ball):  # else every hard margin exceeds the scale
+    if not _in_ball(out, hard_ball):  # else every hard margin exceeds the scale
         for i in range(n_hard):
-            margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+            margin = hard_bounds[i] - dot3(hard_rows[i], out)
             sound = sound and margin >= -scale
             limited = limited or margin <= scale
-    return _report(p, s, n_soft, sound, limited, slack)
+    return sound, limited, slack
 
 
 @_inline_kernel
@@ -653,4 +656,7 @@ def qp_filter(p, s, omega):
             for i in range(n_soft):
                 s.slacks[i] = 0.0
             return _report(p, s, n_soft, sound, limited, 0.0)
-    return _qp_filter_solve(p, s, n_soft)
+    sound, limited, slack = _qp_filter_solve(
+        u, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds, p.limit_ball,
+        p.per_row_slack, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+    return _report(p, s, n_soft, sound, limited, slack)
