@@ -37,22 +37,22 @@ TRIALS = 600
 def _plain_qp_filter(p, s, omega):
     """``qp_filter`` without its short cut: the filter, then the check of its answer."""
     n_soft = soft_rows(p, s, omega)
-    n_hard = p.limit_rows.shape[0]
-    if p.per_row_slack:
+    n_hard = p.limits.rows.shape[0]
+    if p.safety.per_row_slack:
         status, slack = filter_with_row_slacks_into(
-            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds,
-            n_hard, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+            s.u_nominal, s.soft_rows, s.soft_bounds, n_soft, p.limits.rows, p.limits.bounds,
+            n_hard, p.safety.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
     else:
         status, slack = filter_with_slack_into(s.u_nominal, s.soft_rows, s.soft_bounds, n_soft,
-                                               p.limit_rows, p.limit_bounds, n_hard,
-                                               p.slack_weight, s.qp, s.u_applied)
+                                               p.limits.rows, p.limits.bounds, n_hard,
+                                               p.safety.slack_weight, s.qp, s.u_applied)
         for i in range(n_soft):
             s.slacks[i] = slack
     scale = 1e-9 * (1.0 + np.sqrt(dot3(s.u_applied, s.u_applied)))
     sound = status == QP_OPTIMAL
     limited = False
     for i in range(n_hard):
-        margin = p.limit_bounds[i] - dot3(p.limit_rows[i], s.u_applied)
+        margin = p.limits.bounds[i] - dot3(p.limits.rows[i], s.u_applied)
         sound = sound and margin >= -scale
         limited = limited or margin <= scale
     best = 0
@@ -66,8 +66,8 @@ def _plain_qp_filter(p, s, omega):
     relaxed = slack > 0.0
     if not sound:
         put(s.u_applied, 0, s.u_nominal)
-        limited = p.limit_command and limit_thrust_tilt_into(
-            s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        limited = p.limits.limit_command and limit_thrust_tilt_into(
+            s.u_applied, p.helicopter.thrust_max_n / p.helicopter.mass_kg, p.limits.max_tilt_tan)
         relaxed = True
         slack = np.nan
     acted = False
@@ -126,7 +126,7 @@ def test_fast_path_is_the_plain_path_bitwise(case):
         q_ctrl = np.array([*rng.normal(0.0, 0.2, 2), rng.uniform(0.5, 4.0)])
         v_a_hat = rng.normal(0.0, 1.0, 3)
         d_hat = rng.normal(0.0, 0.5, 3)
-        u_nominal = _command(rng, p.limit_rows, p.limit_bounds)
+        u_nominal = _command(rng, p.limits.rows, p.limits.bounds)
         for s in (fast, plain):
             s.seen_u[:], s.seen_n[:], s.q_ctrl[:] = seen_u, seen_n, q_ctrl
             s.v_a_hat[:], s.d_hat[:], s.u_nominal[:] = v_a_hat, d_hat, u_nominal
@@ -138,13 +138,13 @@ def test_fast_path_is_the_plain_path_bitwise(case):
         np.testing.assert_array_equal(fast.u_applied, plain.u_applied)
         np.testing.assert_array_equal(fast.slacks[:4], plain.slacks[:4])
         kinds.add((got[2], got[3], got[4]))  # acted, limited, relaxed
-        e = u_nominal - p.limit_ball[:3]
-        in_ball += e @ e <= p.limit_ball[3]
+        e = u_nominal - p.limits.ball[:3]
+        in_ball += e @ e <= p.limits.ball[3]
     # the trials reach the short cut (untouched), a limit row within the tolerance of U
     # (limited, untouched), and the QP (acted)
     assert (False, False, False) in kinds
     assert any(acted for acted, _, _ in kinds)
-    if p.limit_rows.shape[0]:
+    if p.limits.rows.shape[0]:
         assert (False, True, False) in kinds
         assert in_ball > TRIALS // 10
 
@@ -212,8 +212,8 @@ def test_the_improved_runs_take_the_ball():
     """The improved profile's limits have a ball, and hover is inside it."""
     cfg = load_scenario("A", {"simulation.profile": "improved"})
     p = build_params(cfg, 95.0)
-    e = np.array([0.0, 0.0, cfg.helicopter.gravity_mps2]) - p.limit_ball[:3]
-    assert e @ e <= p.limit_ball[3]
+    e = np.array([0.0, 0.0, cfg.helicopter.gravity_mps2]) - p.limits.ball[:3]
+    assert e @ e <= p.limits.ball[3]
 
 
 @njit(cache=False)

@@ -161,8 +161,9 @@ def test_solver_failure_falls_back_to_the_hard_limits_and_says_so():
 
     cfg = load_scenario("A", {"simulation.profile": "improved", "simulation.t0_s": 95.0})
     rows, bounds = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]), np.array([-1.0, -1.0])
-    params = build_params(cfg, 95.0)._replace(limit_rows=rows, limit_bounds=bounds,
-                                              limit_ball=inner_ball(rows, bounds))
+    params = build_params(cfg, 95.0)
+    params = params._replace(limits=params.limits._replace(
+        rows=rows, bounds=bounds, ball=inner_ball(rows, bounds)))
     s = make_scratch()
     s.seen_u[:] = [2e-3, -2e-3, -2e-3, 2e-3]  # the image points the filter sees
     s.seen_n[:] = [2e-3, 2e-3, -2e-3, -2e-3]

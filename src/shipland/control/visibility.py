@@ -368,7 +368,7 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
 def rows_violated(p, s, bound) -> bool:
     """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
     row's scale (checked after every solve)."""
-    if p.strapdown and p.fov_rectangle:
+    if p.camera.strapdown and p.camera.fov_rectangle:
         for row in range(2):
             scale = 1e-9 * (abs(s.bounds[row]) + 1e-300)
             if dot3(s.f_rows[row], s.u_applied) > s.bounds[row] + scale:
@@ -384,27 +384,29 @@ def gimbal_filter(p, s):
     Returns the worst point, ``h`` (against ``iota``), the true ``h_dot = L V_a``, ``E``,
     ``L U_con`` and whether the filter acted; ``s.u_applied`` gets ``U_con``.
     """
+    cam, safety, gravity = p.camera, p.safety, p.helicopter.gravity
     worst = worst_point(s.image_u, s.image_n)
     u_w = s.image_u[worst]
     n_w = s.image_n[worst]
     depth = s.q_ctrl[2]
-    h = barrier_value(u_w, n_w, p.fov_radius_m)
-    barrier_gradient_into(u_w, n_w, s.q_true[2], p.focal_length_m, s.l_dot_row)
+    h = barrier_value(u_w, n_w, cam.fov_radius_m)
+    barrier_gradient_into(u_w, n_w, s.q_true[2], cam.focal_length_m, s.l_dot_row)
     h_true_dot = dot3(s.l_dot_row, s.v_a)  # logged: true depth and velocity (63)
-    if p.camera_sampled:  # the filter works on the camera's last frame
+    if cam.sampled:  # the filter works on the camera's last frame
         seen = worst_point(s.seen_u, s.seen_n)
         u_w = s.seen_u[seen]
         n_w = s.seen_n[seen]
-    barrier_gradient_into(u_w, n_w, depth, p.focal_length_m, s.l_row)
-    if not p.safety_enabled:
+    barrier_gradient_into(u_w, n_w, depth, cam.focal_length_m, s.l_row)
+    if not safety.enabled:
         put(s.u_applied, 0, s.u_nominal)
         return worst, h, h_true_dot, np.nan, np.nan, False
-    if p.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
+    if safety.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
         return worst, h, h_true_dot, np.nan, np.nan, False
-    h_filter = barrier_value(u_w, n_w, p.fov_radius_m - p.safety_margin_m)
-    barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, p.focal_length_m, s.l_dot_row)
-    bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat, p.gravity, p.k1,
-                          p.k2)
+    h_filter = barrier_value(u_w, n_w, cam.fov_radius_m - safety.margin_m)
+    barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, cam.focal_length_m, s.l_dot_row)
+    bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat,
+                          gravity, safety.k1,
+                          safety.k2)
     active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
     return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
 
@@ -417,49 +419,52 @@ def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
     depth from the ray meeting the deck plane at ``q_z``, ``Omega`` from the gyro and
     ``Omega_dot`` from the model with the previous step's torque. Returns as
     :func:`_gimbal_filter` (``h_dot`` from the true image motion)."""
-    if p.fov_rectangle:
+    cam, safety, gravity = p.camera, p.safety, p.helicopter.gravity
+    if cam.fov_rectangle:
         ku = worst_point_axis(s.cam_u)
         kn = worst_point_axis(s.cam_n)
-        a, b = p.fov_half_widths_m[0], p.fov_half_widths_m[1]
+        a, b = cam.fov_half_widths_m[0], cam.fov_half_widths_m[1]
         hu = a * a - s.cam_u[ku] ** 2
         hn = b * b - s.cam_n[kn] ** 2
         worst = ku if hu <= hn else kn
         h = min(hu, hn)
     else:
         worst = worst_point(s.cam_u, s.cam_n)
-        h = barrier_value(s.cam_u[worst], s.cam_n[worst], p.fov_radius_m)
+        h = barrier_value(s.cam_u[worst], s.cam_n[worst], cam.fov_radius_m)
     # true h_dot (logging) from the true camera point and velocity
-    angular_acceleration_estimate_into(omega, torque_held, d_tau_hat, p.inertia, s.omega_dot_hat)
-    if p.fov_rectangle:
+    angular_acceleration_estimate_into(omega, torque_held, d_tau_hat, p.helicopter.inertia,
+                                       s.omega_dot_hat)
+    if cam.fov_rectangle:
         axis = 0 if worst == ku and hu <= hn else 1
         _, _, h_true_dot = fov_rectangle_constraint_into(
-            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
-            s.d_hat, p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis], p.k1, p.k2,
-            s.l_row)
+            s.cam_points[worst], s.r_true, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a,
+            s.d_hat, gravity, cam.focal_length_m, axis, cam.fov_half_widths_m[axis], safety.k1,
+            safety.k2, s.l_row)
     else:
         _, _, h_true_dot = fov_circle_constraint_into(
-            s.cam_points[worst], s.r_true, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a,
-            s.d_hat, p.gravity, p.focal_length_m, p.fov_radius_m, p.k1, p.k2, s.l_row)
-    if not p.safety_enabled:
+            s.cam_points[worst], s.r_true, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a,
+            s.d_hat, gravity, cam.focal_length_m, cam.fov_radius_m, safety.k1, safety.k2, s.l_row)
+    if not safety.enabled:
         put(s.u_applied, 0, s.u_nominal)
         return worst, h, h_true_dot, np.nan, np.nan, False
-    if p.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
+    if safety.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
         return worst, h, h_true_dot, np.nan, np.nan, False
     seen = worst
-    if p.camera_sampled:  # the filter works on the camera's last frame
-        if p.fov_rectangle:
+    if cam.sampled:  # the filter works on the camera's last frame
+        if cam.fov_rectangle:
             ku = worst_point_axis(s.seen_u)
             kn = worst_point_axis(s.seen_n)
         else:
             seen = worst_point(s.seen_u, s.seen_n)
-    if p.fov_rectangle:
+    if cam.fov_rectangle:
         for row, (k, axis) in enumerate(((ku, 0), (kn, 1))):
-            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, p.r_bc,
-                                       p.r_c_m, p.focal_length_m, s.p_c)
+            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas,
+                                       cam.r_bc,
+                                       cam.r_c_m, cam.focal_length_m, s.p_c)
             bound, _, _ = fov_rectangle_constraint_into(
-                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
-                p.gravity, p.focal_length_m, axis, p.fov_half_widths_m[axis] - p.safety_margin_m,
-                p.k1, p.k2, s.l_row)
+                s.p_c, s.r_meas, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
+                gravity, cam.focal_length_m, axis, cam.fov_half_widths_m[axis] - safety.margin_m,
+                safety.k1, safety.k2, s.l_row)
             put(s.f_rows[row], 0, s.l_row)
             s.bounds[row] = bound
         mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
@@ -467,11 +472,11 @@ def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
                     <= _row_margin(s.f_rows[1], s.bounds[1], s.u_applied)) else 1  # log the
         # row with the least margin
         return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
-    camera_point_from_ray_into(s.seen_u[seen], s.seen_n[seen], s.q_ctrl[2], s.r_meas, p.r_bc,
-                               p.r_c_m, p.focal_length_m, s.p_c)
+    camera_point_from_ray_into(s.seen_u[seen], s.seen_n[seen], s.q_ctrl[2], s.r_meas, cam.r_bc,
+                               cam.r_c_m, cam.focal_length_m, s.p_c)
     bound, _, _ = fov_circle_constraint_into(
-        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, p.gravity,
-        p.focal_length_m, p.fov_radius_m - p.safety_margin_m, p.k1, p.k2, s.l_row)
+        s.p_c, s.r_meas, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, gravity,
+        cam.focal_length_m, cam.fov_radius_m - safety.margin_m, safety.k1, safety.k2, s.l_row)
     active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
     return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
 
@@ -493,33 +498,35 @@ def soft_rows(p, s, omega) -> int:
     :mod:`shipland.vision.strapdown` per point (and per side of a rectangular sensor) for a
     body-fixed one. Uses what the filter of the worst point left in ``s`` (``Omega_dot``).
     Returns the number of rows."""
-    iota = p.fov_radius_m - p.safety_margin_m
+    cam, safety, gravity = p.camera, p.safety, p.helicopter.gravity
+    iota = cam.fov_radius_m - safety.margin_m
     depth = s.q_ctrl[2]
     count = 0
     for k in range(4):
-        if p.strapdown:
-            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], depth, s.r_meas, p.r_bc,
-                                       p.r_c_m, p.focal_length_m, s.p_c)
-            if p.fov_rectangle:
+        if cam.strapdown:
+            camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], depth, s.r_meas, cam.r_bc,
+                                       cam.r_c_m, cam.focal_length_m, s.p_c)
+            if cam.fov_rectangle:
                 for axis in range(2):
                     bound, _, _ = fov_rectangle_constraint_into(
-                        s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat,
-                        s.d_hat, p.gravity, p.focal_length_m, axis,
-                        p.fov_half_widths_m[axis] - p.safety_margin_m, p.k1, p.k2, s.l_row)
+                        s.p_c, s.r_meas, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a_hat,
+                        s.d_hat, gravity, cam.focal_length_m, axis,
+                        cam.fov_half_widths_m[axis] - safety.margin_m, safety.k1, safety.k2,
+                        s.l_row)
                     put(s.soft_rows[count], 0, s.l_row)
                     s.soft_bounds[count] = bound
                     count += 1
                 continue
             bound, _, _ = fov_circle_constraint_into(
-                s.p_c, s.r_meas, p.r_bc, p.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
-                p.gravity, p.focal_length_m, iota, p.k1, p.k2, s.l_row)
+                s.p_c, s.r_meas, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat,
+                gravity, cam.focal_length_m, iota, safety.k1, safety.k2, s.l_row)
         else:
             u_k, n_k = s.seen_u[k], s.seen_n[k]
-            barrier_gradient_into(u_k, n_k, depth, p.focal_length_m, s.l_row)
-            barrier_gradient_rate_into(u_k, n_k, depth, s.v_a_hat, p.focal_length_m,
+            barrier_gradient_into(u_k, n_k, depth, cam.focal_length_m, s.l_row)
+            barrier_gradient_rate_into(u_k, n_k, depth, s.v_a_hat, cam.focal_length_m,
                                        s.l_dot_row)
             bound = barrier_bound(barrier_value(u_k, n_k, iota), s.l_row, s.l_dot_row,
-                                  s.v_a_hat, s.d_hat, p.gravity, p.k1, p.k2)
+                                  s.v_a_hat, s.d_hat, gravity, safety.k1, safety.k2)
         put(s.soft_rows[count], 0, s.l_row)
         s.soft_bounds[count] = bound
         count += 1
@@ -562,8 +569,8 @@ def _report(p, s, n_soft, sound, limited, slack):
     relaxed = slack > 0.0
     if not sound:
         put(s.u_applied, 0, s.u_nominal)
-        limited = p.limit_command and limit_thrust_tilt_into(
-            s.u_applied, p.thrust_max_n / p.mass_kg, p.max_tilt_tan)
+        limited = p.limits.limit_command and limit_thrust_tilt_into(
+            s.u_applied, p.helicopter.thrust_max_n / p.helicopter.mass_kg, p.limits.max_tilt_tan)
         relaxed = True
         slack = np.nan
     acted = False
@@ -635,7 +642,7 @@ def qp_filter(p, s, omega):
 
     When ``U`` already satisfies every row (most calls), the filters return ``U`` bitwise
     without a QP; that case is taken here directly, with the same results: the hard rows are
-    not read at all when ``U`` is inside ``p.limit_ball`` (:func:`~shipland.control.limits.
+    not read at all when ``U`` is inside ``p.limits.ball`` (:func:`~shipland.control.limits.
     inner_ball`: every hard margin then exceeds the tolerance of the check), otherwise once for
     the test and the check of the answer. Otherwise :func:`_qp_filter_solve`.
 
@@ -645,18 +652,18 @@ def qp_filter(p, s, omega):
     n_soft = soft_rows(p, s, omega)
     u = s.u_nominal
     if _satisfied(s.soft_rows, s.soft_bounds, n_soft, u):
-        if _in_ball(u, p.limit_ball):  # every hard margin exceeds the tolerance
+        if _in_ball(u, p.limits.ball):  # every hard margin exceeds the tolerance
             holds, limited, sound = True, False, True
         else:
             scale = 1e-9 * (1.0 + np.sqrt(dot3(u, u)))
-            holds, limited, sound = _limit_rows_at_nominal(u, p.limit_rows, p.limit_bounds,
-                                                           p.limit_rows.shape[0], scale)
+            holds, limited, sound = _limit_rows_at_nominal(u, p.limits.rows, p.limits.bounds,
+                                                           p.limits.rows.shape[0], scale)
         if holds:  # the filters' short cut: U_con = U, no slack
             put(s.u_applied, 0, u)
             for i in range(n_soft):
                 s.slacks[i] = 0.0
             return _report(p, s, n_soft, sound, limited, 0.0)
     sound, limited, slack = _qp_filter_solve(
-        u, s.soft_rows, s.soft_bounds, n_soft, p.limit_rows, p.limit_bounds, p.limit_ball,
-        p.per_row_slack, p.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
+        u, s.soft_rows, s.soft_bounds, n_soft, p.limits.rows, p.limits.bounds, p.limits.ball,
+        p.safety.per_row_slack, p.safety.slack_weight, s.qp, s.slack_work, s.u_applied, s.slacks)
     return _report(p, s, n_soft, sound, limited, slack)

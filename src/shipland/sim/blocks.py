@@ -266,28 +266,29 @@ def make_scratch() -> Scratch:
 @kernel
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
+    d = p.disturbance
     for i in range(3):
-        d_t[i] = p.force_scale * (p.force_sin_amp[i] * np.sin(p.force_sin_freq[i] * tau)
-                                  + p.force_cos_amp[i] * np.cos(p.force_cos_freq[i] * tau))
-        d_tau[i] = p.torque_scale * (p.torque_bias_nm[i]
-                                     + p.torque_sin_amp[i] * np.sin(p.torque_sin_freq[i] * tau)
-                                     + p.torque_cos_amp[i] * np.cos(p.torque_cos_freq[i] * tau))
+        d_t[i] = d.force_scale * (d.force_sin_amp[i] * np.sin(d.force_sin_freq[i] * tau)
+                                  + d.force_cos_amp[i] * np.cos(d.force_cos_freq[i] * tau))
+        d_tau[i] = d.torque_scale * (d.torque_bias_nm[i]
+                                     + d.torque_sin_amp[i] * np.sin(d.torque_sin_freq[i] * tau)
+                                     + d.torque_cos_amp[i] * np.cos(d.torque_cos_freq[i] * tau))
 
 
 @kernel
 def exogenous_into(tau: float, p, s) -> None:
     """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
     deck rotation and corners, and the disturbances."""
-    ship_translation(tau, p.ship_drift_mps, p.ship_amps, p.ship_freqs, p.ship_phases, s.ship)
+    ship_translation(tau, p.ship.drift_mps, p.ship.amps, p.ship.freqs, p.ship.phases, s.ship)
     roll_s, pitch_s, yaw_s = ship_attitude(
-        p.t0_s + tau, s.ship[0], s.ship[1], p.ship_yaw_bearing,
-        p.ship_amps, p.ship_freqs, p.ship_phases,
+        p.simulation.t0_s + tau, s.ship[0], s.ship[1], p.ship.yaw_bearing,
+        p.ship.amps, p.ship.freqs, p.ship.phases,
     )
     s.ship_euler[0] = roll_s
     s.ship_euler[1] = pitch_s
     s.ship_euler[2] = yaw_s
     deck_rotation_into(roll_s, pitch_s, yaw_s, s.r_ship)
-    deck_points_into(s.ship[0:3], s.r_ship, p.corners_ship_m, s.corners)
+    deck_points_into(s.ship[0:3], s.r_ship, p.target.corners_ship_m, s.corners)
     disturbances_into(tau, p, s.d_t, s.d_tau)
     s.exo_time[0] = tau
 
@@ -325,22 +326,24 @@ def camera_into(x, held, p, s) -> None:
     for i in range(4):  # virtual frame: inertial axes, origin at the camera
         for j in range(3):
             s.points_v[i, j] = s.corners[i, j] - position[j]
-    project_points_into(s.points_v, p.focal_length_m, s.image_u, s.image_n)
-    image_features_into(s.image_u, s.image_n, p.focal_length_m, p.desired_depth_m,
-                        p.desired_area_m2, s.q_true)
+    project_points_into(s.points_v, p.camera.focal_length_m, s.image_u, s.image_n)
+    image_features_into(s.image_u, s.image_n, p.camera.focal_length_m, p.camera.desired_depth_m,
+                        p.camera.desired_area_m2, s.q_true)
     yaw, pitch, roll = euler_zyx_angles(quaternion)
     quat_from_euler_zyx_into(yaw + held[H_ATTITUDE_NOISE + 2], pitch + held[H_ATTITUDE_NOISE + 1],
                              roll + held[H_ATTITUDE_NOISE], s.q_meas_att)
-    if p.strapdown:
+    if p.camera.strapdown:
         # real image of the body-fixed camera; the features are made of its points derotated
         # onto the virtual plane with the measured attitude
         rotation_matrix_into(quaternion, s.r_true)
         rotation_matrix_into(s.q_meas_att, s.r_meas)
-        project_strapdown_into(s.corners, position, s.r_true, p.r_bc, p.r_c_m, p.focal_length_m,
+        project_strapdown_into(s.corners, position, s.r_true, p.camera.r_bc, p.camera.r_c_m,
+                               p.camera.focal_length_m,
                                s.cam_points, s.cam_u, s.cam_n)
-        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.r_bc, p.focal_length_m, s.virt_u, s.virt_n)
-        image_features_into(s.virt_u, s.virt_n, p.focal_length_m, p.desired_depth_m,
-                            p.desired_area_m2, s.q_meas)
+        _derotate_into(s.cam_u, s.cam_n, s.r_meas, p.camera.r_bc, p.camera.focal_length_m,
+                       s.virt_u, s.virt_n)
+        image_features_into(s.virt_u, s.virt_n, p.camera.focal_length_m, p.camera.desired_depth_m,
+                            p.camera.desired_area_m2, s.q_meas)
         put(s.seen_u, 0, s.cam_u)
         put(s.seen_n, 0, s.cam_n)
     else:
@@ -379,10 +382,11 @@ def feature_filter_block(x, xdot, p, s) -> None:
     """Features the controller uses, ``s.q_ctrl``: the measured ones (paper) or their first-order
     low-pass of ``camera.feature_filter_time_constant_s`` (state ``feature_filtered``)."""
     q_filtered = x[X_FEATURE_FILTERED:X_FEATURE_FILTERED + 3]
-    if p.feature_filter_tau_s > 0.0:
+    if p.camera.feature_filter_tau_s > 0.0:
         for i in range(3):
             s.q_ctrl[i] = q_filtered[i]
-            xdot[X_FEATURE_FILTERED + i] = (s.q_meas[i] - q_filtered[i]) / p.feature_filter_tau_s
+            xdot[X_FEATURE_FILTERED + i] = ((s.q_meas[i] - q_filtered[i])
+                                            / p.camera.feature_filter_tau_s)
     else:
         for i in range(3):
             s.q_ctrl[i] = s.q_meas[i]
@@ -394,23 +398,23 @@ def set_point_block(x, xdot, p, s) -> float:
     """Set-point ``q_d`` (``s.q_d_now``, m): fixed (paper) or the gated descent of its height
     (state ``descent_ref``, :mod:`shipland.control.descent`). Returns the set-point's vertical
     acceleration to feed forward (m/s^2; 0 without ``descent.feed_forward``)."""
-    s.q_d_now[0] = p.q_d[0]
-    s.q_d_now[1] = p.q_d[1]
+    s.q_d_now[0] = p.target.q_d[0]
+    s.q_d_now[1] = p.target.q_d[1]
     set_point_accel = 0.0
-    if p.descent_enabled:
+    if p.descent.enabled:
         s.q_d_now[2] = x[X_DESCENT_REF]
         rate = descent_rate(
             np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],
-            p.desired_depth_m, p.descent_gate_min_m, p.descent_gate_slope,
-            p.descent_rate_min_mps, p.descent_rate_max_mps, p.descent_rate_gain,
-            p.descent_overshoot_m)
+            p.camera.desired_depth_m, p.descent.gate_min_m, p.descent.gate_slope,
+            p.descent.rate_min_mps, p.descent.rate_max_mps, p.descent.rate_gain,
+            p.descent.overshoot_m)
         xdot[X_DESCENT_REF] = -rate
-        if p.descent_feed_forward:
+        if p.descent.feed_forward:
             set_point_accel = descent_acceleration(
-                rate, x[X_DESCENT_REF], p.desired_depth_m, p.descent_rate_min_mps,
-                p.descent_rate_max_mps, p.descent_rate_gain)
+                rate, x[X_DESCENT_REF], p.camera.desired_depth_m, p.descent.rate_min_mps,
+                p.descent.rate_max_mps, p.descent.rate_gain)
     else:
-        s.q_d_now[2] = p.q_d[2]
+        s.q_d_now[2] = p.target.q_d[2]
         xdot[X_DESCENT_REF] = 0.0
     return set_point_accel
 
@@ -428,26 +432,28 @@ def translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel) -> N
     w_m = x[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
     w_n = x[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
     error_variable_into(s.q_ctrl, s.q_d_now, zeta1, zeta2, s.delta1)
-    zeta2_rate_into(rho, s.delta1, p.k_gamma, s.zeta2_dot)
+    zeta2_rate_into(rho, s.delta1, p.translational.k_gamma, s.zeta2_dot)
     for i in range(3):  # Chebyshev inputs, scaled to order one (1 m: unscaled, as the paper)
-        s.zeta1_n[i] = zeta1[i] / p.zeta1_scale
-        s.zeta1_dot_n[i] = zeta1_dot[i] / p.zeta1_scale
-        s.zeta2_n[i] = zeta2[i] / p.zeta2_scale
-        s.zeta2_dot_n[i] = s.zeta2_dot[i] / p.zeta2_scale
-        if p.bounded_inputs:  # x = tanh(zeta / scale), x_dot = (1 - x^2) zeta_dot / scale
+        s.zeta1_n[i] = zeta1[i] / p.estimator.zeta1_scale
+        s.zeta1_dot_n[i] = zeta1_dot[i] / p.estimator.zeta1_scale
+        s.zeta2_n[i] = zeta2[i] / p.estimator.zeta2_scale
+        s.zeta2_dot_n[i] = s.zeta2_dot[i] / p.estimator.zeta2_scale
+        if p.estimator.bounded_inputs:  # x = tanh(zeta / scale), x_dot = (1 - x^2) zeta_dot / scale
             s.zeta1_n[i] = np.tanh(s.zeta1_n[i])
             s.zeta1_dot_n[i] *= 1.0 - s.zeta1_n[i] ** 2
             s.zeta2_n[i] = np.tanh(s.zeta2_n[i])
             s.zeta2_dot_n[i] *= 1.0 - s.zeta2_n[i] ** 2
     chebyshev_basis_into(s.zeta1_n, s.zeta2_n, s.phi)
     chebyshev_basis_rate_into(s.zeta1_n, s.zeta1_dot_n, s.zeta2_n, s.zeta2_dot_n, s.dphi)
-    weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.chi, p.k_gamma, p.sigma, s.w_hat)
-    if p.freeze_rule:
+    weight_estimate_into(w_m, w_n, s.zeta2_dot, s.phi, p.estimator.chi, p.translational.k_gamma,
+                         p.estimator.sigma, s.w_hat)
+    if p.estimator.freeze_rule:
         for r in range(3):
             for j in range(N_BASIS):
                 s.w_hat[r, j] = w_hold[r, j] if frozen[r] > 0.0 else s.w_hat[r, j] + w_offset[r, j]
-    disturbance_estimate_into(s.w_hat, s.phi, p.theta_d, s.d_hat, s.d_hat_raw)
-    control_input_into(zeta1, zeta1_dot, s.d_hat, p.gravity, p.k_alpha, p.k_beta, p.k_m, p.k_n,
+    disturbance_estimate_into(s.w_hat, s.phi, p.estimator.theta_d, s.d_hat, s.d_hat_raw)
+    control_input_into(zeta1, zeta1_dot, s.d_hat, p.helicopter.gravity, p.translational.k_alpha,
+                       p.translational.k_beta, p.translational.k_m, p.translational.k_n,
                        s.u_nominal)
     s.u_nominal[2] += set_point_accel  # q_ddot = U - g e3 + D must also follow q_d_ddot
 
@@ -459,13 +465,13 @@ def observer_block(x, p, s) -> None:
     q_hat = x[X_Q_HAT:X_Q_HAT + 3]
     v_o = x[X_V_O:X_V_O + 3]
     q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
-    if p.observer_models_filter:  # V_a_hat is a state; q_tilde is the innovation on q_f
+    if p.observer.models_filter:  # V_a_hat is a state; q_tilde is the innovation on q_f
         for i in range(3):
             s.v_a_hat[i] = v_o[i]
             s.q_tilde[i] = s.q_ctrl[i] - q_f_hat[i]
     else:
-        q_observed = s.q_ctrl if p.observer_filtered_features else s.q_meas
-        velocity_estimate_into(q_observed, q_hat, v_o, p.lambda1, s.v_a_hat, s.q_tilde)
+        q_observed = s.q_ctrl if p.observer.filtered_features else s.q_meas
+        velocity_estimate_into(q_observed, q_hat, v_o, p.observer.lambda1, s.v_a_hat, s.q_tilde)
 
 
 @kernel
@@ -479,7 +485,7 @@ def visibility_block(x, p, s, torque_held) -> None:
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     for i in range(3):
         s.v_a[i] = velocity[i] - s.ship[3 + i]
-    if p.strapdown:
+    if p.camera.strapdown:
         worst, h, h_true_dot, bound, lhs, qp_active = strapdown_filter(
             p, s, omega, d_tau_hat, torque_held)
     else:
@@ -487,12 +493,13 @@ def visibility_block(x, p, s, torque_held) -> None:
     limited = False
     relaxed = False
     slack = 0.0
-    if p.every_point and p.safety_enabled:
+    if p.safety.every_point and p.safety.enabled:
         bound, lhs, qp_active, limited, relaxed, slack = qp_filter(p, s, omega)
-    elif p.limit_command:
-        limited = relax_toward_nominal_into(s.u_nominal, s.u_applied, p.thrust_max_n / p.mass_kg,
-                                            p.max_tilt_tan)
-        if limited and p.safety_enabled:  # the hard limits win over the barrier: say so
+    elif p.limits.limit_command:
+        limited = relax_toward_nominal_into(s.u_nominal, s.u_applied,
+                                            p.helicopter.thrust_max_n / p.helicopter.mass_kg,
+                                            p.limits.max_tilt_tan)
+        if limited and p.safety.enabled:  # the hard limits win over the barrier: say so
             relaxed = rows_violated(p, s, bound)
     y = s.row
     y[Y_WORST_POINT] = worst
@@ -516,9 +523,9 @@ def attitude_block(x, p, s) -> None:
     filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     command_attitude_into(s.u_applied, s.q_c)
-    command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.filter_damping,
-                             p.filter_frequency_radps, s.q_c_ddot)
-    if p.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
+    command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.attitude.filter_damping,
+                             p.attitude.filter_frequency_radps, s.q_c_ddot)
+    if p.attitude.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
         norm_x1 = np.sqrt(filter_x1[0] ** 2 + filter_x1[1] ** 2 + filter_x1[2] ** 2
                           + filter_x1[3] ** 2)
         for i in range(4):
@@ -529,8 +536,9 @@ def attitude_block(x, p, s) -> None:
     desired_rates_into(s.q_c_used, filter_x2, s.q_c_ddot, s.g_c, s.g_c_dot, s.omega_c,
                        s.omega_c_dot)
     attitude_error_into(s.q_c_used, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
-    attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat, p.inertia,
-                         p.beta, p.k_s, p.varpi, s.torque_demand, s.s2)
+    attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat,
+                         p.helicopter.inertia,
+                         p.attitude.beta, p.attitude.k_s, p.attitude.varpi, s.torque_demand, s.s2)
 
 
 @kernel
@@ -538,13 +546,14 @@ def plant_block(x, xdot, p, s) -> None:
     """Actuator limits and the helicopter (11): thrust ``m ||U_con||`` (31) and the torque
     demand saturated (``s.torque``; ``thrust_demand``, ``thrust``, ``saturated`` of ``s.row``),
     the rigid body's derivatives."""
-    thrust_demand = thrust_from_input(s.u_applied, p.mass_kg)
-    thrust, saturated = saturate_actuators_into(thrust_demand, s.torque_demand, p.thrust_max_n,
-                                                p.torque_max_nm, s.torque)
+    thrust_demand = thrust_from_input(s.u_applied, p.helicopter.mass_kg)
+    thrust, saturated = saturate_actuators_into(thrust_demand, s.torque_demand,
+                                                p.helicopter.thrust_max_n,
+                                                p.helicopter.torque_max_nm, s.torque)
     rigid_body_rates_into(
         x[X_VELOCITY:X_VELOCITY + 3], x[X_QUATERNION:X_QUATERNION + 4], x[X_OMEGA:X_OMEGA + 3],
-        thrust, s.torque, s.d_t, s.d_tau, p.mass_kg, p.inertia,
-        p.gravity, xdot[X_POSITION:X_POSITION + 3], xdot[X_VELOCITY:X_VELOCITY + 3],
+        thrust, s.torque, s.d_t, s.d_tau, p.helicopter.mass_kg, p.helicopter.inertia,
+        p.helicopter.gravity, xdot[X_POSITION:X_POSITION + 3], xdot[X_VELOCITY:X_VELOCITY + 3],
         xdot[X_QUATERNION:X_QUATERNION + 4], xdot[X_OMEGA:X_OMEGA + 3],
     )
     s.row[Y_THRUST_DEMAND] = thrust_demand
@@ -555,21 +564,25 @@ def plant_block(x, xdot, p, s) -> None:
 @kernel
 def translational_rates_block(x, xdot, p, s, frozen) -> None:
     """Derivatives of the auxiliary systems (23)-(24) and of the weight-law integrals (30)."""
+    t = p.translational
     zeta1 = x[X_ZETA1:X_ZETA1 + 3]
     zeta1_dot = x[X_ZETA1_DOT:X_ZETA1_DOT + 3]
     zeta2 = x[X_ZETA2:X_ZETA2 + 3]
     put(xdot, X_ZETA1, zeta1_dot)
-    zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, p.k_alpha, p.k_beta, p.k_m,
-                            p.k_n, p.l1, p.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
-    if p.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
+    zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, t.k_alpha,
+                            t.k_beta, t.k_m,
+                            t.k_n, t.l1, t.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
+    if t.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
         for i in range(3):
             xdot[X_ZETA1_DOT + i] += s.u_applied[i] - s.u_nominal[i]
     put(xdot, X_ZETA2, s.zeta2_dot)
-    rho_rate_into(s.delta1, zeta2, s.zeta2_dot, p.alpha, p.k_gamma, p.l1, p.l2,
+    rho_rate_into(s.delta1, zeta2, s.zeta2_dot, t.alpha, t.k_gamma,
+                  t.l1, t.l2,
                   xdot[X_RHO:X_RHO + 3])
     m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
     n_dot = xdot[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
-    weight_integral_rate_into(zeta2, s.zeta2_dot, s.delta1, s.phi, s.dphi, p.alpha, p.l1, p.l2,
+    weight_integral_rate_into(zeta2, s.zeta2_dot, s.delta1, s.phi, s.dphi, t.alpha,
+                              t.l1, t.l2,
                               m_dot)
     for r in range(3):
         for j in range(N_BASIS):
@@ -587,7 +600,8 @@ def attitude_rates_block(x, xdot, p, s) -> None:
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     put(xdot, X_FILTER_X1, filter_x2)
     put(xdot, X_FILTER_X2, s.q_c_ddot)
-    adaptive_bound_rate_into(s.s2, d_tau_hat, p.gamma, p.beta, p.k_d, p.varpi,
+    adaptive_bound_rate_into(s.s2, d_tau_hat, p.attitude.gamma, p.attitude.beta, p.attitude.k_d,
+                             p.attitude.varpi,
                              xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
 
 
@@ -599,20 +613,21 @@ def observer_rates_block(x, xdot, p, s) -> None:
     v_o = x[X_V_O:X_V_O + 3]
     q_f_hat = x[X_Q_F_HAT:X_Q_F_HAT + 3]
     thrust = s.row[Y_THRUST]
-    if p.observer_measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
+    if p.observer.measured_thrust:  # thrust along the measured body axis: no R = R_c assumption
         for i in range(3):  # s.r is R(Q measured), from attitude_error_into above
-            s.u_observer[i] = thrust / p.mass_kg * s.r[i, 2]
+            s.u_observer[i] = thrust / p.helicopter.mass_kg * s.r[i, 2]
     else:
         put(s.u_observer, 0, s.u_applied)
-    if p.observer_models_filter:
+    if p.observer.models_filter:
         filtered_observer_rates_into(
-            s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.gravity,
-            p.feature_filter_tau_s, p.observer_gains[0], p.observer_gains[1],
-            p.observer_gains[2], xdot[X_Q_F_HAT:X_Q_F_HAT + 3], xdot[X_Q_HAT:X_Q_HAT + 3],
+            s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.helicopter.gravity,
+            p.camera.feature_filter_tau_s, p.observer.gains[0], p.observer.gains[1],
+            p.observer.gains[2], xdot[X_Q_F_HAT:X_Q_F_HAT + 3], xdot[X_Q_HAT:X_Q_HAT + 3],
             xdot[X_V_O:X_V_O + 3])
     else:
-        observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.gravity, p.lambda1,
-                            p.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
+        observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.helicopter.gravity,
+                            p.observer.lambda1,
+                            p.observer.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
         for i in range(3):
             xdot[X_Q_F_HAT + i] = 0.0
 

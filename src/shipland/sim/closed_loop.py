@@ -80,7 +80,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, log_no
     if tau != s.exo_time[0]:  # ship, deck, disturbances: time alone; RK4 stages share times
         exogenous_into(tau, p, s)
     camera_into(x, held, p, s)  # camera and features (12), (14); the measured attitude
-    if p.camera_sampled:
+    if p.camera.sampled:
         hold_frame(frame, s)
     feature_filter_block(x, xdot, p, s)
     set_point_accel = set_point_block(x, xdot, p, s)
@@ -108,12 +108,12 @@ def log_signals_into(tau, x, p, s, frozen) -> None:
             y[dst + i] = x[src + i]
     y[Y_TIME] = tau
     for i in range(3):
-        y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.q_d[i]  # against the final q_d = [0, 0, z*]
+        y[Y_FEATURE_ERROR + i] = s.q_true[i] - p.target.q_d[i]  # against the final q_d = [0, 0, z*]
         y[Y_D_TRUE + i] = s.ship[6 + i] - s.d_t[i]
-    put(y, Y_IMAGE_U, s.cam_u if p.strapdown else s.image_u)
-    put(y, Y_IMAGE_N, s.cam_n if p.strapdown else s.image_n)
+    put(y, Y_IMAGE_U, s.cam_u if p.camera.strapdown else s.image_u)
+    put(y, Y_IMAGE_N, s.cam_n if p.camera.strapdown else s.image_n)
     y[Y_GEAR_HEIGHT] = gear_height(x[X_POSITION:X_POSITION + 3],
-                                   x[X_QUATERNION:X_QUATERNION + 4], p.desired_depth_m,
+                                   x[X_QUATERNION:X_QUATERNION + 4], p.camera.desired_depth_m,
                                    s.r_ship, s.ship[0:3])
     y[Y_MIN_DEPTH] = min(s.points_v[0, 2], s.points_v[1, 2], s.points_v[2, 2], s.points_v[3, 2])
     y[Y_FROZEN_ROWS] = frozen[0] + frozen[1] + frozen[2]

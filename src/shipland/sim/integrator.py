@@ -161,8 +161,8 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     # the camera's frames (sampled camera): captured, waiting for release, and held
     frame = np.zeros(CAMERA_FRAME_SIZE)
     frame_held = np.zeros(CAMERA_FRAME_SIZE)
-    frame_queue = np.zeros((p.frame_queue_size, CAMERA_FRAME_SIZE))
-    frame_release = np.zeros(p.frame_queue_size)
+    frame_queue = np.zeros((p.camera.frame_queue_size, CAMERA_FRAME_SIZE))
+    frame_release = np.zeros(p.camera.frame_queue_size)
     frame_state = np.zeros(3)
     tol_s = 1e-6 * dt
     gear_prev = -np.inf  # contact needs a crossing from above, as the contact record does
@@ -170,20 +170,21 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     for k in range(n_steps + 1):
         tau = k * dt
         held = noise[k]
-        if p.camera_sampled:
-            if sampler_due(frame_state, tau, p.frame_period_s, tol_s):
+        if p.camera.sampled:
+            if sampler_due(frame_state, tau, p.camera.frame_period_s, tol_s):
                 camera_frame_into(tau, x, held, p, s, frame)
                 if k == 0:  # the camera ran before the landing phase began
                     frame_held[:] = frame
                 sampler_push(frame_state, frame_queue, frame_release, frame, tau,
-                             p.frame_period_s, p.camera_latency_s, tol_s)
+                             p.camera.frame_period_s, p.camera.latency_s, tol_s)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
         closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
                           torque_held, frame_held)
         y = s.row  # the signals of this step
-        if p.freeze_rule:
+        if p.estimator.freeze_rule:
             frozen_before[:] = frozen
-            if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3], p.theta_d):
+            if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
+                             p.estimator.theta_d):
                 closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, False,
                                   torque_held, frame_held)
                 release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
@@ -233,14 +234,14 @@ def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
     dist2 = 0.0
     for i in range(3):
         dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
-    if dist2 > p.divergence_distance_m ** 2:
+    if dist2 > p.simulation.divergence_distance_m ** 2:
         return RUN_RAN_AWAY
     rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
-    if rate > p.divergence_rate_radps:
+    if rate > p.simulation.divergence_rate_radps:
         return RUN_SPUN_UP
     if y[Y_MIN_DEPTH] <= MIN_DEPTH_M:
         return RUN_TARGET_BEHIND
-    if p.stop_when_target_lost and y[Y_H] < 0.0:
+    if p.camera.stop_when_target_lost and y[Y_H] < 0.0:
         return RUN_TARGET_LOST
     if stop_at_contact and touched_down(gear_prev, y[Y_GEAR_HEIGHT]):
         return RUN_LANDED

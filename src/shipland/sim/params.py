@@ -1,4 +1,11 @@
-"""Flat, typed parameters of the compiled closed loop, built once from a validated scenario."""
+"""Typed parameters of the compiled closed loop, built once from a validated scenario.
+
+:class:`LoopParams` is nested like the scenario schema: ``p.safety.k1`` is
+``controller.safety.k1``, ``p.helicopter.mass_kg`` is ``helicopter.mass_kg``; a few entries are
+derived once here (the desired image area, the rows of the thrust and tilt polyhedron, the
+observer's gains, the camera's mounting rotation). Each group is read by the blocks of its name
+(``sim/blocks.py``).
+"""
 
 from __future__ import annotations
 
@@ -16,26 +23,64 @@ from shipland.vision.camera import desired_area
 from shipland.vision.strapdown import camera_tilt_rotation
 
 
-class LoopParams(NamedTuple):
-    """Every number the closed loop uses, with units in the names where they have one."""
+class SimulationParams(NamedTuple):
+    """``simulation``: the landing phase's time origin and the divergence limits."""
 
-    t0_s: float
+    t0_s: float  # switching time: roll and pitch use t0 + tau
+    divergence_distance_m: float
+    divergence_rate_radps: float
+
+
+class HelicopterParams(NamedTuple):
+    """``helicopter``: the rigid body (11) and its actuator limits."""
+
     mass_kg: float
-    inertia: np.ndarray  # (3,) kg m^2
-    gravity: float
+    inertia: np.ndarray  # (3,) diagonal of J, kg m^2
+    gravity: float  # m/s^2
     thrust_max_n: float
     torque_max_nm: float
+
+
+class CameraParams(NamedTuple):
+    """``camera``: projection (12), features (14), mounting, field of view, frames."""
+
     focal_length_m: float
     fov_radius_m: float
-    desired_depth_m: float
-    desired_area_m2: float
-    q_d: np.ndarray  # (3,) m
-    corners_ship_m: np.ndarray  # (4, 3) m
-    ship_drift_mps: np.ndarray  # (3,)
-    ship_amps: np.ndarray  # (5, K)
-    ship_freqs: np.ndarray  # (5, K)
-    ship_phases: np.ndarray  # (5, K)
-    ship_yaw_bearing: bool
+    desired_depth_m: float  # z*
+    desired_area_m2: float  # a* of the features at z* (14)
+    strapdown: bool  # a camera fixed to the body
+    r_bc: np.ndarray  # (3, 3) camera to body
+    r_c_m: np.ndarray  # (3,) camera position in body axes
+    fov_rectangle: bool
+    fov_half_widths_m: np.ndarray  # (2,)
+    feature_filter_tau_s: float  # 0: no low-pass
+    stop_when_target_lost: bool
+    sampled: bool  # camera.frame_rate_hz set: frames held between captures
+    frame_period_s: float  # 1 / camera.frame_rate_hz (0 when not sampled)
+    latency_s: float
+    frame_queue_size: int  # frames that can wait for their release at once
+
+
+class TargetParams(NamedTuple):
+    """``target``: the square of points on the deck and the set-point of the features."""
+
+    q_d: np.ndarray  # (3,) m, [0, 0, z*]
+    corners_ship_m: np.ndarray  # (4, 3) in deck axes
+
+
+class ShipParams(NamedTuple):
+    """``ship``: drift and sums of sines of Section V, as tables (see ship.motion)."""
+
+    drift_mps: np.ndarray  # (3,)
+    amps: np.ndarray  # (5, K)
+    freqs: np.ndarray  # (5, K)
+    phases: np.ndarray  # (5, K)
+    yaw_bearing: bool
+
+
+class DisturbanceParams(NamedTuple):
+    """``disturbance``: d_t (m/s^2 after force_scale) and d_tau (N m) of Section V."""
+
     force_scale: float  # 1 (acceleration) or 1/m (newton), times disturbance.scale
     force_sin_amp: np.ndarray
     force_sin_freq: np.ndarray
@@ -47,6 +92,11 @@ class LoopParams(NamedTuple):
     torque_cos_amp: np.ndarray
     torque_cos_freq: np.ndarray
     torque_scale: float
+
+
+class TranslationalParams(NamedTuple):
+    """``controller.translational``: auxiliary systems (23)-(24) and control (28)."""
+
     alpha: float
     k_alpha: float
     k_beta: float
@@ -56,10 +106,23 @@ class LoopParams(NamedTuple):
     command_compensation: bool
     l1: float
     l2: float
+
+
+class EstimatorParams(NamedTuple):
+    """``controller.estimator``: the Chebyshev network (29)-(33)."""
+
     chi: float
     sigma: float
     theta_d: np.ndarray  # (3,) m/s^2
     freeze_rule: bool
+    zeta1_scale: float  # m
+    zeta2_scale: float  # m
+    bounded_inputs: bool
+
+
+class AttitudeParams(NamedTuple):
+    """``controller.attitude``: command filter (49), control (52), adaptive law (53)."""
+
     filter_damping: float
     filter_frequency_radps: float
     beta: float
@@ -67,50 +130,72 @@ class LoopParams(NamedTuple):
     k_s: float
     k_d: float
     varpi: float
+    track_filtered_command: bool
+
+
+class ObserverParams(NamedTuple):
+    """``controller.observer``: the velocity observer (65) or its filter-aware model."""
+
     lambda1: float
     lambda2: float
-    observer_filtered_features: bool
-    observer_measured_thrust: bool
-    observer_models_filter: bool  # filter-aware observer (needs feature_filter_tau_s > 0)
-    observer_gains: np.ndarray  # (3,) l_f (1/s), l_q (1/s), l_v (1/s^2) of that observer
-    safety_enabled: bool
+    filtered_features: bool
+    measured_thrust: bool  # model input along the measured body axis
+    models_filter: bool  # filter-aware observer (needs the feature low-pass)
+    gains: np.ndarray  # (3,) l_f (1/s), l_q (1/s), l_v (1/s^2) of that observer
+
+
+class SafetyParams(NamedTuple):
+    """``controller.safety``: the visibility filter (60)-(66)."""
+
+    enabled: bool
     k1: float
     k2: float
-    safety_margin_m: float
-    strapdown: bool
-    r_bc: np.ndarray  # (3, 3) camera to body
-    r_c_m: np.ndarray  # (3,) camera position in body axes
-    fov_rectangle: bool
-    fov_half_widths_m: np.ndarray  # (2,)
-    feature_filter_tau_s: float
-    zeta1_scale: float
-    zeta2_scale: float
-    bounded_inputs: bool
-    track_filtered_command: bool
-    limit_command: bool
-    max_tilt_tan: float
+    margin_m: float
     every_point: bool  # safety.rows == "every_point": the QP with a row per point
     slack_weight: float
     per_row_slack: bool
-    limit_rows: np.ndarray  # (K, 3) polyhedral thrust and tilt rows, K = 0 without limits
-    limit_bounds: np.ndarray  # (K,) m/s^2
-    limit_ball: np.ndarray  # (4,) ball inside those rows (control.limits.inner_ball): rebuild
-    # it with them
-    descent_enabled: bool
-    descent_gate_min_m: float
-    descent_gate_slope: float
-    descent_rate_min_mps: float
-    descent_rate_max_mps: float
-    descent_rate_gain: float
-    descent_overshoot_m: float
-    descent_feed_forward: bool
-    stop_when_target_lost: bool
-    camera_sampled: bool  # camera.frame_rate_hz set: frames held between captures
-    frame_period_s: float  # 1 / camera.frame_rate_hz (0 when not sampled)
-    camera_latency_s: float
-    frame_queue_size: int  # frames that can wait for their release at once
-    divergence_distance_m: float
-    divergence_rate_radps: float
+
+
+class LimitsParams(NamedTuple):
+    """``controller.limits``: thrust and tilt of the passed-on command."""
+
+    limit_command: bool
+    max_tilt_tan: float
+    rows: np.ndarray  # (K, 3) polyhedral thrust and tilt rows, K = 0 without limits
+    bounds: np.ndarray  # (K,) m/s^2
+    ball: np.ndarray  # (4,) ball inside those rows (control.limits.inner_ball): rebuild it
+    # with them
+
+
+class DescentParams(NamedTuple):
+    """``controller.descent``: the gated descent of the height set-point."""
+
+    enabled: bool
+    gate_min_m: float
+    gate_slope: float
+    rate_min_mps: float
+    rate_max_mps: float
+    rate_gain: float
+    overshoot_m: float
+    feed_forward: bool
+
+
+class LoopParams(NamedTuple):
+    """Every number the closed loop uses, grouped as the scenario schema is."""
+
+    simulation: SimulationParams
+    helicopter: HelicopterParams
+    camera: CameraParams
+    target: TargetParams
+    ship: ShipParams
+    disturbance: DisturbanceParams
+    translational: TranslationalParams
+    estimator: EstimatorParams
+    attitude: AttitudeParams
+    observer: ObserverParams
+    safety: SafetyParams
+    limits: LimitsParams
+    descent: DescentParams
 
 
 def _vec(values) -> np.ndarray:
@@ -134,7 +219,7 @@ def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
-    """Flatten a validated :class:`ScenarioConfig` for the compiled loop.
+    """The parameters of the compiled loop for a validated :class:`ScenarioConfig`.
 
     Parameters
     ----------
@@ -151,97 +236,123 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
     models_filter = (ctl.observer.models_feature_filter and tau_s > 0.0
                      and ctl.observer.filtered_features)
     return LoopParams(
-        t0_s=float(t0_s),
-        mass_kg=heli.mass_kg,
-        inertia=_vec(heli.inertia_kgm2),
-        gravity=heli.gravity_mps2,
-        thrust_max_n=heli.thrust_max_n,
-        torque_max_nm=heli.torque_max_nm,
-        focal_length_m=cam.focal_length_m,
-        fov_radius_m=cam.fov_radius_m,
-        desired_depth_m=cam.desired_depth_m,
-        desired_area_m2=desired_area(cfg.target.half_side_m, cam.focal_length_m,
-                                     cam.desired_depth_m),
-        q_d=np.array([0.0, 0.0, cam.desired_depth_m]),
-        corners_ship_m=square_corners(cfg.target.half_side_m),
-        ship_drift_mps=_vec(cfg.ship.drift_mps),
-        ship_amps=amps,
-        ship_freqs=freqs,
-        ship_phases=phases,
-        ship_yaw_bearing=cfg.ship.yaw == "bearing",
-        force_scale=force_scale,
-        force_sin_amp=_vec(dist.force_sin_amplitude),
-        force_sin_freq=_vec(dist.force_sin_frequency_radps),
-        force_cos_amp=_vec(dist.force_cos_amplitude),
-        force_cos_freq=_vec(dist.force_cos_frequency_radps),
-        torque_bias_nm=_vec(dist.torque_bias_nm),
-        torque_sin_amp=_vec(dist.torque_sin_amplitude_nm),
-        torque_sin_freq=_vec(dist.torque_sin_frequency_radps),
-        torque_cos_amp=_vec(dist.torque_cos_amplitude_nm),
-        torque_cos_freq=_vec(dist.torque_cos_frequency_radps),
-        torque_scale=dist.scale,
-        alpha=ctl.translational.alpha,
-        k_alpha=ctl.translational.k_alpha,
-        k_beta=ctl.translational.k_beta,
-        k_m=ctl.translational.k_m,
-        k_n=ctl.translational.k_n,
-        k_gamma=ctl.translational.k_gamma,
-        command_compensation=ctl.translational.command_compensation,
-        l1=ctl.translational.l1,
-        l2=ctl.translational.l2,
-        chi=ctl.estimator.chi,
-        sigma=ctl.estimator.sigma,
-        theta_d=_vec(ctl.estimator.theta_d),
-        freeze_rule=ctl.estimator.freeze_rule,
-        filter_damping=ctl.attitude.filter_damping,
-        filter_frequency_radps=ctl.attitude.filter_frequency_radps,
-        beta=ctl.attitude.beta,
-        gamma=ctl.attitude.gamma,
-        k_s=ctl.attitude.k_s,
-        k_d=ctl.attitude.k_d,
-        varpi=ctl.attitude.varpi,
-        lambda1=ctl.observer.lambda1,
-        lambda2=ctl.observer.lambda2,
-        observer_filtered_features=ctl.observer.filtered_features,
-        observer_measured_thrust=ctl.observer.measured_thrust_direction,
-        observer_models_filter=models_filter,
-        observer_gains=np.array(filtered_observer_gains(ctl.observer.lambda1, tau_s)
-                                if models_filter else (0.0, 0.0, 0.0)),
-        safety_enabled=ctl.safety.enabled,
-        k1=ctl.safety.k1,
-        k2=ctl.safety.k2,
-        safety_margin_m=ctl.safety.margin_m,
-        strapdown=cam.model == "strapdown",
-        r_bc=camera_tilt_rotation(math.radians(cam.tilt_deg)),
-        r_c_m=_vec(cam.mount_offset_m),
-        fov_rectangle=cam.fov_shape == "rectangle",
-        fov_half_widths_m=_vec(cam.fov_half_widths_m),
-        feature_filter_tau_s=cam.feature_filter_time_constant_s,
-        zeta1_scale=ctl.estimator.zeta1_scale_m,
-        zeta2_scale=ctl.estimator.zeta2_scale_m,
-        bounded_inputs=ctl.estimator.bounded_inputs,
-        track_filtered_command=ctl.attitude.track_filtered_command,
-        limit_command=ctl.limits.limit_command,
-        max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
-        every_point=ctl.safety.rows == "every_point",
-        slack_weight=ctl.safety.slack_weight,
-        per_row_slack=ctl.safety.slack == "per_row",
-        limit_rows=limit_rows,
-        limit_bounds=limit_bounds,
-        limit_ball=inner_ball(limit_rows, limit_bounds),
-        descent_enabled=ctl.descent.enabled,
-        descent_gate_min_m=ctl.descent.gate_min_m,
-        descent_gate_slope=ctl.descent.gate_slope,
-        descent_rate_min_mps=ctl.descent.rate_min_mps,
-        descent_rate_max_mps=ctl.descent.rate_max_mps,
-        descent_rate_gain=ctl.descent.rate_gain,
-        descent_overshoot_m=ctl.descent.overshoot_m,
-        descent_feed_forward=ctl.descent.feed_forward,
-        stop_when_target_lost=cam.stop_when_target_lost,
-        camera_sampled=cam.frame_rate_hz is not None,
-        frame_period_s=frame_period_s,
-        camera_latency_s=cam.latency_s,
-        frame_queue_size=sampler_capacity(frame_period_s or 1.0, cam.latency_s),
-        divergence_distance_m=cfg.simulation.divergence_distance_m,
-        divergence_rate_radps=cfg.simulation.divergence_rate_radps,
+        simulation=SimulationParams(
+            t0_s=float(t0_s),
+            divergence_distance_m=cfg.simulation.divergence_distance_m,
+            divergence_rate_radps=cfg.simulation.divergence_rate_radps,
+        ),
+        helicopter=HelicopterParams(
+            mass_kg=heli.mass_kg,
+            inertia=_vec(heli.inertia_kgm2),
+            gravity=heli.gravity_mps2,
+            thrust_max_n=heli.thrust_max_n,
+            torque_max_nm=heli.torque_max_nm,
+        ),
+        camera=CameraParams(
+            focal_length_m=cam.focal_length_m,
+            fov_radius_m=cam.fov_radius_m,
+            desired_depth_m=cam.desired_depth_m,
+            desired_area_m2=desired_area(cfg.target.half_side_m, cam.focal_length_m,
+                                         cam.desired_depth_m),
+            strapdown=cam.model == "strapdown",
+            r_bc=camera_tilt_rotation(math.radians(cam.tilt_deg)),
+            r_c_m=_vec(cam.mount_offset_m),
+            fov_rectangle=cam.fov_shape == "rectangle",
+            fov_half_widths_m=_vec(cam.fov_half_widths_m),
+            feature_filter_tau_s=cam.feature_filter_time_constant_s,
+            stop_when_target_lost=cam.stop_when_target_lost,
+            sampled=cam.frame_rate_hz is not None,
+            frame_period_s=frame_period_s,
+            latency_s=cam.latency_s,
+            frame_queue_size=sampler_capacity(frame_period_s or 1.0, cam.latency_s),
+        ),
+        target=TargetParams(
+            q_d=np.array([0.0, 0.0, cam.desired_depth_m]),
+            corners_ship_m=square_corners(cfg.target.half_side_m),
+        ),
+        ship=ShipParams(
+            drift_mps=_vec(cfg.ship.drift_mps),
+            amps=amps,
+            freqs=freqs,
+            phases=phases,
+            yaw_bearing=cfg.ship.yaw == "bearing",
+        ),
+        disturbance=DisturbanceParams(
+            force_scale=force_scale,
+            force_sin_amp=_vec(dist.force_sin_amplitude),
+            force_sin_freq=_vec(dist.force_sin_frequency_radps),
+            force_cos_amp=_vec(dist.force_cos_amplitude),
+            force_cos_freq=_vec(dist.force_cos_frequency_radps),
+            torque_bias_nm=_vec(dist.torque_bias_nm),
+            torque_sin_amp=_vec(dist.torque_sin_amplitude_nm),
+            torque_sin_freq=_vec(dist.torque_sin_frequency_radps),
+            torque_cos_amp=_vec(dist.torque_cos_amplitude_nm),
+            torque_cos_freq=_vec(dist.torque_cos_frequency_radps),
+            torque_scale=dist.scale,
+        ),
+        translational=TranslationalParams(
+            alpha=ctl.translational.alpha,
+            k_alpha=ctl.translational.k_alpha,
+            k_beta=ctl.translational.k_beta,
+            k_m=ctl.translational.k_m,
+            k_n=ctl.translational.k_n,
+            k_gamma=ctl.translational.k_gamma,
+            command_compensation=ctl.translational.command_compensation,
+            l1=ctl.translational.l1,
+            l2=ctl.translational.l2,
+        ),
+        estimator=EstimatorParams(
+            chi=ctl.estimator.chi,
+            sigma=ctl.estimator.sigma,
+            theta_d=_vec(ctl.estimator.theta_d),
+            freeze_rule=ctl.estimator.freeze_rule,
+            zeta1_scale=ctl.estimator.zeta1_scale_m,
+            zeta2_scale=ctl.estimator.zeta2_scale_m,
+            bounded_inputs=ctl.estimator.bounded_inputs,
+        ),
+        attitude=AttitudeParams(
+            filter_damping=ctl.attitude.filter_damping,
+            filter_frequency_radps=ctl.attitude.filter_frequency_radps,
+            beta=ctl.attitude.beta,
+            gamma=ctl.attitude.gamma,
+            k_s=ctl.attitude.k_s,
+            k_d=ctl.attitude.k_d,
+            varpi=ctl.attitude.varpi,
+            track_filtered_command=ctl.attitude.track_filtered_command,
+        ),
+        observer=ObserverParams(
+            lambda1=ctl.observer.lambda1,
+            lambda2=ctl.observer.lambda2,
+            filtered_features=ctl.observer.filtered_features,
+            measured_thrust=ctl.observer.measured_thrust_direction,
+            models_filter=models_filter,
+            gains=np.array(filtered_observer_gains(ctl.observer.lambda1, tau_s)
+                           if models_filter else (0.0, 0.0, 0.0)),
+        ),
+        safety=SafetyParams(
+            enabled=ctl.safety.enabled,
+            k1=ctl.safety.k1,
+            k2=ctl.safety.k2,
+            margin_m=ctl.safety.margin_m,
+            every_point=ctl.safety.rows == "every_point",
+            slack_weight=ctl.safety.slack_weight,
+            per_row_slack=ctl.safety.slack == "per_row",
+        ),
+        limits=LimitsParams(
+            limit_command=ctl.limits.limit_command,
+            max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
+            rows=limit_rows,
+            bounds=limit_bounds,
+            ball=inner_ball(limit_rows, limit_bounds),
+        ),
+        descent=DescentParams(
+            enabled=ctl.descent.enabled,
+            gate_min_m=ctl.descent.gate_min_m,
+            gate_slope=ctl.descent.gate_slope,
+            rate_min_mps=ctl.descent.rate_min_mps,
+            rate_max_mps=ctl.descent.rate_max_mps,
+            rate_gain=ctl.descent.rate_gain,
+            overshoot_m=ctl.descent.overshoot_m,
+            feed_forward=ctl.descent.feed_forward,
+        ),
     )

@@ -115,8 +115,8 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     camera_frame_into(0.0, x, first_noise, params, scratch, np.empty(CAMERA_FRAME_SIZE))
     q0 = scratch.q_meas.copy()
     x[STATE_SLICES["feature_filtered"]] = q0
-    q_d0 = params.q_d.copy()
-    if params.descent_enabled:  # the height set-point starts at the initial height
+    q_d0 = params.target.q_d.copy()
+    if params.descent.enabled:  # the height set-point starts at the initial height
         q_d0[2] = q0[2]
         x[STATE_SLICES["descent_ref"]] = q0[2]
     x[STATE_SLICES["zeta1"]] = q0 - q_d0
