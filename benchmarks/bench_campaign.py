@@ -1,8 +1,9 @@
 """Campaign throughput: runs per second in this process, on 1 and 2 local worker processes, and on
-a 2-worker Dask ``LocalCluster`` (loopback), all in one invocation on the same machine.
+a 2-worker Dask ``LocalCluster`` (loopback), all in one invocation on the same machine; and the
+default path, where each run predicts its own landing window, beside the fixed-t0 one.
 
-Each run is a 20 s landing of Scenario A, visibility filter on, dt = 1 ms, t0 = 95 s, with the
-paper's random disturbances. For each executor:
+Each run is a 20 s landing of Scenario A, visibility filter on, dt = 1 ms, with the paper's random
+disturbances; t0 = 95 s (``--t0 95``) for the executor comparison. For each executor:
 
 - ``end-to-end``: N / wall time of ``run_campaign``, starting the workers (spawn, import,
   numba cache load) or connecting to the cluster included;
@@ -16,9 +17,16 @@ A hardware baseline comes first: the time of one ``simulate`` call in one bare p
 two bare processes at once. Where two at once are slower (shared or throttled cores), the local
 2-worker efficiency cannot be better than that ratio, whatever the executor does.
 
+Default path: the same N runs on 2 local workers without a fixed t0 (``simulation.t0_s`` unset:
+every run runs the predictor of its own noisy ship samples first, as ``shipland campaign A``
+does) beside the fixed-t0 campaign, in landings per second and their ratio (goal: within 5 %),
+and the time of 1000 such landings (goal: <= 60 s on 2 cores): measured when N >= 1000 or with
+``--thousand``, otherwise projected from the measured rate (start-up + 1000 / running rate).
+
 Usage::
 
     python benchmarks/bench_campaign.py [N] [--chunk-size RUNS] [--skip-dask]
+                                        [--paths-only] [--thousand]
 """
 
 from __future__ import annotations
@@ -31,8 +39,10 @@ from pathlib import Path
 
 from shipland.campaign import run_campaign
 
-OVERRIDES = {"simulation.t0_s": 95.0, "simulation.duration_s": 20.0, "simulation.dt_s": 1e-3,
+#: The default path: no ``simulation.t0_s``, each run predicts its own landing window.
+PREDICTED = {"simulation.duration_s": 20.0, "simulation.dt_s": 1e-3,
              "controller.safety.enabled": True}
+OVERRIDES = {**PREDICTED, "simulation.t0_s": 95.0}
 
 
 _BARE_LOOP = """
@@ -55,9 +65,11 @@ def bare_run_time(processes: int, runs: int = 5) -> float:
     return sum(float(p.communicate()[0]) for p in procs) / processes
 
 
-def measure(label: str, runs: int, out_root: Path, **executor) -> dict:
+def measure(label: str, runs: int, out_root: Path, overrides: dict | None = None,
+            **executor) -> dict:
     """One campaign of ``runs`` landings: its rates, start-up and per-run overhead."""
-    result = run_campaign("A", runs, out_dir=out_root / label, overrides=OVERRIDES, master_seed=1,
+    result = run_campaign("A", runs, out_dir=out_root / label,
+                          overrides=OVERRIDES if overrides is None else overrides, master_seed=1,
                           progress=False, plots=False, **executor)
     t = result.summary["timing"]
     running = runs / (t["wall_time_s"] - t["startup_s"])
@@ -76,20 +88,51 @@ def report(t: dict) -> None:
           f"overhead {1e3 * t['overhead_s']:+6.1f} ms/run", flush=True)
 
 
+def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: bool) -> None:
+    """The predicted-t0 campaign of ``n`` runs on 2 local workers beside the fixed-t0 one (run
+    here unless ``fixed`` is given), and the time of 1000 predicted-t0 landings."""
+    if fixed is None:
+        fixed = measure("local-2", n, root, workers=2, chunk_size=chunk)
+        report(fixed)
+    predicted = measure("predict-2", n, root, PREDICTED, workers=2, chunk_size=chunk)
+    report(predicted)
+    print(f"default path (t0 predicted per run) vs fixed t0 = 95 s, {n} runs on 2 workers: "
+          f"{predicted['rate']:.2f} vs {fixed['rate']:.2f} landings/s end-to-end, ratio "
+          f"{predicted['rate'] / fixed['rate']:.1%} (running {predicted['running']:.2f} vs "
+          f"{fixed['running']:.2f}: {predicted['running'] / fixed['running']:.1%}; goal >= 95 %)")
+    if n >= 1000:
+        print(f"1000 default-path landings: {1000 / predicted['rate']:.1f} s "
+              f"(measured over {n}; goal <= 60 s)")
+        return
+    projected = predicted["startup_s"] + 1000 / predicted["running"]
+    print(f"1000 default-path landings: {projected:.1f} s projected from {n} (goal <= 60 s)")
+    if thousand:
+        full = measure("predict-2-1000", 1000, root, PREDICTED, workers=2, chunk_size=chunk)
+        report(full)
+        print(f"1000 default-path landings: {full['wall_s']:.1f} s measured (goal <= 60 s)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="?", type=int, default=1000, help="landings (default 1000)")
     parser.add_argument("--chunk-size", type=int, default=2, help="runs per task (default 2)")
     parser.add_argument("--skip-dask", action="store_true", help="local executors only")
+    parser.add_argument("--paths-only", action="store_true",
+                        help="only the default path against fixed t0, on 2 local workers")
+    parser.add_argument("--thousand", action="store_true",
+                        help="also run 1000 default-path landings when N < 1000")
     args = parser.parse_args()
     n, chunk = args.runs, args.chunk_size
-    print(f"N = {n} landings of 20 s (Scenario A, visibility on, dt 1 ms, t0 95 s), "
-          f"{chunk} runs per task")
+    print(f"N = {n} landings of 20 s (Scenario A, visibility on, dt 1 ms, t0 95 s unless "
+          f"predicted), {chunk} runs per task")
     one, two = bare_run_time(1), bare_run_time(2)
     print(f"hardware: bare simulate {1e3 * one:.1f} ms/run alone, {1e3 * two:.1f} ms/run with 2 "
           f"processes at once: at most {one / two:.0%} 2-worker efficiency on this machine")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
+        if args.paths_only:
+            default_path(n, chunk, root, None, args.thousand)
+            return
         report(measure("serial", min(n, 10), root, workers=0, chunk_size=chunk))
         local1 = measure("local-1", n, root, workers=1, chunk_size=chunk)
         report(local1)
@@ -98,6 +141,7 @@ def main() -> None:
         print(f"scaling 1 -> 2 local workers: efficiency end-to-end "
               f"{local2['rate'] / (2 * local1['rate']):.0%}, "
               f"running {local2['running'] / (2 * local1['running']):.0%}")
+        default_path(n, chunk, root, local2, args.thousand)
         if args.skip_dask:
             return
         from dask.distributed import LocalCluster

@@ -1,5 +1,6 @@
 """Monte Carlo campaigns: seeds per run index, executors give identical rows, interruption and
-resume, failed runs, summary and figures, CLI errors."""
+resume, failed runs, summary and figures, CLI errors; damaged folders, the folder lock, dying
+workers, lazy task drawing, single-threaded BLAS in workers, strict JSON."""
 
 from __future__ import annotations
 
@@ -60,7 +61,9 @@ def assert_same_rows(a: pa.Table, b: pa.Table) -> None:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The campaign run in this process, one run after the other."""
-    return _campaign(tmp_path_factory.mktemp("serial"), workers=0, plots=True, batch_size=3)
+    # parts of 3 rows, never cut by the time flush however slow the machine
+    return _campaign(tmp_path_factory.mktemp("serial"), workers=0, plots=True, batch_size=3,
+                     flush_s=1e9)
 
 
 # --- seeds and sampling -------------------------------------------------------------------------
@@ -197,12 +200,16 @@ def test_rows_identical_on_1_and_2_workers_and_dask(reference, tmp_path):
 
 # --- interruption and resume --------------------------------------------------------------------
 
-def _cli_command(out: Path, *extra: str) -> list[str]:
-    args = ["campaign", "A", "--runs", str(N), "--seed", str(MASTER), *CLI_FAST, "--out",
+def _cli_args(out: Path, *extra: str) -> list[str]:
+    """``shipland`` arguments of the campaign of :func:`_campaign`."""
+    return ["campaign", "A", "--runs", str(N), "--seed", str(MASTER), *CLI_FAST, "--out",
             str(out), "--no-plots", "--no-progress", *[a for v in VARY for a in ("--vary", v)],
             *extra]
+
+
+def _cli_command(out: Path, *extra: str) -> list[str]:
     return [sys.executable, "-c", "import sys; from shipland.cli import main; sys.exit(main())",
-            *args]
+            *_cli_args(out, *extra)]
 
 
 def test_killed_campaign_resumes_to_the_same_rows(reference, tmp_path):
@@ -367,3 +374,357 @@ def test_rows_hold_every_metric_as_a_scalar(reference):
     manifest = json.loads((reference.out_dir / "campaign.json").read_text())
     assert manifest["runs"] == N and manifest["master_seed"] == MASTER
     assert manifest["vary"] == [parse_vary(v).text for v in VARY]
+
+
+# --- damaged folders, the folder lock, durable writes ------------------------------------------
+
+def test_damaged_parts_and_session_lines_are_moved_aside_on_resume(reference, tmp_path, capsys):
+    out = tmp_path / "damaged"
+    shutil.copytree(reference.out_dir, out)
+    store = CampaignStore(out)
+    parts = store.part_paths()
+    assert [pq.read_metadata(p).num_rows for p in parts] == [3, 3, 2]  # batch_size=3
+    parts[0].write_bytes(b"")  # zero bytes
+    parts[2].write_bytes(parts[2].read_bytes()[:-40])  # cut short: no footer
+    good_session = store.sessions_path.read_bytes()
+    store.sessions_path.write_bytes(b"\x00\xffgarbled\n" + good_session + b'{"executor": "lo')
+    capsys.readouterr()
+
+    result = _campaign(out, workers=0, resume=True)
+
+    stderr = capsys.readouterr().err
+    err = [line for line in stderr.splitlines() if "moved to" in line]
+    assert len(err) == 3 and "Traceback" not in stderr, stderr  # one line per damaged file
+    assert any(str(parts[0]) in line and "0 bytes" in line for line in err)
+    assert any(str(parts[2]) in line and "Parquet" in line for line in err)
+    assert any(str(store.sessions_path) in line and "2 damaged line(s)" in line for line in err)
+    damaged = sorted(p.name for p in (out / "damaged").iterdir())
+    assert len(damaged) == 3 and all("." in name for name in damaged)
+    assert (out / "damaged" / next(n for n in damaged if n.startswith("part-000000"))
+            ).read_bytes() == b""
+    assert result.table.num_rows == N
+    assert_same_rows(reference.table, result.table)
+    assert result.summary["timing"]["runs"] == 5, result.summary  # the two damaged parts' runs
+    sessions = [json.loads(line) for line in store.sessions_path.read_text().splitlines()]
+    assert len(sessions) == 2 and sessions[0] == json.loads(good_session)  # the good line kept
+    assert result.summary["sessions"]["count"] == 2
+    assert sum(pq.read_metadata(p).num_rows for p in store.part_paths()) == N
+
+
+def test_writes_are_fsynced_before_and_after_the_rename(tmp_path, monkeypatch):
+    from shipland.campaign.store import write_json
+
+    synced: list[tuple[str, set[str]]] = []
+    real_fsync = os.fsync
+
+    def fsync(fd):
+        synced.append((os.readlink(f"/proc/self/fd/{fd}"), {p.name for p in tmp_path.rglob("*")}))
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    store = CampaignStore(tmp_path)
+    store.runs_dir.mkdir()
+    with store.writer(batch_size=1, flush_s=60) as writer:
+        writer.add([{"index": 0, "status": "failed"}])
+    write_json(tmp_path / "summary.json", {"rows": 1})
+    store.append_session({"runs": 1})
+    store.append_session({"runs": 2})
+    targets = [target for target, _ in synced]
+    runs = str(store.runs_dir)
+    tmp_part = str(store.runs_dir / ".part-000000.parquet.tmp")
+    assert targets == [tmp_part, runs, str(tmp_path / ".summary.json.tmp"), str(tmp_path),
+                       str(store.sessions_path), str(tmp_path), str(store.sessions_path)]
+    assert "part-000000.parquet" not in synced[0][1]  # the data reach the disk before the rename
+    assert "part-000000.parquet" in synced[1][1] and ".part-000000.parquet.tmp" not in synced[1][1]
+    assert store.read_sessions() == [{"runs": 1}, {"runs": 2}]
+
+
+def test_second_campaign_on_a_folder_is_refused_naming_the_pid(tmp_path, capsys):
+    out = tmp_path / "locked"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from shipland.campaign.store import CampaignStore\n"
+         "with CampaignStore(sys.argv[1]).lock():\n    print('locked', flush=True)\n"
+         "    sys.stdin.read()", str(out)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        code = main(_cli_args(out, "--workers", "0"))
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1, err
+        assert err[0].startswith("shipland: error: ") and str(out) in err[0]
+        assert f"pid {holder.pid}" in err[0]
+        with pytest.raises(CampaignError, match=f"pid {holder.pid}"):
+            _campaign(out, workers=0, resume=True)
+        assert sorted(p.name for p in out.iterdir()) == [".lock"]  # nothing written
+    finally:
+        holder.kill()  # SIGKILL: the kernel releases its lock
+        holder.wait()
+    first = _campaign(out, workers=0, batch_size=3)
+    assert first.table.num_rows == N
+    parts = {p: p.read_bytes() for p in CampaignStore(out).part_paths()}
+    with CampaignStore(out).lock():  # a campaign of this process holds it: refused as well
+        with pytest.raises(CampaignError, match=f"in use by another campaign .pid {os.getpid()}"):
+            _campaign(out, workers=0, resume=True, retry_failed=True)
+    assert {p: p.read_bytes() for p in CampaignStore(out).part_paths()} == parts
+    again = _campaign(out, workers=0, resume=True)
+    assert again.summary["timing"]["runs"] == 0
+    assert sum(pq.read_metadata(p).num_rows for p in parts) == N  # none lost, none twice
+
+
+# --- failed and dying runs ----------------------------------------------------------------------
+
+FAILED_INDEX = 2
+KILLED_INDEX = 3
+
+
+def chunk_failing_one_run(base, tasks):
+    """Fault-test chunk function: run ``FAILED_INDEX`` fails, the others run normally."""
+    from shipland.campaign.executors import run_chunk
+
+    return [(i, {}, "RuntimeError: injected failure") if i == FAILED_INDEX
+            else run_chunk(base, [(i, o)])[0] for i, o in tasks]
+
+
+def chunk_killing_one_run(base, tasks):
+    """Fault-test chunk function: the process running ``KILLED_INDEX`` kills itself (SIGKILL,
+    as the out-of-memory killer would); the other runs run normally."""
+    from shipland.campaign.executors import run_chunk
+
+    if any(i == KILLED_INDEX for i, _ in tasks):
+        os.kill(os.getpid(), signal.SIGKILL)
+    return run_chunk(base, tasks)
+
+
+def _without(table: pa.Table, index: int) -> pa.Table:
+    return table.filter(pa.compute.not_equal(table.column("index"), index))
+
+
+def test_retry_failed_runs_again_and_the_new_row_wins(reference, tmp_path, capsys):
+    out = tmp_path / "retry"
+    first = _campaign(out, workers=0, chunk_fn=chunk_failing_one_run)
+    assert first.table.sort_by("index").column("status")[FAILED_INDEX].as_py() == "failed"
+    assert first.summary["status_counts"]["failed"] == 1
+    plain = _campaign(out, workers=0, resume=True)  # a failed run has a row: not run again
+    assert plain.summary["timing"]["runs"] == 0 and plain.summary["status_counts"]["failed"] == 1
+    assert main(_cli_args(out, "--workers", "0", "--resume", "--retry-failed")) == 0
+    capsys.readouterr()
+    store = CampaignStore(out)
+    table = store.read_table()
+    assert table.num_rows == N and table.column("index").to_pylist() == list(range(N))
+    assert_same_rows(reference.table, table)  # the retried row superseded the failed one
+    assert sum(pq.read_metadata(p).num_rows for p in store.part_paths()) == N + 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status_counts"]["failed"] == 0 and summary["timing"]["runs"] == 1
+
+
+def test_killed_worker_becomes_a_failed_row_and_the_campaign_goes_on(reference, tmp_path,
+                                                                     capsys):
+    result = _campaign(tmp_path / "oom", workers=1, chunk_size=1,
+                       chunk_fn=chunk_killing_one_run)
+    rows = result.table.sort_by("index").to_pylist()
+    assert [r["index"] for r in rows] == list(range(N))
+    killed = rows[KILLED_INDEX]
+    assert killed["status"] == "failed" and killed["min_h_m2"] is None
+    assert killed["error"] == "worker process died: killed by signal 9 (SIGKILL; out of memory?)"
+    assert [r["status"] for r in rows].count("failed") == 1
+    assert_same_rows(_without(reference.table, KILLED_INDEX),
+                     _without(result.table, KILLED_INDEX))
+    assert result.summary["status_counts"]["failed"] == 1
+    assert "a worker process died" in capsys.readouterr().err
+
+
+def test_dask_killed_worker_becomes_a_failed_row(reference, tmp_path):
+    import dask
+    from dask.distributed import Client, LocalCluster
+    from threadpoolctl import threadpool_info
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address=None) as cluster, Client(cluster) as client:
+        result = _campaign(tmp_path / "dask", scheduler=client, chunk_size=2,
+                           chunk_fn=chunk_killing_one_run)
+        infos = client.run(threadpool_info)  # the restarted worker ran init_worker too
+    rows = result.table.sort_by("index").to_pylist()
+    assert [r["index"] for r in rows] == list(range(N))
+    killed = rows[KILLED_INDEX]
+    assert killed["status"] == "failed"
+    assert killed["error"].startswith("worker process died: KilledWorker: Attempted to run task")
+    assert killed["error"].endswith("all those workers died while running it")
+    assert [r["status"] for r in rows].count("failed") == 1
+    assert_same_rows(_without(reference.table, KILLED_INDEX),
+                     _without(result.table, KILLED_INDEX))
+    blas = [lib for info in infos.values() for lib in info]
+    assert blas and all(lib["num_threads"] == 1 for lib in blas)
+
+
+def test_worker_dying_at_startup_is_reported_at_once(tmp_path):
+    """Spawned children (only they have ``--multiprocessing-fork``) exit at interpreter start;
+    the campaign must say so in one line, not wait for the 300 s start-up barrier."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(
+        "import os, sys\nif '--multiprocessing-fork' in sys.argv:\n    os._exit(3)\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(site), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    result = subprocess.run(_cli_command(tmp_path / "c", "--workers", "2"), env=env,
+                            capture_output=True, text=True, timeout=60)
+    err = result.stderr.strip().splitlines()
+    assert result.returncode == 2
+    assert len(err) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert err[0].startswith("shipland: error: a worker process died at start-up (exit code 3)")
+
+
+# --- lazy tasks, thread pools -------------------------------------------------------------------
+
+def report_worker_threads(base, tasks):
+    """Stand-in chunk function: the worker's thread pools, and the environment it started with
+    (``/proc/self/environ``: what it was spawned with, whatever it set since)."""
+    from threadpoolctl import threadpool_info
+
+    start_env = dict(entry.split(b"=", 1) for entry in
+                     Path("/proc/self/environ").read_bytes().split(b"\0") if b"=" in entry)
+    return [(i, {"threadpools": threadpool_info(), "omp": start_env.get(b"OMP_NUM_THREADS"),
+                 "openblas": start_env.get(b"OPENBLAS_NUM_THREADS"),
+                 "mkl": start_env.get(b"MKL_NUM_THREADS")}, None) for i, _ in tasks]
+
+
+def _blas_threads_around_init_worker(conn):
+    from threadpoolctl import threadpool_info
+
+    import shipland.sim.simulate  # noqa: F401 - every library of a run loaded
+    from shipland.campaign.executors import init_worker
+
+    before = threadpool_info()
+    init_worker(warm_up=False)
+    conn.send((before, threadpool_info()))
+
+
+def test_init_worker_pins_blas_to_one_thread(monkeypatch):
+    import multiprocessing
+
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    context = multiprocessing.get_context("spawn")
+    receive, send = context.Pipe(duplex=False)
+    process = context.Process(target=_blas_threads_around_init_worker, args=(send,))
+    process.start()
+    send.close()  # the child's end: EOF rather than a wait if it dies
+    before, after = receive.recv()
+    process.join()
+    assert max(lib["num_threads"] for lib in before) == 2  # the environment asked for 2
+    assert any(lib["user_api"] == "blas" for lib in after)
+    assert all(lib["num_threads"] == 1 for lib in after), after
+
+
+def test_local_executor_draws_chunks_lazily_and_pins_worker_threads(monkeypatch):
+    from shipland.campaign.executors import LocalExecutor
+
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    drawn = 0
+
+    def chunks():
+        nonlocal drawn
+        for i in range(40):
+            drawn += 1
+            yield [(i, {})]
+
+    base = load_scenario("A", FAST)
+    seen, in_flight = [], []
+    with LocalExecutor(2, chunk_fn=report_worker_threads) as executor:
+        assert executor.max_in_flight == 4
+        for outcomes in executor.run(base, chunks()):
+            in_flight.append(drawn - len(seen))  # drawn and not yet returned, this one included
+            seen.extend(outcomes)
+    assert sorted(i for i, _, _ in seen) == list(range(40))
+    assert max(in_flight) <= executor.max_in_flight
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "2" and "OMP_NUM_THREADS" not in os.environ
+    for _, info, _ in seen:
+        assert info["omp"] == info["openblas"] == info["mkl"] == b"1"
+        assert info["threadpools"] and all(p["num_threads"] == 1 for p in info["threadpools"])
+
+
+def test_campaign_draws_samples_as_chunks_are_submitted(tmp_path, monkeypatch):
+    import shipland.campaign.runner as runner
+
+    draws = 0
+    real_sample_run = runner.sample_run
+
+    def counting_sample_run(*args, **kwargs):
+        nonlocal draws
+        draws += 1
+        return real_sample_run(*args, **kwargs)
+
+    seen = []
+
+    def chunk_fn(base, tasks):  # in this process (workers=0): sees the counter
+        seen.append((draws, len(seen) + 1))
+        return [(i, {}, "RuntimeError: not run") for i, _ in tasks]
+
+    monkeypatch.setattr(runner, "sample_run", counting_sample_run)
+    result = run_campaign("A", 200, out_dir=tmp_path / "lazy", overrides=FAST, master_seed=1,
+                          workers=0, chunk_size=5, progress=False, plots=False,
+                          chunk_fn=chunk_fn)
+    assert result.table.num_rows == 200 and draws == 200 and len(seen) == 40
+    assert all(drawn <= 5 * chunks for drawn, chunks in seen)
+
+
+# --- summaries and JSON -------------------------------------------------------------------------
+
+def _hand_built_table() -> pa.Table:
+    from shipland.campaign.store import rows_to_table
+
+    nan = float("nan")
+    met = {"status": "landed", "min_h_m2": 0.5, "landing_point_10s_m_x": 0.01,
+           "landing_point_10s_m_y": 0.02, "contact_position_error_m": 0.01,
+           "contact_vertical_speed_mps": -0.1, "contact_time_s": 5.0}
+    missed = {"status": "landed", "min_h_m2": -0.1, "landing_point_10s_m_x": 0.5,
+              "landing_point_10s_m_y": 0.0, "contact_position_error_m": 0.2,
+              "contact_vertical_speed_mps": -0.1, "contact_time_s": 5.0}
+    failed = {"status": "failed", "error": "RuntimeError: boom"}
+    non_finite = {"status": "timeout", "min_h_m2": nan, "landing_point_10s_m_x": nan,
+                  "landing_point_10s_m_y": 0.0, "contact_position_error_m": nan,
+                  "contact_vertical_speed_mps": nan, "contact_time_s": nan}
+    rows = [met, missed, failed, non_finite]
+    return rows_to_table([{"index": i, **row} for i, row in enumerate(rows)])
+
+
+def test_summary_counts_runs_without_a_metric_as_failing_the_goals():
+    from shipland.campaign.summary import summarize
+
+    timing = {"runs": 4, "wall_time_s": 1.0, "startup_s": 0.1, "executor": "serial"}
+    summary = summarize(_hand_built_table(), {"runs": 4}, timing, target_half_side_m=0.1)
+    assert summary["h_nonnegative"] == {"count": 1, "of": 4, "fraction": 0.25}
+    assert summary["inside_square"] == {"side_m": 0.2, "count": 1, "of": 4, "fraction": 0.25}
+    goals = summary["touchdown_goals"]
+    assert (goals["count"], goals["of"], goals["fraction"]) == (1, 4, 0.25)
+    assert summary["status_counts"]["failed"] == 1
+
+
+def _strict_json(text: str):
+    def refuse(constant):
+        raise AssertionError(f"{constant} in JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_non_finite_numbers_are_written_as_json_null(tmp_path):
+    from shipland.campaign.store import write_json
+    from shipland.campaign.summary import summarize
+
+    nan, inf = float("nan"), float("inf")
+    write_json(tmp_path / "x.json", {"a": nan, "b": [inf, 1.5, (-inf,)],
+                                      "c": {"d": np.float64(nan)}, "e": np.float32(2.0),
+                                      "f": np.array([1.0, np.nan])})
+    assert _strict_json((tmp_path / "x.json").read_text()) == {
+        "a": None, "b": [None, 1.5, [None]], "c": {"d": None}, "e": 2.0, "f": [1.0, None]}
+    store = CampaignStore(tmp_path)
+    store.append_session({"runs": 1, "wall_time_s": nan, "first_result_s": inf})
+    assert _strict_json(store.sessions_path.read_text()) == {
+        "runs": 1, "wall_time_s": None, "first_result_s": None}
+    timing = {"runs": 4, "wall_time_s": 2.0, "startup_s": 0.5, "first_result_s": nan}
+    summary = summarize(_hand_built_table(), {"runs": 4, "x": inf}, timing,
+                        store.read_sessions(), target_half_side_m=0.1)
+    write_json(tmp_path / "summary.json", summary)
+    written = _strict_json((tmp_path / "summary.json").read_text())
+    assert written["timing"]["first_result_s"] is None and written["rows"] == 4

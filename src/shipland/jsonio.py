@@ -15,11 +15,13 @@ import numpy as np
 
 def finite_or_none(value: Any) -> Any:
     """``value`` with every non-finite float replaced by None, through dicts, lists and tuples
-    (numpy scalars become Python numbers)."""
+    (numpy scalars become Python numbers, numpy arrays lists)."""
     if isinstance(value, dict):
         return {key: finite_or_none(item) for key, item in value.items()}
     if isinstance(value, list | tuple):
         return [finite_or_none(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return finite_or_none(value.tolist())
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
@@ -28,5 +30,6 @@ def finite_or_none(value: Any) -> Any:
 
 
 def dumps(value: Any, **kwargs: Any) -> str:
-    """Strict JSON text of ``value`` (non-finite numbers as null); ``kwargs`` as ``json.dumps``."""
-    return json.dumps(finite_or_none(value), allow_nan=False, **kwargs)
+    """Strict JSON text of ``value``: non-finite numbers as null, other values that JSON does
+    not know (TOML dates in overrides) by their ``str``; ``kwargs`` as ``json.dumps``."""
+    return json.dumps(finite_or_none(value), allow_nan=False, default=str, **kwargs)

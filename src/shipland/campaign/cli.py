@@ -54,7 +54,11 @@ def _register_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="campaign folder (default results/campaign-SCENARIO)")
     p.add_argument("--resume", action="store_true",
-                   help="finish the campaign in DIR: run only the indices without a row")
+                   help="finish the campaign in DIR: run only the indices without a row "
+                        "(damaged parts are moved to DIR/damaged/ and their runs run again)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --resume: also run again the runs whose row is 'failed'; the new "
+                        "row supersedes the old one")
     p.add_argument("--chunk-size", type=_positive_int, default=None, metavar="RUNS",
                    help="runs per task sent to a worker (default: automatic, at most 8)")
     p.add_argument("--batch-size", type=_positive_int, default=200, metavar="ROWS",
@@ -101,10 +105,12 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     master_seed = args.seed
     args.seed = None  # the master seed is not a run's noise seed
     out = args.out or default_out(args.scenario, "campaign")
+    if out.is_dir():  # an internal fault's log goes there (run_campaign checks the folder)
+        args.error_log_dir = out
     result = run_campaign(
         args.scenario, args.runs, out_dir=out, overrides=overrides_from_args(args),
         vary=args.vary, master_seed=master_seed, workers=args.workers, scheduler=args.scheduler,
-        resume=args.resume, progress=not args.no_progress,
+        resume=args.resume, retry_failed=args.retry_failed, progress=not args.no_progress,
         random_disturbance=not args.fixed_disturbance, chunk_size=args.chunk_size,
         batch_size=args.batch_size, plots=not args.no_plots)
     _print_summary(result.summary, result.out_dir)

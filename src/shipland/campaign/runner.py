@@ -14,19 +14,27 @@ Row schema (one row per run, ``DIR/runs/part-*.parquet``):
 
 Parts share one schema (types fixed by the first part, see
 :data:`~shipland.campaign.store.KNOWN_TYPES`), so ``pyarrow.dataset.dataset(DIR / "runs")`` or
-``pandas.read_parquet(DIR / "runs")`` read them; :meth:`CampaignStore.read_table` also drops a
-duplicated index. Each invocation appends its timing to ``DIR/sessions.jsonl``.
+``pandas.read_parquet(DIR / "runs")`` read them; :meth:`CampaignStore.read_table` keeps one row
+per index, the latest written (a failed run retried with ``retry_failed``). Each invocation
+appends its timing to ``DIR/sessions.jsonl``.
 
 Chunks: runs go to the workers in chunks of consecutive indices (:func:`auto_chunk_size`: about
 four chunks per worker, at most 8 runs each), results come back as chunks finish and are written
-in parts of ``batch_size`` rows (or every ``flush_s`` seconds).
+in parts of ``batch_size`` rows (or every ``flush_s`` seconds). The tasks are drawn lazily (run
+``i``'s sample is drawn when its chunk is about to be submitted, :func:`pending_tasks`,
+:func:`chunked`) and the executors hold a few chunks per worker at a time, so the memory of a
+campaign does not grow with its number of runs.
+
+A campaign holds its folder for its whole duration (:meth:`CampaignStore.lock`), and repairs it
+before resuming (:meth:`CampaignStore.repair`: damaged parts moved aside, their runs run again).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -34,7 +42,7 @@ from typing import Any
 
 import pyarrow as pa
 
-from shipland.campaign.executors import Outcome, Task, make_executor
+from shipland.campaign.executors import ChunkFn, Outcome, Task, make_executor
 from shipland.campaign.sampling import (
     SAMPLING_VERSION,
     VarySpec,
@@ -116,9 +124,21 @@ def build_manifest(scenario: Any, base: ScenarioConfig, overrides: dict[str, Any
     }
 
 
-def chunked(tasks: Sequence[Task], size: int) -> list[list[Task]]:
-    """Consecutive chunks of ``size`` tasks."""
-    return [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+def pending_tasks(indices: Iterable[int], master_seed: int, base: ScenarioConfig,
+                  specs: Sequence[VarySpec], random_disturbance: bool) -> Iterator[Task]:
+    """The tasks ``(i, overrides)`` of ``indices``, each sample drawn when it is asked for
+    (:func:`~shipland.campaign.sampling.sample_run` depends on ``i`` only, so the order and the
+    time of drawing change nothing)."""
+    for index in indices:
+        yield index, sample_run(index, master_seed, base, specs,
+                                random_disturbance=random_disturbance)
+
+
+def chunked(tasks: Iterable[Task], size: int) -> Iterator[list[Task]]:
+    """Consecutive chunks of ``size`` tasks (the last may be shorter), drawn lazily."""
+    iterator = iter(tasks)
+    while chunk := list(itertools.islice(iterator, size)):
+        yield chunk
 
 
 def auto_chunk_size(n_tasks: int, workers: int) -> int:
@@ -147,26 +167,34 @@ def _progress(total: int, initial: int, enabled: bool, name: str):
                 disable=not enabled, smoothing=0.1, dynamic_ncols=True)
 
 
-def _execute(store: CampaignStore, base: ScenarioConfig, tasks: list[Task],
+def _execute(store: CampaignStore, base: ScenarioConfig, tasks: Iterable[Task], n_tasks: int,
              master_seed: int, *, workers: int | None, scheduler: Any, chunk_size: int | None,
-             batch_size: int, flush_s: float, progress: Any) -> dict[str, Any]:
-    """Run ``tasks`` and append their rows; returns this session's timing."""
-    by_index = dict(tasks)
+             batch_size: int, flush_s: float, progress: Any,
+             chunk_fn: ChunkFn | None = None) -> dict[str, Any]:
+    """Run the ``n_tasks`` tasks of ``tasks`` and append their rows; returns this session's
+    timing."""
     start = time.perf_counter()
     timing: dict[str, Any] = {"executor": "none", "workers": 0, "runs": 0, "wall_time_s": 0.0,
                               "startup_s": 0.0, "first_result_s": None, "interrupted": True}
-    if not tasks:
+    if n_tasks == 0:
         return {**timing, "interrupted": False}
     writer = store.writer(batch_size, flush_s)
+    sent: dict[int, dict[str, Any]] = {}  # the overrides of the runs in flight, by index
+
+    def draw(chunks: Iterable[list[Task]]) -> Iterator[list[Task]]:
+        for chunk in chunks:
+            sent.update(chunk)
+            yield chunk
+
     try:
-        with make_executor(workers, scheduler, len(tasks)) as executor, writer:
-            size = chunk_size or auto_chunk_size(len(tasks), executor.workers)
+        with make_executor(workers, scheduler, n_tasks, chunk_fn=chunk_fn) as executor, writer:
+            size = chunk_size or auto_chunk_size(n_tasks, executor.workers)
             timing.update(executor=executor.name, workers=executor.workers, chunk_size=size,
                           startup_s=time.perf_counter() - start)
-            for outcomes in executor.run(base, chunked(tasks, size)):
+            for outcomes in executor.run(base, draw(chunked(tasks, size))):
                 if timing["first_result_s"] is None:
                     timing["first_result_s"] = time.perf_counter() - start
-                writer.add([make_row(master_seed, by_index[o[0]], o) for o in outcomes])
+                writer.add([make_row(master_seed, sent.pop(o[0]), o) for o in outcomes])
                 progress.update(len(outcomes))
         timing["interrupted"] = False
     finally:  # the writer has flushed every row it was given, interrupted or not
@@ -186,12 +214,14 @@ def run_campaign(
     workers: int | None = None,
     scheduler: Any = None,
     resume: bool = False,
+    retry_failed: bool = False,
     progress: bool = True,
     random_disturbance: bool = True,
     chunk_size: int | None = None,
     batch_size: int = 200,
     flush_s: float = 10.0,
     plots: bool = True,
+    chunk_fn: ChunkFn | None = None,
 ) -> CampaignResult:
     """Run a Monte Carlo campaign of ``runs`` landings and write its rows, summary and figures.
 
@@ -214,7 +244,12 @@ def run_campaign(
     scheduler : str or distributed.Client, optional
         Run on this Dask cluster instead of local processes.
     resume : bool
-        Continue the campaign in ``out_dir``: run only the indices without a row.
+        Continue the campaign in ``out_dir``: run only the indices without a row. Damaged parts
+        and lines of ``sessions.jsonl`` are moved into ``out_dir/damaged/`` first (one line on
+        stderr each), and the runs of those parts run again.
+    retry_failed : bool
+        With ``resume``, also run again the runs whose row has status ``failed``; the new row
+        supersedes the old one (the table keeps the latest row of each index).
     progress : bool
         Show a progress bar (tqdm, on stderr).
     random_disturbance : bool
@@ -227,6 +262,10 @@ def run_campaign(
         Also write a part when this many seconds have passed since the last one.
     plots : bool
         Write the figures.
+    chunk_fn : callable, optional
+        What the workers run on a chunk of tasks, default
+        :func:`~shipland.campaign.executors.run_chunk`: the hook for fault tests (a module-level
+        function that kills its worker on a chosen run and calls ``run_chunk`` otherwise).
 
     Returns
     -------
@@ -235,7 +274,8 @@ def run_campaign(
     Raises
     ------
     ConfigError
-        Bad scenario, override or ``--vary``; a folder holding another campaign (one line).
+        Bad scenario, override or ``--vary``; a folder holding another campaign, or in use by
+        another process (:class:`CampaignError`); a worker that died at start-up (one line).
     """
     from shipland.campaign.store import write_json
     from shipland.campaign.summary import summarize, write_figures
@@ -247,18 +287,23 @@ def run_campaign(
     manifest = build_manifest(scenario, base, overrides, specs, master_seed, runs,
                               random_disturbance)
     store = CampaignStore(out_dir)
-    store.prepare(manifest, resume)
-    manifest = store.read_manifest()
-    done = store.done_indices()
-    tasks = [(i, sample_run(i, master_seed, base, specs, random_disturbance=random_disturbance))
-             for i in range(runs) if i not in done]
-    with _progress(runs, runs - len(tasks), progress, base.name) as bar:
-        timing = _execute(store, base, tasks, master_seed, workers=workers, scheduler=scheduler,
-                          chunk_size=chunk_size, batch_size=batch_size, flush_s=flush_s,
-                          progress=bar)
-    table = store.read_table()
-    summary = summarize(table, manifest, timing, store.read_sessions(),
-                        target_half_side_m=base.target.half_side_m)
-    write_json(store.root / "summary.json", summary)
-    figures = write_figures(table, store.root, base.target.half_side_m) if plots else []
+    with store.lock():
+        store.prepare(manifest, resume)
+        store.repair()
+        manifest = store.read_manifest()
+        status = store.latest_status()
+        skip = {i for i, st in status.items() if not (retry_failed and st == FAILED)}
+        skip.intersection_update(range(runs))
+        indices = (i for i in range(runs) if i not in skip)
+        tasks = pending_tasks(indices, master_seed, base, specs, random_disturbance)
+        n_tasks = runs - len(skip)
+        with _progress(runs, runs - n_tasks, progress, base.name) as bar:
+            timing = _execute(store, base, tasks, n_tasks, master_seed, workers=workers,
+                              scheduler=scheduler, chunk_size=chunk_size, batch_size=batch_size,
+                              flush_s=flush_s, progress=bar, chunk_fn=chunk_fn)
+        table = store.read_table()
+        summary = summarize(table, manifest, timing, store.read_sessions(),
+                            target_half_side_m=base.target.half_side_m)
+        write_json(store.root / "summary.json", summary)
+        figures = write_figures(table, store.root, base.target.half_side_m) if plots else []
     return CampaignResult(store.root, table, summary, manifest, figures)

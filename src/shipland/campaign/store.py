@@ -1,18 +1,38 @@
 """A campaign's folder: its manifest ``campaign.json`` and its rows in ``runs/part-*.parquet``.
 
-Rows are written in batches as runs finish; each part is written to a hidden temporary file and
-renamed into place, so a part is either whole or absent, and a killed campaign loses only the rows
-of the batch it had not yet written. Resuming reads the indices already there and runs the others.
+Rows are written in batches as runs finish. Every file is written so that a kill or a power cut
+cannot leave it half-written: a part (and ``campaign.json``, ``summary.json``) goes to a hidden
+temporary file, is flushed and ``fsync``-ed, renamed into place with :func:`os.replace`, and the
+folder is ``fsync``-ed so the rename itself is durable; a line of ``sessions.jsonl`` is appended,
+flushed and ``fsync``-ed. So a part is either whole or absent, and a killed campaign loses only the
+rows of the batch it had not yet written. Resuming reads the indices already there and runs the
+others.
+
+A folder damaged anyway (a zero-byte or corrupt part, a garbled line of ``sessions.jsonl``: a disk
+that lied about ``fsync``, a copy cut short) is repaired by :meth:`CampaignStore.repair` when a
+campaign opens it: the damaged file is moved into ``DIR/damaged/``, one line on stderr says so,
+and its runs are simply run again.
+
+One campaign at a time: :meth:`CampaignStore.lock` holds an exclusive :func:`fcntl.flock` on
+``DIR/.lock`` (released by the kernel if the process dies), and a second campaign on the same
+folder stops with a :class:`CampaignError` naming the process that holds it.
+
+JSON files never hold ``NaN`` or ``Infinity`` (not JSON): non-finite numbers are written as
+``null`` (:func:`shipland.jsonio.finite_or_none`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
 import re
+import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +41,13 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from shipland.config import ConfigError
+from shipland.jsonio import dumps
 
 MANIFEST_NAME = "campaign.json"
 SESSIONS_NAME = "sessions.jsonl"
 RUNS_DIR = "runs"
+DAMAGED_DIR = "damaged"
+LOCK_NAME = ".lock"
 MANIFEST_FORMAT = 1
 #: Manifest fields that make two campaigns the same campaign (``--resume`` checks them).
 IDENTITY_FIELDS = (
@@ -67,16 +90,76 @@ def config_digest(config: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def fsync_dir(path: Path) -> None:
+    """``fsync`` a folder, so that the renames and new files in it survive a power cut."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def _write_atomic(path: Path, write: Callable[[Path], Any]) -> None:
+    """``write(tmp)`` a hidden temporary file, ``fsync`` it, rename it to ``path`` and ``fsync``
+    the folder: ``path`` is then the old file or the whole new one, whenever the process dies."""
     tmp = path.with_name(f".{path.name}.tmp")
     write(tmp)
+    fd = os.open(tmp, os.O_RDWR)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
     os.replace(tmp, path)
+    fsync_dir(path.parent)
+
+
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
-    """Write ``data`` as indented JSON, atomically."""
-    text = json.dumps(data, indent=2, default=str) + "\n"  # default: TOML dates in overrides
+    """Write ``data`` as indented JSON, atomically and durably (non-finite numbers as null)."""
+    text = dumps(data, indent=2) + "\n"
     _write_atomic(path, lambda tmp: tmp.write_text(text))
+
+
+def _report(message: str) -> None:
+    print(f"shipland: {message}", file=sys.stderr, flush=True)
+
+
+def _damaged_name(folder: Path, name: str) -> Path:
+    """A new name for a damaged file in ``folder``: ``NAME.YYYYMMDDTHHMMSSZ`` (``.1``, ``.2``,
+    ... after it when that exists already)."""
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    target = folder / f"{name}.{stamp}"
+    number = 0
+    while target.exists():
+        number += 1
+        target = folder / f"{name}.{stamp}.{number}"
+    return target
+
+
+def _part_problem(path: Path) -> str | None:
+    """Why the part at ``path`` cannot be read as rows (None when it can)."""
+    try:
+        if path.stat().st_size == 0:
+            return "empty file (0 bytes)"
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException) as exc:
+        return f"not a readable Parquet file: {' '.join(str(exc).split())}"
+    names = table.column_names
+    if "index" not in names or not pa.types.is_integer(table.schema.field("index").type):
+        return "no integer index column"
+    if table.column("index").null_count:
+        return "null run index"
+    if "status" not in names:
+        return "no status column"
+    return None
+
+
+def _session_line_ok(line: bytes) -> bool:
+    try:
+        return isinstance(json.loads(line.decode("utf-8")), dict)
+    except (UnicodeDecodeError, ValueError):
+        return False
 
 
 def _difference(stored: dict[str, Any], wanted: dict[str, Any]) -> str | None:
@@ -106,6 +189,35 @@ class CampaignStore:
         self.runs_dir = self.root / RUNS_DIR
         self.manifest_path = self.root / MANIFEST_NAME
         self.sessions_path = self.root / SESSIONS_NAME
+        self.damaged_dir = self.root / DAMAGED_DIR
+        self.lock_path = self.root / LOCK_NAME
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the folder for one campaign: an exclusive, non-blocking :func:`fcntl.flock` on
+        ``DIR/.lock`` (which holds the holder's pid), released on exit, and by the kernel when
+        the process dies however it dies.
+
+        Raises
+        ------
+        CampaignError
+            Another process holds the folder (one line, naming the folder and that pid).
+        """
+        self.root.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "unknown"
+                raise CampaignError(
+                    f"{self.root} is in use by another campaign (pid {holder}, lock "
+                    f"{self.lock_path}); wait for it to end, or choose another --out") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            yield
+        finally:
+            os.close(fd)  # closing the only descriptor of the lock releases it
 
     def part_paths(self) -> list[Path]:
         """The parts in write order."""
@@ -146,32 +258,100 @@ class CampaignStore:
                 raise CampaignError(f"--resume: {self.root} holds a campaign with {why}; "
                                     "choose another --out for this one")
         self.runs_dir.mkdir(parents=True, exist_ok=True)
-        for leftover in self.runs_dir.glob(".*.tmp"):
-            leftover.unlink()
+        for folder in (self.root, self.runs_dir):  # a write cut short (the lock is held)
+            for leftover in folder.glob(".*.tmp"):
+                leftover.unlink()
         if stored is None:
             write_json(self.manifest_path, manifest)
 
+    def _move_damaged(self, path: Path, why: str, what: str) -> Path:
+        self.damaged_dir.mkdir(exist_ok=True)
+        target = _damaged_name(self.damaged_dir, path.name)
+        os.replace(path, target)
+        fsync_dir(self.damaged_dir)
+        fsync_dir(path.parent)
+        _report(f"{path}: {why}; moved to {target}{what}")
+        return target
+
+    def repair(self) -> list[Path]:
+        """Move the damaged files of the folder into ``DIR/damaged/``, one line on stderr each.
+
+        A part that cannot be read (zero bytes, not Parquet, cut short, no index) is moved as a
+        whole: its runs have no row any more, so they are run again. Lines of ``sessions.jsonl``
+        that are not JSON objects (a line cut short by a kill, garbled bytes) are moved into a
+        file of their own there, and the good lines are kept in ``sessions.jsonl``.
+
+        Call it holding :meth:`lock`.
+
+        Returns
+        -------
+        list of Path
+            The files written into ``DIR/damaged/``.
+        """
+        moved = []
+        for path in self.part_paths():
+            why = _part_problem(path)
+            if why is not None:
+                moved.append(self._move_damaged(path, why, "; its runs will be run again"))
+        if self.sessions_path.is_file():
+            lines = [line for line in self.sessions_path.read_bytes().split(b"\n") if line.strip()]
+            good = [line for line in lines if _session_line_ok(line)]
+            if len(good) < len(lines):
+                self.damaged_dir.mkdir(exist_ok=True)
+                target = _damaged_name(self.damaged_dir, self.sessions_path.name)
+                bad = [line for line in lines if not _session_line_ok(line)]
+                _write_atomic(target, lambda tmp: tmp.write_bytes(b"\n".join(bad) + b"\n"))
+                _write_atomic(self.sessions_path,
+                              lambda tmp: tmp.write_bytes(b"".join(g + b"\n" for g in good)))
+                _report(f"{self.sessions_path}: {len(bad)} damaged line(s) (not JSON); moved to "
+                        f"{target}, the {len(good)} good one(s) kept")
+                moved.append(target)
+        return moved
+
     def append_session(self, timing: dict[str, Any]) -> None:
-        """Record one invocation's timing (a line of ``sessions.jsonl``)."""
-        with self.sessions_path.open("a") as stream:
-            stream.write(json.dumps(timing) + "\n")
+        """Record one invocation's timing: a line of ``sessions.jsonl``, written, flushed and
+        ``fsync``-ed (non-finite numbers as null)."""
+        line = (dumps(timing) + "\n").encode()
+        created = not self.sessions_path.exists()
+        with self.sessions_path.open("ab") as stream:
+            if stream.tell() > 0:  # a last line cut short must not swallow this one
+                with self.sessions_path.open("rb") as existing:
+                    existing.seek(-1, os.SEEK_END)
+                    if existing.read(1) != b"\n":
+                        line = b"\n" + line
+            stream.write(line)
+            stream.flush()
+            os.fsync(stream.fileno())
+        if created:
+            fsync_dir(self.root)
 
     def read_sessions(self) -> list[dict[str, Any]]:
-        """The timing of every invocation so far, oldest first."""
+        """The timing of every invocation so far, oldest first (damaged lines skipped: see
+        :meth:`repair`)."""
         if not self.sessions_path.is_file():
             return []
-        lines = self.sessions_path.read_text().splitlines()
-        return [json.loads(line) for line in lines if line.strip()]
+        lines = self.sessions_path.read_bytes().split(b"\n")
+        return [json.loads(line) for line in lines if line.strip() and _session_line_ok(line)]
 
     def read_table(self) -> pa.Table | None:
-        """Every row written so far, one per index (the first if written twice), by index."""
+        """Every row written so far, one per index, sorted by index. Where an index has several
+        rows (a failed run retried with ``--retry-failed``), the latest written wins: the last
+        row of the last part, parts in write order."""
         tables = [pq.read_table(p) for p in self.part_paths()]
         if not tables:
             return None
         table = pa.concat_tables(tables, promote_options="permissive")
         index = table.column("index").to_numpy()
-        _, first = np.unique(index, return_index=True)
-        return table.take(pa.array(first))
+        _, from_end = np.unique(index[::-1], return_index=True)
+        return table.take(pa.array(len(index) - 1 - from_end))
+
+    def latest_status(self) -> dict[int, str | None]:
+        """The ``status`` of each index's latest row (see :meth:`read_table`)."""
+        status: dict[int, str | None] = {}
+        for path in self.part_paths():
+            columns = pq.read_table(path, columns=["index", "status"]).to_pydict()
+            status.update(zip(columns["index"], columns["status"], strict=True))
+        return status
 
     def done_indices(self) -> set[int]:
         """Indices of the runs already recorded."""

@@ -1,5 +1,9 @@
 """What a campaign shows: ``summary.json`` and its figures (Fig. 18 of the paper and histograms).
 
+Every goal count (``h_nonnegative``, ``inside_square``, ``touchdown_goals``) is taken among all
+rows: a run without the metric (a failed run, a run that lost the target, a NaN) fails the goal
+rather than leaving the denominator, so ``of`` is always the number of rows.
+
 Figures are :class:`matplotlib.figure.Figure` objects, built without pyplot and never shown.
 """
 
@@ -55,7 +59,7 @@ def touchdown_goals(table: pa.Table, max_error_m: float = 0.05, max_speed_mps: f
     error = column(table, "contact_position_error_m")
     speed = np.abs(column(table, "contact_vertical_speed_mps"))
     time = column(table, "contact_time_s")
-    met = (error <= max_error_m) & (speed <= max_speed_mps) & (time <= max_time_s)
+    met = (error <= max_error_m) & (speed <= max_speed_mps) & (time <= max_time_s)  # NaN fails
     return {"max_error_m": max_error_m, "max_speed_mps": max_speed_mps,
             "max_time_s": max_time_s, "count": int(met.sum()), "of": table.num_rows,
             "fraction": _fraction(int(met.sum()), table.num_rows)}
@@ -83,19 +87,22 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
     Returns
     -------
     dict
-        ``status_counts``; ``h_nonnegative`` (runs with ``min_h_m2 >= 0`` among the runs that
-        have it); ``landing_error_10s_m`` (horizontal landing-point error at 10 s) and
-        ``contact_error_m`` (contact position error, runs with contact) and ``contact_time_s``
-        statistics; ``touchdown_goals`` (:func:`touchdown_goals`);
-        ``inside_square`` (landing points with ``|x|, |y| <= half side``, among the runs that
-        have one); ``timing``, this session's, with its runs per second; ``sessions``, the
-        number of sessions and their runs and wall time in all.
+        ``status_counts``; ``h_nonnegative`` (runs with ``min_h_m2 >= 0`` among all rows: a
+        missing or non-finite ``min_h_m2`` counts as failing); ``landing_error_10s_m``
+        (horizontal landing-point error at 10 s) and ``contact_error_m`` (contact position
+        error, runs with contact) and ``contact_time_s`` statistics; ``touchdown_goals``
+        (:func:`touchdown_goals`);
+        ``inside_square`` (landing points with ``|x|, |y| <= half side``, among all rows: a run
+        without a finite landing point counts as outside); ``timing``, this session's, with
+        its runs per second; ``sessions``, the number of sessions and their runs and wall time
+        in all.
     """
     statuses = table.column("status").to_pylist()
     counts = {s: statuses.count(s) for s in STATUSES}
     counts.update({s: statuses.count(s) for s in set(statuses) - set(counts)})
+    rows = table.num_rows
     min_h = column(table, "min_h_m2")
-    has_h = np.isfinite(min_h)
+    h_ok = np.isfinite(min_h) & (min_h >= 0)  # NaN compares False: a run without it fails
     x, y = column(table, "landing_point_10s_m_x"), column(table, "landing_point_10s_m_y")
     has_point = np.isfinite(x) & np.isfinite(y)
     inside = has_point & (np.abs(x) <= target_half_side_m) & (np.abs(y) <= target_half_side_m)
@@ -108,16 +115,14 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
         "master_seed": manifest.get("master_seed"),
         "vary": manifest.get("vary"),
         "status_counts": counts,
-        "h_nonnegative": {"count": int((min_h[has_h] >= 0).sum()), "of": int(has_h.sum()),
-                          "fraction": _fraction(int((min_h[has_h] >= 0).sum()),
-                                                int(has_h.sum()))},
+        "h_nonnegative": {"count": int(h_ok.sum()), "of": rows,
+                          "fraction": _fraction(int(h_ok.sum()), rows)},
         "landing_error_10s_m": statistics(horizontal_landing_error(table)),
         "contact_error_m": statistics(column(table, "contact_position_error_m")),
         "contact_time_s": statistics(column(table, "contact_time_s")),
         "touchdown_goals": touchdown_goals(table),
         "inside_square": {"side_m": 2 * target_half_side_m, "count": int(inside.sum()),
-                          "of": int(has_point.sum()),
-                          "fraction": _fraction(int(inside.sum()), int(has_point.sum()))},
+                          "of": rows, "fraction": _fraction(int(inside.sum()), rows)},
         "timing": {
             **timing,
             "runs_per_second": timing["runs"] / wall if wall > 0 else None,
@@ -125,8 +130,9 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
                                               if wall > timing.get("startup_s", 0.0) else None),
             "mean_run_wall_time_s": statistics(run_wall)["mean"],
         },
-        "sessions": {"count": len(sessions), "runs": sum(t["runs"] for t in sessions),
-                     "wall_time_s": sum(t["wall_time_s"] for t in sessions)},
+        "sessions": {"count": len(sessions),
+                     "runs": sum(t.get("runs") or 0 for t in sessions),
+                     "wall_time_s": sum(t.get("wall_time_s") or 0.0 for t in sessions)},
     }
 
 
