@@ -105,6 +105,10 @@ ERROR_MODEL = "numpy"
 kernel = njit(cache=True, _nrt=False, error_model=ERROR_MODEL)
 #: For compiled functions that allocate (work arrays, the integrator).
 compiled = njit(cache=True, error_model=ERROR_MODEL)
+#: A kernel that numba inlines into its compiled callers (in its IR): for the blocks of the closed
+#: loop and other thin steps that take the whole parameters and work arrays, which a call would
+#: otherwise pass field by field, every array as several words, on every evaluation.
+inline_kernel = njit(cache=True, _nrt=False, inline="always", error_model=ERROR_MODEL)
 
 
 @contextmanager

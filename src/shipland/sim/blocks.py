@@ -79,7 +79,7 @@ from shipland.frames.quaternion import (
     quat_from_euler_zyx_into,
     rotation_matrix_into,
 )
-from shipland.jit import compiled, kernel
+from shipland.jit import compiled, inline_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import QPWork, make_qp_work
 from shipland.ship.motion import (
@@ -275,7 +275,7 @@ def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None
                                      + d.torque_cos_amp[i] * np.cos(d.torque_cos_freq[i] * tau))
 
 
-@kernel
+@inline_kernel
 def exogenous_into(tau: float, p, s) -> None:
     """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
     deck rotation and corners, and the disturbances."""
@@ -310,7 +310,7 @@ def _derotate_into(cam_u, cam_n, r_meas, r_bc, focal_length_m, virt_u, virt_n) -
         virt_n[i] = lam * d1 / d2
 
 
-@kernel
+@inline_kernel
 def camera_into(x, held, p, s) -> None:
     """Camera and features, (12) and (14), and the measured attitude, at the state ``x``.
 
@@ -367,7 +367,7 @@ def camera_frame_into(tau, x, held, p, s, frame) -> None:
     put(frame, 7, s.seen_n)
 
 
-@kernel
+@inline_kernel
 def hold_frame(frame, s) -> None:
     """What the camera delivered last (``sim.integrator``) replaces the measurement of now."""
     for i in range(3):
@@ -377,7 +377,7 @@ def hold_frame(frame, s) -> None:
         s.seen_n[i] = frame[7 + i]
 
 
-@kernel
+@inline_kernel
 def feature_filter_block(x, xdot, p, s) -> None:
     """Features the controller uses, ``s.q_ctrl``: the measured ones (paper) or their first-order
     low-pass of ``camera.feature_filter_time_constant_s`` (state ``feature_filtered``)."""
@@ -393,7 +393,7 @@ def feature_filter_block(x, xdot, p, s) -> None:
             xdot[X_FEATURE_FILTERED + i] = 0.0
 
 
-@kernel
+@inline_kernel
 def set_point_block(x, xdot, p, s) -> float:
     """Set-point ``q_d`` (``s.q_d_now``, m): fixed (paper) or the gated descent of its height
     (state ``descent_ref``, :mod:`shipland.control.descent`). Returns the set-point's vertical
@@ -419,7 +419,7 @@ def set_point_block(x, xdot, p, s) -> float:
     return set_point_accel
 
 
-@kernel
+@inline_kernel
 def translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel) -> None:
     """Translational controller (22)-(28) with the Chebyshev estimator (29)-(33): the error
     ``delta1``, ``zeta2_dot`` (24), the basis ``Phi`` and its rate, ``W_hat`` (30) (rows frozen
@@ -458,7 +458,7 @@ def translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel) -> N
     s.u_nominal[2] += set_point_accel  # q_ddot = U - g e3 + D must also follow q_d_ddot
 
 
-@kernel
+@inline_kernel
 def observer_block(x, p, s) -> None:
     """Velocity estimate ``V_a_hat`` of the observer (65) (``s.v_a_hat``, m/s) and its
     innovation ``s.q_tilde``; with the filter-aware model, ``V_a_hat`` is its state ``v_o``."""
@@ -474,7 +474,7 @@ def observer_block(x, p, s) -> None:
         velocity_estimate_into(q_observed, q_hat, v_o, p.observer.lambda1, s.v_a_hat, s.q_tilde)
 
 
-@kernel
+@inline_kernel
 def visibility_block(x, p, s, torque_held) -> None:
     """Visibility safety filter (60)-(66) and the thrust and tilt limits
     (:mod:`shipland.control.visibility`): ``U_con`` in ``s.u_applied`` (m/s^2), what the
@@ -513,7 +513,7 @@ def visibility_block(x, p, s, torque_held) -> None:
     y[Y_BARRIER_SLACK] = slack
 
 
-@kernel
+@inline_kernel
 def attitude_block(x, p, s) -> None:
     """Attitude loop: extraction (46) of ``Q_c`` from ``U_con``, command filter (49), desired
     rates (47)-(48), attitude error (50) and the torque demand (52) in ``s.torque_demand``
@@ -541,7 +541,7 @@ def attitude_block(x, p, s) -> None:
                          p.attitude.beta, p.attitude.k_s, p.attitude.varpi, s.torque_demand, s.s2)
 
 
-@kernel
+@inline_kernel
 def plant_block(x, xdot, p, s) -> None:
     """Actuator limits and the helicopter (11): thrust ``m ||U_con||`` (31) and the torque
     demand saturated (``s.torque``; ``thrust_demand``, ``thrust``, ``saturated`` of ``s.row``),
@@ -561,7 +561,7 @@ def plant_block(x, xdot, p, s) -> None:
     s.row[Y_SATURATED] = 1.0 if saturated else 0.0
 
 
-@kernel
+@inline_kernel
 def translational_rates_block(x, xdot, p, s, frozen) -> None:
     """Derivatives of the auxiliary systems (23)-(24) and of the weight-law integrals (30)."""
     t = p.translational
@@ -593,7 +593,7 @@ def translational_rates_block(x, xdot, p, s, frozen) -> None:
                 n_dot[r, j] = s.w_hat[r, j]
 
 
-@kernel
+@inline_kernel
 def attitude_rates_block(x, xdot, p, s) -> None:
     """Derivatives of the command filter (49) and of the adaptive torque bound (53)."""
     filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
@@ -605,7 +605,7 @@ def attitude_rates_block(x, xdot, p, s) -> None:
                              xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
 
 
-@kernel
+@inline_kernel
 def observer_rates_block(x, xdot, p, s) -> None:
     """Derivatives of the velocity observer (65) (or of its filter-aware model), driven by the
     applied command or the thrust along the measured body axis."""

@@ -11,7 +11,7 @@ integrates it (RK4, events, the camera's frame rate).
 from __future__ import annotations
 
 from shipland.dynamics.contact import gear_height
-from shipland.jit import kernel
+from shipland.jit import inline_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.sim.blocks import (
     attitude_block,
@@ -96,7 +96,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, log_no
         log_signals_into(tau, x, p, s, frozen)
 
 
-@kernel
+@inline_kernel
 def log_signals_into(tau, x, p, s, frozen) -> None:
     """Complete the row of signals ``s.row`` (``sim.layout.SIGNAL_FIELDS``): the blocks have
     written their own outputs into it; add the state's slices (``SIGNALS_OF_STATE``) and the
