@@ -202,6 +202,13 @@ def _vec(values) -> np.ndarray:
     return np.asarray(values, dtype=np.float64).copy()
 
 
+def _same_names(group: type[NamedTuple], section, **derived):
+    """A parameter group whose fields are the schema section's fields of the same names, except
+    those given in ``derived``."""
+    return group(**{name: derived[name] if name in derived else getattr(section, name)
+                    for name in group._fields})
+
+
 def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
     """Hard rows ``A U <= b`` (m/s^2) of the QP filter: a polyhedron inside the thrust ball
     ``||U|| <= T_max / m`` and the tilt cone of ``limits.max_tilt_deg``
@@ -236,11 +243,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
     models_filter = (ctl.observer.models_feature_filter and tau_s > 0.0
                      and ctl.observer.filtered_features)
     return LoopParams(
-        simulation=SimulationParams(
-            t0_s=float(t0_s),
-            divergence_distance_m=cfg.simulation.divergence_distance_m,
-            divergence_rate_radps=cfg.simulation.divergence_rate_radps,
-        ),
+        simulation=_same_names(SimulationParams, cfg.simulation, t0_s=float(t0_s)),
         helicopter=HelicopterParams(
             mass_kg=heli.mass_kg,
             inertia=_vec(heli.inertia_kgm2),
@@ -290,17 +293,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             torque_cos_freq=_vec(dist.torque_cos_frequency_radps),
             torque_scale=dist.scale,
         ),
-        translational=TranslationalParams(
-            alpha=ctl.translational.alpha,
-            k_alpha=ctl.translational.k_alpha,
-            k_beta=ctl.translational.k_beta,
-            k_m=ctl.translational.k_m,
-            k_n=ctl.translational.k_n,
-            k_gamma=ctl.translational.k_gamma,
-            command_compensation=ctl.translational.command_compensation,
-            l1=ctl.translational.l1,
-            l2=ctl.translational.l2,
-        ),
+        translational=_same_names(TranslationalParams, ctl.translational),
         estimator=EstimatorParams(
             chi=ctl.estimator.chi,
             sigma=ctl.estimator.sigma,
@@ -310,16 +303,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             zeta2_scale=ctl.estimator.zeta2_scale_m,
             bounded_inputs=ctl.estimator.bounded_inputs,
         ),
-        attitude=AttitudeParams(
-            filter_damping=ctl.attitude.filter_damping,
-            filter_frequency_radps=ctl.attitude.filter_frequency_radps,
-            beta=ctl.attitude.beta,
-            gamma=ctl.attitude.gamma,
-            k_s=ctl.attitude.k_s,
-            k_d=ctl.attitude.k_d,
-            varpi=ctl.attitude.varpi,
-            track_filtered_command=ctl.attitude.track_filtered_command,
-        ),
+        attitude=_same_names(AttitudeParams, ctl.attitude),
         observer=ObserverParams(
             lambda1=ctl.observer.lambda1,
             lambda2=ctl.observer.lambda2,
@@ -329,15 +313,8 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             gains=np.array(filtered_observer_gains(ctl.observer.lambda1, tau_s)
                            if models_filter else (0.0, 0.0, 0.0)),
         ),
-        safety=SafetyParams(
-            enabled=ctl.safety.enabled,
-            k1=ctl.safety.k1,
-            k2=ctl.safety.k2,
-            margin_m=ctl.safety.margin_m,
-            every_point=ctl.safety.rows == "every_point",
-            slack_weight=ctl.safety.slack_weight,
-            per_row_slack=ctl.safety.slack == "per_row",
-        ),
+        safety=_same_names(SafetyParams, ctl.safety, every_point=ctl.safety.rows == "every_point",
+                           per_row_slack=ctl.safety.slack == "per_row"),
         limits=LimitsParams(
             limit_command=ctl.limits.limit_command,
             max_tilt_tan=math.tan(math.radians(ctl.limits.max_tilt_deg)),
@@ -345,14 +322,5 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             bounds=limit_bounds,
             ball=inner_ball(limit_rows, limit_bounds),
         ),
-        descent=DescentParams(
-            enabled=ctl.descent.enabled,
-            gate_min_m=ctl.descent.gate_min_m,
-            gate_slope=ctl.descent.gate_slope,
-            rate_min_mps=ctl.descent.rate_min_mps,
-            rate_max_mps=ctl.descent.rate_max_mps,
-            rate_gain=ctl.descent.rate_gain,
-            overshoot_m=ctl.descent.overshoot_m,
-            feed_forward=ctl.descent.feed_forward,
-        ),
+        descent=_same_names(DescentParams, ctl.descent),
     )
