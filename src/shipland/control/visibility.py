@@ -413,7 +413,7 @@ def gimbal_filter(p, s):
 
 @kernel
 def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
-    """Visibility filter of the body-fixed camera on its real image (Remark 6, SPEC.md 10):
+    """Visibility filter of the body-fixed camera on its real image (Remark 6):
     ``h_c = iota^2 - c_u^2 - c_n^2`` of the worst point (or the two sides of a rectangular
     sensor), rows from :mod:`shipland.vision.strapdown` with ``R`` measured, the worst point's
     depth from the ray meeting the deck plane at ``q_z``, ``Omega`` from the gyro and
