@@ -592,7 +592,7 @@ def _blas_threads_around_init_worker(conn):
     from threadpoolctl import threadpool_info
 
     import shipland.sim.simulate  # noqa: F401 - every library of a run loaded
-    from shipland.campaign.executors import init_worker
+    from shipland.campaign.worker import init_worker
 
     before = threadpool_info()
     init_worker(warm_up=False)

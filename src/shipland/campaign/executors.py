@@ -51,7 +51,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from shipland.campaign.store import CampaignError
-from shipland.campaign.worker import SINGLE_THREAD_ENV, init_worker, pin_threads  # noqa: F401
+from shipland.campaign.worker import SINGLE_THREAD_ENV, init_worker
 from shipland.config import ScenarioConfig
 
 Task = tuple[int, dict[str, Any]]
