@@ -90,9 +90,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from shipland.sim.simulate import simulate
 
     overrides = overrides_from_args(args)
-    load_scenario(args.scenario, overrides)  # bad input is named before the folder is made
+    cfg = load_scenario(args.scenario, overrides)  # bad input is named before the folder
     out = output_dir(args, "run")
-    result = simulate(args.scenario, overrides=overrides)
+    result = simulate(cfg)
     (out / "config.toml").write_text(dump_scenario(result.config))
     result.save_metrics(out / "metrics.json")
     result.save_timeseries(out / "timeseries.npz")
