@@ -12,7 +12,12 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from shipland.prediction.limits import MAX_SCAN_ORDER, default_max_order, minimum_samples
+from shipland.prediction.limits import (
+    MAX_SCAN_ORDER,
+    default_max_order,
+    minimum_samples,
+    whole_steps,
+)
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -27,13 +32,6 @@ MAX_SEED = 2**63 - 1
 class _Model(BaseModel):
     # allow_inf_nan=False: inf, -inf and nan are rejected in every float field, lists included
     model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
-
-
-def whole_steps(duration_s: float, step_s: float) -> int | None:
-    """``duration / step`` when it is a whole number (to 1e-6 relative), else None."""
-    ratio = duration_s / step_s
-    steps = round(ratio)
-    return steps if abs(ratio - steps) <= 1e-6 * max(1.0, abs(ratio)) else None
 
 
 class SimulationConfig(_Model):

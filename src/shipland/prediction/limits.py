@@ -1,4 +1,5 @@
-"""Sizes of the AR order scan, shared by the predictor and the scenario schema (no heavy imports).
+"""Sizes of the AR order scan and whole sample counts, shared by the predictor and the scenario
+schema (no heavy imports).
 
 The scan up to order ``kmax`` factorises a ``(kmax + 1) x (kmax + 1)`` Gram matrix (or a lag
 matrix of ``N - kmax`` rows): memory grows with ``kmax^2`` and time with ``kmax^3``. Above
@@ -26,3 +27,10 @@ def minimum_samples(max_order: int) -> int:
 def default_max_order(n_samples: int) -> int:
     """``kmax = N // 3`` of Section IV.A."""
     return int(n_samples) // 3
+
+
+def whole_steps(duration_s: float, step_s: float) -> int | None:
+    """``duration / step`` when it is a whole number (to 1e-6 relative), else None."""
+    ratio = duration_s / step_s
+    steps = round(ratio)
+    return steps if abs(ratio - steps) <= 1e-6 * max(1.0, abs(ratio)) else None

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from shipland.prediction.ar import Criterion, PredictionError, fit_ar
+from shipland.prediction.limits import whole_steps
 
 __all__ = ["PredictionCycle", "WindowResult", "find_landing_window", "prediction_times"]
 
@@ -153,9 +154,8 @@ class WindowResult:
 
 def _steps(duration_s: float, sample_period_s: float, what: str) -> int:
     """``duration / Ts`` as an integer, or PredictionError if it is not one."""
-    ratio = duration_s / sample_period_s
-    steps = int(round(ratio))
-    if abs(ratio - steps) > 1e-6 * max(1.0, abs(ratio)):
+    steps = whole_steps(duration_s, sample_period_s)
+    if steps is None:
         raise PredictionError(
             f"{what} = {duration_s:g} s is not a multiple of the sample period "
             f"{sample_period_s:g} s"
