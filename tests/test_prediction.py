@@ -415,3 +415,36 @@ def test_plots_return_figures_headless():
     )
     assert "no window found" in plot_window(none, DEG, DEG).get_suptitle()
     assert len(plot_prediction(none, t, roll, pitch).axes) == 2
+
+
+@pytest.mark.parametrize("scenario", ["A", "B"])
+def test_decision_only_search_gives_the_same_t0_with_fewer_fits(scenario):
+    """Campaigns skip the pitch fit of a cycle whose roll window already failed, as (21) needs
+    both windows: t0 and every roll result are those of the full search, the passing cycle's
+    pitch too, and the skipped cycles say so (None) instead of holding stale numbers."""
+    from shipland.config import load_scenario
+    from shipland.prediction.schedule import predict_landing_window
+
+    skipped = 0
+    for seed in (3, 4, 5):
+        cfg = load_scenario(scenario, {"simulation.seed": seed})
+        full = predict_landing_window(cfg)
+        lean = predict_landing_window(cfg, decision_only=True)
+        assert lean.t0_s == full.t0_s  # B often finds no window by 150 s: None alike
+        assert len(lean.predictions) == len(full.predictions)
+        for a, b in zip(full.predictions, lean.predictions, strict=True):
+            assert (b.roll_order, b.mean_abs_roll_rad, b.roll_rmse_rad) == (
+                a.roll_order, a.mean_abs_roll_rad, a.roll_rmse_rad)
+            np.testing.assert_array_equal(b.roll_forecast_rad, a.roll_forecast_rad)
+            assert b.passed == a.passed
+            if a.mean_abs_roll_rad <= lean.roll_threshold_rad:
+                assert (b.pitch_order, b.mean_abs_pitch_rad) == (a.pitch_order,
+                                                                  a.mean_abs_pitch_rad)
+            else:
+                assert b.pitch_order is None and b.mean_abs_pitch_rad is None
+                assert b.pitch_forecast_rad.size == 0
+                skipped += 1
+        json.dumps(lean.to_dict())  # the skipped fields serialise as null
+    assert skipped >= 3  # the roll window fails first in these scenarios: fits were saved
+    if scenario == "A":
+        assert full.t0_s is not None

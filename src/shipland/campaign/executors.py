@@ -72,7 +72,7 @@ def run_one(base: ScenarioConfig, index: int, overrides: dict[str, Any]) -> Outc
     from shipland.sim.simulate import simulate
 
     try:
-        result = simulate(base, overrides=overrides)
+        result = simulate(base, overrides=overrides, full_prediction=False)  # t0 is enough
     except Exception as exc:  # noqa: BLE001 - recorded as a failed run, the campaign goes on
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         where = f" [{os.path.basename(frame.filename)}:{frame.lineno}]"

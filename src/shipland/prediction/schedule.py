@@ -31,13 +31,15 @@ def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
     return time_s, roll, pitch, roll + noise[0], pitch + noise[1]
 
 
-def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True) -> WindowResult:
+def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True,
+                           decision_only: bool = False) -> WindowResult:
     """Run the prediction schedule of a scenario: fit and forecast every ``prediction_interval``
     from ``first_prediction`` on, until a window passes (21) or ``search_limit`` is reached.
 
     The samples reach one horizon past the search limit so that every forecast can be compared
     with what the ship then did (the forecast errors in the result); the fits use only the
-    samples before each prediction time.
+    samples before each prediction time. ``decision_only`` skips the pitch fits that cannot
+    change ``t0`` (:func:`~shipland.prediction.window.find_landing_window`).
     """
     pc = cfg.prediction
     time_s, _, _, roll_m, pitch_m = measured_ship_attitude(cfg, pc.search_limit_s + pc.horizon_s)
@@ -52,4 +54,5 @@ def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True) -
         search_limit_s=pc.search_limit_s,
         criterion=pc.criterion,
         stop_at_first=stop_at_first,
+        decision_only=decision_only,
     )

@@ -39,13 +39,15 @@ class PredictionCycle:
     n_history : int
         Samples fitted, ``N = t_p / Ts`` (samples at ``0 .. t_p - Ts``).
     roll_order, pitch_order : int
-        AR orders chosen for roll and pitch.
+        AR orders chosen for roll and pitch (``pitch_order`` None where pitch was not fitted:
+        a decision-only search whose roll window had already failed).
     forecast_time_s : ndarray, shape (M,)
         ``t_p + c Ts`` for ``c = 0..M-1`` (s).
     roll_forecast_rad, pitch_forecast_rad : ndarray, shape (M,)
-        Forecasts (rad).
+        Forecasts (rad); ``pitch_forecast_rad`` empty where pitch was not fitted.
     mean_abs_roll_rad, mean_abs_pitch_rad : float
-        Window means of ``|phi_hat|`` and ``|theta_hat|`` (rad), (21).
+        Window means of ``|phi_hat|`` and ``|theta_hat|`` (rad), (21); ``mean_abs_pitch_rad``
+        None where pitch was not fitted.
     passed : bool
         Both means at most their thresholds.
     n_actual : int
@@ -58,12 +60,12 @@ class PredictionCycle:
     t_pred_s: float
     n_history: int
     roll_order: int
-    pitch_order: int
+    pitch_order: int | None
     forecast_time_s: np.ndarray = field(repr=False)
     roll_forecast_rad: np.ndarray = field(repr=False)
     pitch_forecast_rad: np.ndarray = field(repr=False)
     mean_abs_roll_rad: float
-    mean_abs_pitch_rad: float
+    mean_abs_pitch_rad: float | None
     passed: bool
     n_actual: int
     roll_rmse_rad: float | None
@@ -215,32 +217,44 @@ def _cycle(
     thresholds: tuple[float, float],
     criterion: Criterion,
     max_order: int | None,
+    decision_only: bool = False,
 ) -> PredictionCycle:
-    """Fit roll and pitch on samples ``0..p-1`` and test the forecast window ``p..p+steps-1``."""
-    fits, forecasts = [], []
-    for name, series in (("roll", roll), ("pitch", pitch)):
-        history = series[:p]
-        model = fit_ar(history, max_order, criterion, name=name)
-        fits.append(model)
-        forecasts.append(model.forecast(history, steps))
-    mean_roll = float(np.mean(np.abs(forecasts[0])))
-    mean_pitch = float(np.mean(np.abs(forecasts[1])))
+    """Fit roll and pitch on samples ``0..p-1`` and test the forecast window ``p..p+steps-1``.
+
+    With ``decision_only``, pitch is fitted only when the roll window passes: (21) needs both,
+    so a failed roll window decides the cycle alone."""
+    roll_history = roll[:p]
+    roll_model = fit_ar(roll_history, max_order, criterion, name="roll")
+    roll_forecast = roll_model.forecast(roll_history, steps)
+    mean_roll = float(np.mean(np.abs(roll_forecast)))
     actual_roll = roll[p : p + steps]
     actual_pitch = pitch[p : p + steps]
+    pitch_order: int | None = None
+    pitch_forecast = np.empty(0)
+    mean_pitch: float | None = None
+    pitch_rmse: float | None = None
+    if not decision_only or mean_roll <= thresholds[0]:
+        pitch_history = pitch[:p]
+        pitch_model = fit_ar(pitch_history, max_order, criterion, name="pitch")
+        pitch_order = pitch_model.order
+        pitch_forecast = pitch_model.forecast(pitch_history, steps)
+        mean_pitch = float(np.mean(np.abs(pitch_forecast)))
+        pitch_rmse = _rmse(pitch_forecast, actual_pitch)
     return PredictionCycle(
         t_pred_s=float(t_pred_s),
         n_history=p,
-        roll_order=fits[0].order,
-        pitch_order=fits[1].order,
+        roll_order=roll_model.order,
+        pitch_order=pitch_order,
         forecast_time_s=(p + np.arange(steps)) * sample_period_s,
-        roll_forecast_rad=forecasts[0],
-        pitch_forecast_rad=forecasts[1],
+        roll_forecast_rad=roll_forecast,
+        pitch_forecast_rad=pitch_forecast,
         mean_abs_roll_rad=mean_roll,
         mean_abs_pitch_rad=mean_pitch,
-        passed=bool(mean_roll <= thresholds[0] and mean_pitch <= thresholds[1]),
+        passed=bool(mean_roll <= thresholds[0] and mean_pitch is not None
+                    and mean_pitch <= thresholds[1]),
         n_actual=int(actual_roll.size),
-        roll_rmse_rad=_rmse(forecasts[0], actual_roll),
-        pitch_rmse_rad=_rmse(forecasts[1], actual_pitch),
+        roll_rmse_rad=_rmse(roll_forecast, actual_roll),
+        pitch_rmse_rad=pitch_rmse,
     )
 
 
@@ -259,6 +273,7 @@ def find_landing_window(
     criterion: Criterion = "aic",
     max_order: int | None = None,
     stop_at_first: bool = True,
+    decision_only: bool = False,
 ) -> WindowResult:
     """Find the landing switching time ``t0`` by AR forecasts (16)-(20) and rule (21).
 
@@ -286,6 +301,10 @@ def find_landing_window(
     stop_at_first : bool
         Stop at the first passing window (online use). False runs every cycle up to the
         limit (for plots); ``t0_s`` is the first pass either way.
+    decision_only : bool
+        Fit pitch only in cycles whose roll window passes, as (21) needs both (campaigns, where
+        only ``t0`` is used): the same ``t0`` for about half the fits. Cycles whose roll window
+        failed then have no pitch fields (None).
 
     Returns
     -------
@@ -310,7 +329,8 @@ def find_landing_window(
         if p > roll.size:
             break
         cycle = _cycle(
-            float(t_pred), p, steps, roll, pitch, sample_period_s, thresholds, criterion, max_order
+            float(t_pred), p, steps, roll, pitch, sample_period_s, thresholds, criterion,
+            max_order, decision_only,
         )
         cycles.append(cycle)
         if cycle.passed and t0 is None:

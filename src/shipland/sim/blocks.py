@@ -630,16 +630,3 @@ def observer_rates_block(x, xdot, p, s) -> None:
                             p.observer.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
         for i in range(3):
             xdot[X_Q_F_HAT + i] = 0.0
-
-
-@kernel
-def initial_command_into(x, p, s, xdot_unused, frozen, w_hold, w_offset, torque_held) -> None:
-    """The attitude command ``Q_c(0)`` (``s.q_c``) that starts the command filter: the blocks
-    from the feature filter to the attitude extraction (46) run once on the initial state, after
-    :func:`camera_frame_into` has made the camera's first measurement in ``s``."""
-    feature_filter_block(x, xdot_unused, p, s)
-    set_point_accel = set_point_block(x, xdot_unused, p, s)
-    translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel)
-    observer_block(x, p, s)
-    visibility_block(x, p, s, torque_held)
-    command_attitude_into(s.u_applied, s.q_c)

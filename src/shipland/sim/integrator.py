@@ -146,10 +146,9 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     """
     n_x = x0.shape[0]
     x = x0.copy()
-    k1 = np.empty(n_x)
-    k2 = np.empty(n_x)
-    k3 = np.empty(n_x)
-    k4 = np.empty(n_x)
+    stages = np.empty((4, n_x))  # k1..k4 of RK4
+    k1 = stages[0]
+    k2 = stages[1]
     stage = np.empty(n_x)
     s = make_scratch()
     frozen = np.zeros(3)
@@ -202,21 +201,16 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
             row += 1
         if last:
             return row, code, x
-        # RK4 stages, noise and discrete logic held
+        # RK4 stages, noise and discrete logic held: k2, k3 at tau + dt/2, k4 at tau + dt
+        for j in range(1, 4):
+            advance = dt if j == 3 else 0.5 * dt
+            for i in range(n_x):
+                stage[i] = x[i] + advance * stages[j - 1, i]
+            closed_loop_rates(tau + advance, stage, held, frozen, w_hold, w_offset, p, s,
+                              stages[j], False, torque_held, frame_held)
         for i in range(n_x):
-            stage[i] = x[i] + 0.5 * dt * k1[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k2, False,
-                          torque_held, frame_held)
-        for i in range(n_x):
-            stage[i] = x[i] + 0.5 * dt * k2[i]
-        closed_loop_rates(tau + 0.5 * dt, stage, held, frozen, w_hold, w_offset, p, s, k3, False,
-                          torque_held, frame_held)
-        for i in range(n_x):
-            stage[i] = x[i] + dt * k3[i]
-        closed_loop_rates(tau + dt, stage, held, frozen, w_hold, w_offset, p, s, k4, False,
-                          torque_held, frame_held)
-        for i in range(n_x):
-            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            x[i] += dt / 6.0 * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i]
+                                 + stages[3, i])
         qn = np.sqrt(x[X_QUATERNION] ** 2 + x[X_QUATERNION + 1] ** 2
                      + x[X_QUATERNION + 2] ** 2 + x[X_QUATERNION + 3] ** 2)
         for i in range(4):

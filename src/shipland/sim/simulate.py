@@ -18,9 +18,9 @@ from shipland.jsonio import finite_or_none
 from shipland.sim.blocks import (
     CAMERA_FRAME_SIZE,
     camera_frame_into,
-    initial_command_into,
     make_scratch,
 )
+from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.integrator import (
     MIN_DEPTH_M,
     RUN_DIVERGED,
@@ -112,7 +112,8 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     x[STATE_SLICES["omega"]] = heli.initial_angular_velocity_radps
     # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
     scratch = make_scratch()
-    camera_frame_into(0.0, x, first_noise, params, scratch, np.empty(CAMERA_FRAME_SIZE))
+    frame = np.empty(CAMERA_FRAME_SIZE)
+    camera_frame_into(0.0, x, first_noise, params, scratch, frame)
     q0 = scratch.q_meas.copy()
     x[STATE_SLICES["feature_filtered"]] = q0
     q_d0 = params.target.q_d.copy()
@@ -122,21 +123,26 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     x[STATE_SLICES["zeta1"]] = q0 - q_d0
     x[STATE_SLICES["q_hat"]] = q0
     x[STATE_SLICES["q_f_hat"]] = q0
-    # the command filter starts at the attitude command of the blocks before it
-    initial_command_into(x, params, scratch, np.empty(STATE_SIZE), np.zeros(3),
-                         np.zeros((3, N_BASIS)), np.zeros((3, N_BASIS)), np.zeros(3))
+    # The command filter starts at the attitude command Q_c(0) that the extraction (46) of one
+    # evaluation of the loop gives on this state: the blocks before it do not read the filter's
+    # own state (a unit quaternion here until it is replaced).
+    x[STATE_SLICES["filter_x1"]] = (1.0, 0.0, 0.0, 0.0)
+    closed_loop_rates(0.0, x, first_noise, np.zeros(3), np.zeros((3, N_BASIS)),
+                      np.zeros((3, N_BASIS)), params, scratch, np.empty(STATE_SIZE), False,
+                      np.zeros(3), frame)
     x[STATE_SLICES["filter_x1"]] = scratch.q_c
     return x
 
 
-def resolve_t0(cfg: ScenarioConfig):
+def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
     """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
-    predictor (``predicted``). Returns ``(t0_s or None, source, prediction or None)``."""
+    predictor (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change
+    ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
     if cfg.simulation.t0_s is not None:
         return cfg.simulation.t0_s, "fixed", None
     from shipland.prediction.schedule import predict_landing_window
 
-    prediction = predict_landing_window(cfg)
+    prediction = predict_landing_window(cfg, decision_only=not full_prediction)
     return prediction.t0_s, "predicted", prediction
 
 
@@ -145,6 +151,7 @@ def simulate(
     *,
     overrides: dict[str, Any] | None = None,
     stop_at_contact: bool | None = None,
+    full_prediction: bool = True,
 ) -> SimResult:
     """Simulate one landing phase of a scenario.
 
@@ -157,6 +164,11 @@ def simulate(
     stop_at_contact : bool, optional
         End the run when the gear meets the deck. Default: the profile's rule (``paper``
         regulates for the whole duration and records the first contact, SPEC.md 12).
+    full_prediction : bool
+        With a predicted ``t0``, fit and forecast both roll and pitch in every cycle (the
+        forecasts that ``shipland run`` writes and plots). False fits pitch only where the roll
+        window passes, as (21) needs both: the same ``t0`` and landing for about half the
+        predictor's work (campaigns); the skipped cycles have no pitch fields.
 
     Returns
     -------
@@ -165,7 +177,7 @@ def simulate(
     wall_start = _time.perf_counter()
     cfg = load_scenario(scenario, overrides)
     sim = cfg.simulation
-    t0_s, t0_source, prediction = resolve_t0(cfg)
+    t0_s, t0_source, prediction = resolve_t0(cfg, full_prediction=full_prediction)
     if t0_s is None:
         return _no_window_result(cfg, prediction, wall_start)
     cfg = cfg.model_copy(update={"simulation": sim.model_copy(update={"t0_s": float(t0_s)})})
@@ -180,7 +192,7 @@ def simulate(
     if stop_at_contact is None:
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
-    with compile_notice((initial_command_into, integrate)):
+    with compile_notice((closed_loop_rates, integrate)):
         x0 = initial_state(cfg, params, noise[0])
         n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact,
                                       log, log_every)
