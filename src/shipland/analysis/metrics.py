@@ -14,10 +14,10 @@ CONVERGED_RADIUS_M = 0.05
 
 
 def _rmse_after(estimate: np.ndarray, truth: np.ndarray, time: np.ndarray, after_s: float):
-    mask = time >= after_s
-    if not mask.any():
+    start = int(np.searchsorted(time, after_s, side="left"))  # time is increasing
+    if start >= time.size:
         return None
-    err = estimate[mask] - truth[mask]
+    err = estimate[start:] - truth[start:]
     return [float(v) for v in np.sqrt(np.mean(err**2, axis=0))]
 
 

@@ -34,11 +34,17 @@ def touched_down(height_before: float, height_now: float) -> bool:
     return height_now <= 0.0 < height_before
 
 
-def first_touchdown(heights: np.ndarray) -> int | None:
-    """Index ``k`` of the first logged row after which :func:`touched_down` holds between rows
-    ``k`` and ``k + 1``, or None."""
-    heights = np.asarray(heights, dtype=np.float64)
+@kernel
+def _first_touchdown_index(heights: np.ndarray) -> int:
+    """:func:`first_touchdown` compiled; -1 for none."""
     for k in range(heights.shape[0] - 1):
         if touched_down(heights[k], heights[k + 1]):
             return k
-    return None
+    return -1
+
+
+def first_touchdown(heights: np.ndarray) -> int | None:
+    """Index ``k`` of the first logged row after which :func:`touched_down` holds between rows
+    ``k`` and ``k + 1``, or None."""
+    k = _first_touchdown_index(np.ascontiguousarray(heights, dtype=np.float64))
+    return None if k < 0 else int(k)
