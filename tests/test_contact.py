@@ -30,7 +30,7 @@ def test_first_touchdown_is_the_first_crossing_from_above(heights):
 
 def test_first_touchdown_of_a_long_random_record_matches_the_rule():
     rng = np.random.default_rng(12)
-    heights = np.cumsum(rng.normal(-2e-5, 0.01, 20_000)) + 0.3  # drifts down to the deck
+    heights = np.linspace(0.3, -0.3, 20_000) + rng.normal(0.0, 1e-3, 20_000)  # noisy descent
     expected = _reference(heights)
     assert expected is not None
     assert first_touchdown(heights) == expected
