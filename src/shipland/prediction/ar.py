@@ -444,12 +444,15 @@ def _refit_seminormal(y: np.ndarray, order: int) -> np.ndarray | None:
     rcond, info = lapack.dtrcon(r_lag, norm="1", uplo="U", diag="N")
     if info != 0 or not rcond > 1e-6:
         return None
-    coef = scipy.linalg.solve_triangular(r_lag, r_factor[:order, order], check_finite=False)
+    # LAPACK dtrtrs and dpotrs directly: what scipy.linalg.solve_triangular and cho_solve call,
+    # without their checks (a tenth of their time here)
+    coef, info = lapack.dtrtrs(r_lag, r_factor[:order, order], lower=0)
     target = y[order:]
     for _ in range(2):
         resid = target - _lag_product(y, coef)
         gradient = _lag_transpose_product(y, resid, order)
-        coef = coef + scipy.linalg.cho_solve((r_lag, False), gradient, check_finite=False)
+        step, info = lapack.dpotrs(r_lag, gradient, lower=0)
+        coef = coef + step
     return coef
 
 
