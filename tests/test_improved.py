@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from qp_oracles import loop_filter_qp
 
 from shipland.config import load_scenario
 from shipland.config.profiles import PROFILES
@@ -13,7 +14,6 @@ from shipland.control.limits import (
     relax_toward_nominal_into,
     within_thrust_tilt,
 )
-from shipland.control.safety import project_halfspace_into
 from shipland.sim.simulate import simulate
 
 CASES = [("A", 95.0, 0), ("A", 95.0, 1), ("B", 130.0, 0), ("B", 130.0, 1), ("A", None, 0)]
@@ -133,8 +133,7 @@ def test_filter_then_limits_property(trial):
     u_nom = np.array([0, 0, 9.81]) + rng.normal(size=3) * 2
     row = rng.normal(size=3) * 1e-5
     bound = row @ u_nom + rng.normal() * 3e-4
-    u = np.empty(3)
-    active = project_halfspace_into(u_nom, row, bound, u)
+    u, active, _ = loop_filter_qp(u_nom, row, bound)
     filtered = u.copy()
     changed = relax_toward_nominal_into(u_nom, u, accel_max, tan_max)
     assert within_thrust_tilt(u, accel_max, tan_max) or not within_thrust_tilt(

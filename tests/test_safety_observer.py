@@ -8,13 +8,14 @@ import daqp
 import numpy as np
 import pytest
 import quadprog
+from qp_oracles import loop_filter_qp, project_halfspace_into
 
 from shipland.control.observer import (
     observer_error_matrix,
     observer_rates_into,
     velocity_estimate_into,
 )
-from shipland.control.safety import barrier_bound, barrier_gradient_into, project_halfspace_into
+from shipland.control.safety import barrier_bound, barrier_gradient_into
 
 RNG = np.random.default_rng(2024)
 
@@ -33,10 +34,18 @@ def _instance():
 
 
 @pytest.mark.parametrize("trial", range(300))
-def test_projection_equals_quadprog(trial):
+def test_loop_qp_of_one_row_equals_projection_and_quadprog(trial):
+    """The loop solves the worst point's QP (66) with the dense solver; the closed-form
+    projection onto the half-space and quadprog are its references."""
     u_nom, row, bound = _instance()
-    out = np.empty(3)
-    active = project_halfspace_into(u_nom, row, bound, out)
+    out, active, solved = loop_filter_qp(u_nom, row, bound)
+    assert solved
+    oracle = np.empty(3)
+    oracle_active = project_halfspace_into(u_nom, row, bound, oracle)
+    np.testing.assert_allclose(out, oracle, rtol=1e-12, atol=1e-12)
+    excess = row @ u_nom - bound
+    if abs(excess) > 1e-9 * np.linalg.norm(row) * np.abs(u_nom).sum():
+        assert active == oracle_active  # ties within the solver's tolerance may go either way
     scale = np.linalg.norm(row)  # normalise the row for the solver (SPEC.md 9)
     sol = quadprog.solve_qp(np.eye(3), u_nom, -(row / scale)[:, None],
                             -np.array([bound / scale]))[0]
@@ -49,10 +58,9 @@ def test_projection_equals_quadprog(trial):
 
 
 @pytest.mark.parametrize("trial", range(100))
-def test_projection_equals_daqp(trial):
+def test_loop_qp_of_one_row_equals_daqp(trial):
     u_nom, row, bound = _instance()
-    out = np.empty(3)
-    project_halfspace_into(u_nom, row, bound, out)
+    out, _, _ = loop_filter_qp(u_nom, row, bound)
     scale = np.linalg.norm(row)
     a = (row / scale)[None, :]
     x, fval, exitflag, info = daqp.solve(

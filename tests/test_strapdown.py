@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import quadprog
+from qp_oracles import loop_filter_qp, project_two_halfspaces_into
 
 from shipland.control.safety import (
     barrier_bound,
@@ -29,7 +30,6 @@ from shipland.vision.strapdown import (
     image_barrier_terms_into,
     interaction_matrix_into,
     project_strapdown,
-    project_two_halfspaces_into,
     strapdown_image_acceleration,
     strapdown_image_velocity,
     worst_point_axis,
@@ -495,16 +495,23 @@ def test_angular_acceleration_is_the_model():
 
 
 @pytest.mark.parametrize("trial", range(200))
-def test_two_halfspace_projection_equals_quadprog(trial):
+def test_loop_qp_of_two_rows_equals_projection_and_quadprog(trial):
+    """The rectangular sensor's two rows of the worst points, solved in the loop by the dense
+    solver, against the exact active-set enumeration and quadprog."""
     rng = np.random.default_rng(1000 + trial)
     rows = rng.normal(size=(2, 3)) * 1e-5
     if trial % 10 == 0:  # nearly parallel rows
         rows[1] = rows[0] * rng.uniform(0.5, 2.0) + rng.normal(size=3) * 1e-9
     u_nom = rng.normal(size=3) * 2 + G * E3
     bounds = rows @ u_nom + rng.normal(size=2) * np.abs(rows).max(axis=1) * 3
-    out = np.empty(3)
-    mask = project_two_halfspaces_into(u_nom, rows, bounds, out)
+    oracle = np.empty(3)
+    mask = project_two_halfspaces_into(u_nom, rows, bounds, oracle)
     assert mask >= 0
+    out, active, solved = loop_filter_qp(u_nom, rows, bounds)
+    assert solved
+    np.testing.assert_allclose(out, oracle, atol=1e-8)
+    if mask == 0:
+        assert not active
     scale = np.linalg.norm(rows, axis=1)
     sol = quadprog.solve_qp(np.eye(3), u_nom, -(rows / scale[:, None]).T, -bounds / scale)[0]
     np.testing.assert_allclose(out, sol, atol=1e-8)

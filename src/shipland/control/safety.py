@@ -66,19 +66,3 @@ def barrier_bound(h, l_row, l_dot_row, v_a_hat, d_hat, gravity, k1, k2) -> float
     """``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)`` of (66) [fix]."""
     e = dot3(l_dot_row, v_a_hat) + (k1 + k2) * dot3(l_row, v_a_hat) + k1 * k2 * h
     return e - dot3(l_row, d_hat) + l_row[2] * gravity
-
-
-@kernel
-def project_halfspace_into(u_nominal: np.ndarray, l_row: np.ndarray, bound: float,
-                           out: np.ndarray) -> bool:
-    """Solution of the QP (66) with one row: ``argmin ||U_con - U||^2 s.t. L U_con <= E``,
-    written into ``out`` (m/s^2). Returns whether the constraint was active."""
-    excess = dot3(l_row, u_nominal) - bound
-    if excess <= 0.0:
-        for i in range(3):
-            out[i] = u_nominal[i]
-        return False
-    scale = excess / dot3(l_row, l_row)
-    for i in range(3):
-        out[i] = u_nominal[i] - scale * l_row[i]
-    return True

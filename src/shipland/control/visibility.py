@@ -7,12 +7,18 @@ body-fixed camera, circular or rectangular sensor), built on the image points th
 delivered (``s.seen_u/n``):
 
 - ``safety.rows = "worst_point"``: the worst point's row (Remark 5; two rows, one per side, for
-  a rectangular sensor), solved in closed form (the projection of (66));
+  a rectangular sensor), the QP (66) without slack (:func:`worst_point_qp_into`);
 - ``safety.rows = "every_point"``: a row per point (two per point for a rectangular sensor) and,
   with ``limits.limit_command``, the polyhedral thrust and tilt rows of
   :mod:`shipland.control.limits` as hard rows, solved by the QP with penalised slacks below
   (:func:`filter_with_row_slacks_into`, or :func:`filter_with_slack_into` with one shared
-  slack) on the dense solver of :mod:`shipland.numerics.qp`.
+  slack).
+
+Every row set is solved the same way: phase 1 (:func:`_phase_one_into`) returns ``U`` bitwise
+when no row is violated and otherwise solves the QP on the dense solver of
+:mod:`shipland.numerics.qp`; the second phase with slacks (one builder for one shared slack
+and for a slack per row) runs only when phase 1 finds the rows inconsistent. The closed-form
+projections onto one and two half-spaces are the tests' oracles.
 
 The true barrier ``h`` and ``h_dot`` (from the true image and velocity) are returned for the
 log beside the filter's own row.
@@ -40,7 +46,6 @@ from shipland.control.safety import (
     barrier_gradient_into,
     barrier_gradient_rate_into,
     barrier_value,
-    project_halfspace_into,
     worst_point,
 )
 from shipland.frames.quaternion import dot3
@@ -52,6 +57,7 @@ from shipland.numerics.qp import (
     QP_OPTIMAL,
     TINY_ROW,
     QPWork,
+    active_count,
     make_qp_work,
     record_solution,
     row_norm,
@@ -62,7 +68,6 @@ from shipland.vision.strapdown import (
     camera_point_from_ray_into,
     fov_circle_constraint_into,
     fov_rectangle_constraint_into,
-    project_two_halfspaces_into,
     worst_point_axis,
 )
 
@@ -142,6 +147,25 @@ def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_b
             work.hess3[i, j] = 1.0 if i == j else 0.0
         work.lin3[i] = -u_nominal[i]
     return solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
+
+
+@kernel
+def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndarray,
+                        n_rows: int, work: QPWork, out: np.ndarray) -> tuple[bool, bool]:
+    """The QP (66) of the worst point without slack: ``out = argmin ||U_con - U||^2`` s.t.
+    ``rows[i] U_con <= bounds[i]`` for ``i < n_rows`` (one row; two, one per side, for a
+    rectangular sensor), by phase 1 of the filters (``U`` bitwise when no row is violated).
+
+    Returns ``(active, solved)``: whether a row is active at ``U_con``; and False for
+    ``solved`` when the rows cannot hold together (opposite sides; a zero row with a negative
+    bound), where ``out`` is ``U`` and the caller reports the barrier as relaxed.
+    """
+    work.n_ball[0] = 0  # no rows known to hold inside a ball
+    status = _phase_one_into(u_nominal, rows, bounds, n_rows, rows, bounds, 0, work, out)
+    if status != QP_OPTIMAL:
+        put(out, 0, u_nominal)
+        return False, False
+    return active_count(work) > 0, True
 
 
 @kernel
@@ -377,12 +401,24 @@ def rows_violated(p, s, bound) -> bool:
     return dot3(s.l_row, s.u_applied) > bound + 1e-9 * (abs(bound) + 1e-300)
 
 
+@_inline_kernel
+def _one_row_filter(s, worst, h, h_true_dot, bound):
+    """``U_con`` under the worst point's row ``s.l_row U <= bound`` (:func:`worst_point_qp_into`)
+    and what the filters return: worst point, ``h``, ``h_dot``, ``E``, ``L U_con``, whether the
+    row is active, whether the barrier had to be relaxed."""
+    put(s.f_rows[0], 0, s.l_row)
+    s.bounds[0] = bound
+    active, solved = worst_point_qp_into(s.u_nominal, s.f_rows, s.bounds, 1, s.qp, s.u_applied)
+    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active, not solved
+
+
 @kernel
 def gimbal_filter(p, s):
     """Visibility filter (60)-(66) of the virtual-plane (gimbal) camera, worst point only.
 
     Returns the worst point, ``h`` (against ``iota``), the true ``h_dot = L V_a``, ``E``,
-    ``L U_con`` and whether the filter acted; ``s.u_applied`` gets ``U_con``.
+    ``L U_con``, whether the row is active and whether the barrier had to be relaxed;
+    ``s.u_applied`` gets ``U_con`` (:func:`worst_point_qp_into`).
     """
     cam, safety, gravity = p.camera, p.safety, p.helicopter.gravity
     worst = worst_point(s.image_u, s.image_n)
@@ -399,16 +435,15 @@ def gimbal_filter(p, s):
     barrier_gradient_into(u_w, n_w, depth, cam.focal_length_m, s.l_row)
     if not safety.enabled:
         put(s.u_applied, 0, s.u_nominal)
-        return worst, h, h_true_dot, np.nan, np.nan, False
+        return worst, h, h_true_dot, np.nan, np.nan, False, False
     if safety.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
-        return worst, h, h_true_dot, np.nan, np.nan, False
+        return worst, h, h_true_dot, np.nan, np.nan, False, False
     h_filter = barrier_value(u_w, n_w, cam.fov_radius_m - safety.margin_m)
     barrier_gradient_rate_into(u_w, n_w, depth, s.v_a_hat, cam.focal_length_m, s.l_dot_row)
     bound = barrier_bound(h_filter, s.l_row, s.l_dot_row, s.v_a_hat, s.d_hat,
                           gravity, safety.k1,
                           safety.k2)
-    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
-    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+    return _one_row_filter(s, worst, h, h_true_dot, bound)
 
 
 @kernel
@@ -418,7 +453,7 @@ def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
     sensor), rows from :mod:`shipland.vision.strapdown` with ``R`` measured, the worst point's
     depth from the ray meeting the deck plane at ``q_z``, ``Omega`` from the gyro and
     ``Omega_dot`` from the model with the previous step's torque. Returns as
-    :func:`_gimbal_filter` (``h_dot`` from the true image motion)."""
+    :func:`gimbal_filter` (``h_dot`` from the true image motion)."""
     cam, safety, gravity = p.camera, p.safety, p.helicopter.gravity
     if cam.fov_rectangle:
         ku = worst_point_axis(s.cam_u)
@@ -446,9 +481,9 @@ def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
             s.d_hat, gravity, cam.focal_length_m, cam.fov_radius_m, safety.k1, safety.k2, s.l_row)
     if not safety.enabled:
         put(s.u_applied, 0, s.u_nominal)
-        return worst, h, h_true_dot, np.nan, np.nan, False
+        return worst, h, h_true_dot, np.nan, np.nan, False, False
     if safety.every_point:  # the QP filter (qp_filter) writes U_con and its row after this
-        return worst, h, h_true_dot, np.nan, np.nan, False
+        return worst, h, h_true_dot, np.nan, np.nan, False, False
     seen = worst
     if cam.sampled:  # the filter works on the camera's last frame
         if cam.fov_rectangle:
@@ -467,18 +502,19 @@ def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
                 safety.k1, safety.k2, s.l_row)
             put(s.f_rows[row], 0, s.l_row)
             s.bounds[row] = bound
-        mask = project_two_halfspaces_into(s.u_nominal, s.f_rows, s.bounds, s.u_applied)
+        active, solved = worst_point_qp_into(s.u_nominal, s.f_rows, s.bounds, 2, s.qp,
+                                             s.u_applied)
         row = 0 if (_row_margin(s.f_rows[0], s.bounds[0], s.u_applied)
                     <= _row_margin(s.f_rows[1], s.bounds[1], s.u_applied)) else 1  # log the
         # row with the least margin
-        return worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), mask != 0
+        return (worst, h, h_true_dot, s.bounds[row], dot3(s.f_rows[row], s.u_applied), active,
+                not solved)
     camera_point_from_ray_into(s.seen_u[seen], s.seen_n[seen], s.q_ctrl[2], s.r_meas, cam.r_bc,
                                cam.r_c_m, cam.focal_length_m, s.p_c)
     bound, _, _ = fov_circle_constraint_into(
         s.p_c, s.r_meas, cam.r_bc, cam.r_c_m, omega, s.omega_dot_hat, s.v_a_hat, s.d_hat, gravity,
         cam.focal_length_m, cam.fov_radius_m - safety.margin_m, safety.k1, safety.k2, s.l_row)
-    active = project_halfspace_into(s.u_nominal, s.l_row, bound, s.u_applied)
-    return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active
+    return _one_row_filter(s, worst, h, h_true_dot, bound)
 
 
 @kernel

@@ -486,12 +486,11 @@ def visibility_block(x, p, s, torque_held) -> None:
     for i in range(3):
         s.v_a[i] = velocity[i] - s.ship[3 + i]
     if p.camera.strapdown:
-        worst, h, h_true_dot, bound, lhs, qp_active = strapdown_filter(
+        worst, h, h_true_dot, bound, lhs, qp_active, relaxed = strapdown_filter(
             p, s, omega, d_tau_hat, torque_held)
     else:
-        worst, h, h_true_dot, bound, lhs, qp_active = gimbal_filter(p, s)
+        worst, h, h_true_dot, bound, lhs, qp_active, relaxed = gimbal_filter(p, s)
     limited = False
-    relaxed = False
     slack = 0.0
     if p.safety.every_point and p.safety.enabled:
         bound, lhs, qp_active, limited, relaxed, slack = qp_filter(p, s, omega)
@@ -500,7 +499,7 @@ def visibility_block(x, p, s, torque_held) -> None:
                                             p.helicopter.thrust_max_n / p.helicopter.mass_kg,
                                             p.limits.max_tilt_tan)
         if limited and p.safety.enabled:  # the hard limits win over the barrier: say so
-            relaxed = rows_violated(p, s, bound)
+            relaxed = relaxed or rows_violated(p, s, bound)
     y = s.row
     y[Y_WORST_POINT] = worst
     y[Y_H] = h

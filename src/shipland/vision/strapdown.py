@@ -74,10 +74,10 @@ f_row (3,)``:
    on ``U_con`` through ``Q_c``), so take the applied torque held from the previous control step.
 5. ``bound, h, h_dot = fov_circle_constraint_into(p_c, r_meas, R_bc, r_c, omega, omega_dot_hat,
    s.v_a_hat, s.d_hat, p.gravity, lam, p.fov_radius_m, p.k1, p.k2, f_row)`` then
-   ``project_halfspace_into(s.u_nominal, f_row, bound, s.u_applied)`` as today.
+   the QP (66) on that row (:func:`shipland.control.visibility.worst_point_qp_into`).
    Rectangular sensor: ``k_u = worst_point_axis(cam_u)``, ``k_n = worst_point_axis(cam_n)``, one
    :func:`fov_rectangle_constraint_into` each (axis 0 with ``a``, axis 1 with ``b``) into the rows
-   of ``f_rows (2, 3)``, ``bounds (2,)``, then :func:`project_two_halfspaces_into`.
+   of ``f_rows (2, 3)``, ``bounds (2,)``, then the QP (66) on both rows.
 
 The filter treats ``R``, ``Omega`` and ``Omega_dot`` as given (they depend on ``U`` only through
 the attitude loop) and the thrust as along ``R_c e3 = R e3`` (``V_dot = -U + g e3 + d_t``), as
@@ -475,7 +475,7 @@ def fov_circle_constraint_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarr
     ``E = b + (k1+k2) h_dot + k1 k2 h`` (module docstring, (S8)). Arguments as
     :func:`image_barrier_terms_into` (``v_a_hat``: ``V_a_hat`` of (65); ``d_hat``: ``D_hat`` of
     (29)); ``fov_radius_m`` is ``iota`` (m). ``F`` (inertial, m s^2) is written into ``f_row`` (3,);
-    use it with ``U`` (m/s^2) in :func:`shipland.control.safety.project_halfspace_into`.
+    use it with ``U`` (m/s^2) in :func:`shipland.control.visibility.worst_point_qp_into`.
 
     Returns
     -------
@@ -529,60 +529,3 @@ def worst_point_axis(c: np.ndarray) -> int:
             best_abs = abs(c[i])
             best = i
     return best
-
-
-@kernel
-def project_two_halfspaces_into(u_nominal: np.ndarray, f_rows: np.ndarray, bounds: np.ndarray,
-                                out: np.ndarray) -> int:
-    """The QP (66) with two rows: ``argmin ||U_con - U||^2`` s.t. ``F_i U_con <= E_i``, i = 0, 1.
-
-    Exact active-set enumeration (the KKT point of a strictly convex QP is unique): none, row 0,
-    row 1, both (2x2 Gram system with non-negative multipliers). ``out`` (3,) gets ``U_con``
-    (m/s^2). Returns the active set as a bit mask (0, 1, 2 or 3), or -1 if the two half-spaces
-    do not intersect (antiparallel rows); ``out`` is then the projection onto the more violated
-    row.
-    """
-    r0 = 0.0
-    r1 = 0.0
-    g00 = 0.0
-    g11 = 0.0
-    g01 = 0.0
-    for i in range(3):
-        r0 += f_rows[0, i] * u_nominal[i]
-        r1 += f_rows[1, i] * u_nominal[i]
-        g00 += f_rows[0, i] * f_rows[0, i]
-        g11 += f_rows[1, i] * f_rows[1, i]
-        g01 += f_rows[0, i] * f_rows[1, i]
-    r0 -= bounds[0]
-    r1 -= bounds[1]
-    if r0 <= 0.0 and r1 <= 0.0:
-        for i in range(3):
-            out[i] = u_nominal[i]
-        return 0
-    tol0 = 1e-12 * (abs(bounds[0]) + np.sqrt(g00) * (abs(u_nominal[0]) + abs(u_nominal[1])
-                                                   + abs(u_nominal[2])))
-    tol1 = 1e-12 * (abs(bounds[1]) + np.sqrt(g11) * (abs(u_nominal[0]) + abs(u_nominal[1])
-                                                   + abs(u_nominal[2])))
-    if r0 > 0.0 and r1 - r0 / g00 * g01 <= tol1:  # row 0 alone
-        mu = r0 / g00
-        for i in range(3):
-            out[i] = u_nominal[i] - mu * f_rows[0, i]
-        return 1
-    if r1 > 0.0 and r0 - r1 / g11 * g01 <= tol0:  # row 1 alone
-        mu = r1 / g11
-        for i in range(3):
-            out[i] = u_nominal[i] - mu * f_rows[1, i]
-        return 2
-    det = g00 * g11 - g01 * g01
-    if det > 1e-12 * g00 * g11:
-        mu0 = (g11 * r0 - g01 * r1) / det
-        mu1 = (g00 * r1 - g01 * r0) / det
-        if mu0 >= 0.0 and mu1 >= 0.0:
-            for i in range(3):
-                out[i] = u_nominal[i] - mu0 * f_rows[0, i] - mu1 * f_rows[1, i]
-            return 3
-    k = 0 if r0 / np.sqrt(g00) >= r1 / np.sqrt(g11) else 1
-    mu = (r0 if k == 0 else r1) / (g00 if k == 0 else g11)
-    for i in range(3):
-        out[i] = u_nominal[i] - mu * f_rows[k, i]
-    return -1
