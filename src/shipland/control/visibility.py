@@ -216,58 +216,37 @@ def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
                        n_hard, work, out) == QP_OPTIMAL:
         return QP_OPTIMAL, 0.0
-    rows4, b4 = work.rows4, work.bounds4
     if not slack_weight > 0.0:
         for i in range(3):
             out[i] = u_nominal[i]
         return QP_NOT_CONVEX, np.nan
-
-    for i in range(n_soft):
-        row = n_hard + i
-        nrm = row_norm(rows4, row, 3)
-        inv = 1.0 / nrm if nrm > TINY_ROW else 0.0
-        for j in range(3):
-            rows4[row, j] *= inv
-        rows4[row, 3] = -1.0
-        if inv != 0.0:
-            b4[row] *= inv
-    for j in range(3):
-        rows4[m, j] = 0.0
-    rows4[m, 3] = -1.0
-    b4[m] = 0.0
-    for i in range(4):
-        for j in range(4):
-            work.hess4[i, j] = 0.0
-        work.hess4[i, i] = 1.0
-        work.lin4[i] = -u_nominal[i] if i < 3 else 0.0
-    work.hess4[3, 3] = slack_weight
-    status = solve_qp_into(work.hess4, work.lin4, rows4, b4, m + 1, work, work.x4)
+    status = _slack_phase_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
+                               hard_bounds, n_hard, slack_weight, False, work, work.rows4,
+                               work.bounds4, work.hess4, work.lin4, work.x4, work, out)
     if status == QP_INFEASIBLE:
-        if solve_qp_into(work.hess3, work.lin3, rows4, b4, n_hard, work, out) != QP_OPTIMAL:
-            for i in range(3):
-                out[i] = u_nominal[i]
-        return QP_INFEASIBLE, np.nan
-    for i in range(3):
-        out[i] = work.x4[i]
+        return status, np.nan
     return status, max(work.x4[3], 0.0)
 
 
 @kernel
-def _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
-                          n_hard, slack_weight, work, slack_work, out,
-                          slacks) -> tuple[int, float]:
-    """Phase 2 of :func:`filter_with_row_slacks_into` (a function of its own, so that the
-    phase-1 path stays as small as that of :func:`filter_with_slack_into`)."""
-    n2 = 3 + n_soft
-    m2 = n_hard + 2 * n_soft
-    sw = slack_work
-    rows, bnd = sw.rows, sw.bounds
+def _slack_phase_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds, n_hard,
+                      slack_weight, per_row, qp, rows, bounds, hess, lin, x, work, out) -> int:
+    """Phase 2 of the filters, for one slack shared by the soft rows or one slack per soft row
+    (``per_row``): ``min ||u - u_nominal||^2 + slack_weight sum_j s_j^2`` over ``(u, s)``
+    subject to the hard rows, each soft row normalised with its slack subtracted and
+    ``-s_j <= 0``. Built in ``rows``, ``bounds``, ``hess``, ``lin`` (rows numbered hard first,
+    then soft, then ``-s_j <= 0``) and solved with ``qp`` into ``x``; ``out = x[:3]``. When the
+    hard rows alone are inconsistent (``QP_INFEASIBLE``), ``out`` is the projection onto them
+    with phase 1's ``work`` (phase 1 left them in ``work.rows4``), or ``u_nominal``. Returns
+    the solver's status."""
+    n_slack = n_soft if per_row else 1
+    n2 = 3 + n_slack
     for i in range(n_hard):
         for j in range(3):
             rows[i, j] = hard_rows[i, j]
         for j in range(3, n2):
             rows[i, j] = 0.0
-        bnd[i] = hard_bounds[i]
+        bounds[i] = hard_bounds[i]
     for i in range(n_soft):
         row = n_hard + i
         nrm = row_norm(soft_rows, i, 3)
@@ -276,38 +255,29 @@ def _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, 
             rows[row, j] = soft_rows[i, j] * inv
         for j in range(3, n2):
             rows[row, j] = 0.0
-        rows[row, 3 + i] = -1.0
-        bnd[row] = soft_bounds[i] * inv if inv != 0.0 else soft_bounds[i]
-        row = n_hard + n_soft + i
+        rows[row, 3 + (i if per_row else 0)] = -1.0
+        bounds[row] = soft_bounds[i] * inv if inv != 0.0 else soft_bounds[i]
+    for k in range(n_slack):
+        row = n_hard + n_soft + k
         for j in range(n2):
             rows[row, j] = 0.0
-        rows[row, 3 + i] = -1.0
-        bnd[row] = 0.0
-    hess, lin = sw.hess, sw.lin
+        rows[row, 3 + k] = -1.0
+        bounds[row] = 0.0
     for i in range(n2):
         for j in range(n2):
             hess[i, j] = 0.0
         hess[i, i] = 1.0 if i < 3 else slack_weight
         lin[i] = -u_nominal[i] if i < 3 else 0.0
-    status = solve_qp_into(hess, lin[:n2], rows, bnd, m2, sw.qp, sw.x)
+    status = solve_qp_into(hess, lin[:n2], rows, bounds, n_hard + n_soft + n_slack, qp, x)
     if status == QP_INFEASIBLE:
-        # phase 1 copied the hard rows into work.rows4[:n_hard] and -u_nominal into work.lin3
         if solve_qp_into(work.hess3, work.lin3, work.rows4, work.bounds4, n_hard, work,
                          out) != QP_OPTIMAL:
             for i in range(3):
                 out[i] = u_nominal[i]
-        for i in range(n_soft):
-            slacks[i] = np.nan
-        return QP_INFEASIBLE, np.nan
+        return status
     for i in range(3):
-        out[i] = sw.x[i]
-    worst = 0.0
-    for i in range(n_soft):
-        si = sw.x[3 + i]
-        si = si if si > 0.0 else 0.0
-        slacks[i] = si
-        worst = max(worst, si)
-    return status, worst
+        out[i] = x[i]
+    return status
 
 
 @_inline_kernel
@@ -383,9 +353,20 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
         for i in range(n_soft):
             slacks[i] = np.nan
         return QP_NOT_CONVEX, np.nan
-    return _row_slacks_phase_two(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
-                                 hard_bounds, n_hard, slack_weight, work, slack_work, out,
-                                 slacks)
+    status = _slack_phase_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
+                               hard_bounds, n_hard, slack_weight, True, sw.qp, sw.rows,
+                               sw.bounds, sw.hess, sw.lin, sw.x, work, out)
+    if status == QP_INFEASIBLE:
+        for i in range(n_soft):
+            slacks[i] = np.nan
+        return status, np.nan
+    worst = 0.0
+    for i in range(n_soft):
+        si = sw.x[3 + i]
+        si = si if si > 0.0 else 0.0
+        slacks[i] = si
+        worst = max(worst, si)
+    return status, worst
 
 
 @kernel
