@@ -27,7 +27,7 @@ def subcommand(register: Callable[[argparse._SubParsersAction], None]):
 
 def add_run_options(parser: argparse.ArgumentParser) -> None:
     """Options shared by every command that simulates landings (run, campaign, compare)."""
-    parser.add_argument("scenario", help="A, B or the path of a scenario TOML file")
+    parser.add_argument("scenario", help="A, B, SS3-SS6 (sea states) or a scenario TOML file")
     parser.add_argument("--profile", choices=["paper", "improved"], default=None,
                         help="controller profile (default: the scenario's, paper)")
     vis = parser.add_mutually_exclusive_group()
@@ -73,7 +73,10 @@ def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def default_out(scenario: str, kind: str) -> Path:
-    stem = Path(scenario).stem if scenario.upper() not in ("A", "B") else scenario.upper()
+    from shipland.config import BUILTIN_SCENARIOS
+
+    builtin = scenario.upper() in BUILTIN_SCENARIOS
+    stem = scenario.upper() if builtin else Path(scenario).stem
     return Path("results") / f"{kind}-{stem}"
 
 

@@ -17,7 +17,7 @@ from pydantic import BaseModel, ValidationError
 from shipland.config.profiles import PROFILES, profile_defaults, strip_preset
 from shipland.config.schema import ScenarioConfig
 
-BUILTIN_SCENARIOS = ("A", "B")
+BUILTIN_SCENARIOS = ("A", "B", "SS3", "SS4", "SS5", "SS6")
 
 
 class ConfigError(ValueError):
@@ -57,7 +57,7 @@ def read_scenario_dict(scenario: str | Path) -> dict[str, Any]:
     path = Path(scenario)
     if not path.is_file():
         raise ConfigError(
-            f"scenario: no such file {str(path)!r} (give A, B or the path of a TOML file)"
+            f"scenario: no such file {str(path)!r} (give A, B, SS3-SS6 or the path of a TOML file)"
         )
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))

@@ -171,9 +171,61 @@ class SinusoidSum(_Model):
         return self
 
 
-class ShipConfig(_Model):
-    """Ship motion of Section V: drift plus sums of sines; roll and pitch in absolute time."""
+class WaveSystemConfig(_Model):
+    """One wave system of a spectral sea (``shipland.ship.spectra``, ``shipland.ship.sea``)."""
 
+    spectrum: Literal["jonswap", "pierson_moskowitz", "torsethaugen"] = "jonswap"
+    hs_m: Annotated[float, Field(gt=0, le=20)] = 3.25
+    tp_s: Annotated[float, Field(ge=2, le=30)] = 9.7
+    gamma: Annotated[float, Field(ge=1, le=10)] = Field(
+        default=3.3, description="JONSWAP peak enhancement (ignored by the other spectra)")
+    from_direction_deg: Annotated[float, Field(ge=-360, le=360)] = Field(
+        default=45.0, description="where the waves come from, clockwise from north (x)")
+    spreading_s: Annotated[float, Field(gt=0, le=100)] | None = Field(
+        default=None, description="cos-2s spreading exponent; unset: long-crested")
+
+
+class FrigateConfig(_Model):
+    """Parametric RAO model of the ship (``shipland.ship.sea.FrigateModel``; a model, not data)."""
+
+    length_m: Annotated[float, Field(gt=0, le=400)] = 120.0
+    beam_m: Annotated[float, Field(gt=0, le=80)] = 14.5
+    draft_m: Annotated[float, Field(ge=0, le=30)] = 4.5
+    heave_period_s: Annotated[float, Field(gt=0, le=60)] = 6.3
+    heave_damping: Annotated[float, Field(gt=0, le=2)] = 0.30
+    pitch_period_s: Annotated[float, Field(gt=0, le=60)] = 6.0
+    pitch_damping: Annotated[float, Field(gt=0, le=2)] = 0.30
+    roll_period_s: Annotated[float, Field(gt=0, le=60)] = 10.5
+    roll_damping: Annotated[float, Field(gt=0, le=2)] = 0.06
+    horizontal_gain: Annotated[float, Field(ge=0, le=1)] = 0.5
+
+
+class SpectralShipConfig(_Model):
+    """``ship.model = "spectral"``: a ship sailing through a sea of wave spectra."""
+
+    wind_sea: WaveSystemConfig = WaveSystemConfig()
+    swell: WaveSystemConfig | None = None
+    speed_kn: Annotated[float, Field(ge=0, le=40)] = 15.0
+    heading_deg: Annotated[float, Field(ge=-360, le=360)] = 0.0
+    deck_lever_arm_m: Vec3 = Field(
+        default=[-45.0, 0.0, -6.0],
+        description="flight deck centre from the centre of gravity, ship axes (x fwd, z down)")
+    n_components: Annotated[int, Field(ge=64, le=20000)] = 1000
+    random_amplitudes: bool = True
+    ramp_s: Annotated[float, Field(ge=0, le=600)] = 0.0
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] | None = Field(
+        default=None, description="sea realisation; unset: the run's own stream (simulation.seed)")
+    grid_rate_hz: Annotated[float, Field(ge=10, le=10000)] = Field(
+        default=100.0, description="deck motion is precomputed at this rate and interpolated")
+    frigate: FrigateConfig = FrigateConfig()
+
+
+class ShipConfig(_Model):
+    """Ship motion: ``sinusoids`` (Section V: drift plus sums of sines; roll and pitch in absolute
+    time), or ``spectral`` (wave spectra and the ship's RAOs, ``spectral``)."""
+
+    model: Literal["sinusoids", "spectral"] = "sinusoids"
+    spectral: SpectralShipConfig = SpectralShipConfig()
     drift_mps: Vec3 = [0.5, 0.0, 0.0]
     surge_m: SinusoidSum = SinusoidSum()
     sway_m: SinusoidSum = SinusoidSum(amplitudes=[0.2, 0.6], frequencies_radps=[0.6, 0.4])

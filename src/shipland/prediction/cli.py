@@ -34,7 +34,7 @@ def save_prediction_figures(cfg, window, out: Path) -> list[Path]:
 def _register_predict(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("predict", help="predict the ship's roll and pitch and pick the landing "
                                        "window (Figs. 4, 5)")
-    p.add_argument("scenario", help="A, B or the path of a scenario TOML file")
+    p.add_argument("scenario", help="A, B, SS3-SS6 (sea states) or a scenario TOML file")
     p.add_argument("--noise", choices=["paper", "centered", "none"], default=None,
                    help="noise on the measured roll and pitch (default: the scenario's, paper)")
     p.add_argument("--seed", type=int, default=None, metavar="N")

@@ -9,7 +9,7 @@ import numpy as np
 
 from shipland.config.schema import ScenarioConfig
 from shipland.prediction.window import WindowResult, find_landing_window
-from shipland.ship.motion import ship_roll_pitch
+from shipland.ship.deck import scenario_roll_pitch
 from shipland.sim.noise import run_streams, uniform_noise
 
 
@@ -25,7 +25,7 @@ def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
     ts = cfg.prediction.sample_period_s
     n = int(math.floor(end_s / ts + 1e-9)) + 1
     time_s = np.arange(n) * ts
-    roll, pitch = ship_roll_pitch(cfg.ship, time_s)
+    roll, pitch = scenario_roll_pitch(cfg, time_s)
     noise = uniform_noise(run_streams(cfg.simulation.seed)["ship"], cfg.simulation.noise,
                           cfg.noise.attitude_amplitude_rad, (2, n))
     return time_s, roll, pitch, roll + noise[0], pitch + noise[1]

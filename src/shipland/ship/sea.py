@@ -241,6 +241,20 @@ def _ramp(time_s: np.ndarray, ramp_s: float) -> tuple[np.ndarray, np.ndarray, np
     return value, rate, accel
 
 
+def _powers(step: np.ndarray, n: int) -> np.ndarray:
+    """``step**j`` for ``j = 0..n-1`` (rows) by doubling: ``log2 n`` products, no powers."""
+    out = np.empty((n, step.size), dtype=np.complex128)
+    out[0] = 1.0
+    filled = 1
+    factor = step.astype(np.complex128)
+    while filled < n:
+        take = min(filled, n - filled)
+        out[filled:filled + take] = out[:take] * factor
+        filled += take
+        factor = factor * factor
+    return out
+
+
 def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
                 model: FrigateModel | None = None, speed_mps: float = 7.7,
                 heading_deg: float = 0.0, lever_arm_m: tuple[float, float, float] = (
@@ -269,22 +283,21 @@ def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
     # coefficients of cos and sin in one matrix product per chunk: (N, 3 x 7)
     on_cos = np.hstack([coeff.real.T, -(coeff.imag * omega_e).T, -(coeff.real * omega_e**2).T])
     on_sin = np.hstack([-coeff.imag.T, -(coeff.real * omega_e).T, (coeff.imag * omega_e**2).T])
+    # cos(arg) on_cos + sin(arg) on_sin = Re(e^{i arg} (on_cos - i on_sin)): one complex product
+    on_phasor = on_cos - 1j * on_sin
     outputs = np.empty((3, t.size, 7))
     steps = np.diff(t)
     uniform = t.size > 1 and bool(np.all(np.abs(steps - steps[0]) <= 1e-9 * abs(steps[0])))
     if uniform:  # e^{i w (t_c + j dt)} = e^{i w t_c} e^{i w j dt}: a chunk's rotations once
-        rotation = np.exp(1j * np.outer(np.arange(min(chunk, t.size)) * steps[0], omega_e))
+        rotation = _powers(np.exp(1j * omega_e * steps[0]), min(chunk, t.size))
     for start in range(0, t.size, chunk):
         stop = min(start + chunk, t.size)
         if uniform:
             phasor = rotation[:stop - start] * np.exp(1j * (omega_e * t[start]
                                                             + components.phase_rad))
-            cos_arg, sin_arg = np.ascontiguousarray(phasor.real), np.ascontiguousarray(
-                phasor.imag)
         else:
-            arg = np.outer(t[start:stop], omega_e) + components.phase_rad
-            cos_arg, sin_arg = np.cos(arg), np.sin(arg)
-        block = cos_arg @ on_cos + sin_arg @ on_sin  # (b, 21): values, rates, accelerations
+            phasor = np.exp(1j * (np.outer(t[start:stop], omega_e) + components.phase_rad))
+        block = (phasor @ on_phasor).real  # (b, 21): values, rates, accelerations
         outputs[:, start:stop] = block.reshape(stop - start, 3, 7).transpose(1, 0, 2)
     value, rate, accel = _ramp(t, ramp_s)
     x = outputs[0] * value[:, None]

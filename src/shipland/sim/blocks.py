@@ -82,6 +82,7 @@ from shipland.frames.quaternion import (
 from shipland.jit import compiled, inline_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import QPWork, make_qp_work
+from shipland.ship.deck import deck_from_grid_into
 from shipland.ship.motion import (
     deck_points_into,
     deck_rotation_into,
@@ -277,16 +278,22 @@ def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None
 
 @inline_kernel
 def exogenous_into(tau: float, p, s) -> None:
-    """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude,
-    deck rotation and corners, and the disturbances."""
-    ship_translation(tau, p.ship.drift_mps, p.ship.amps, p.ship.freqs, p.ship.phases, s.ship)
-    roll_s, pitch_s, yaw_s = ship_attitude(
-        p.simulation.t0_s + tau, s.ship[0], s.ship[1], p.ship.yaw_bearing,
-        p.ship.amps, p.ship.freqs, p.ship.phases,
-    )
-    s.ship_euler[0] = roll_s
-    s.ship_euler[1] = pitch_s
-    s.ship_euler[2] = yaw_s
+    """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude
+    (Section V's sinusoids, or a spectral sea's grid, :mod:`shipland.ship.deck`), deck rotation
+    and corners, and the disturbances."""
+    if p.ship.gridded:  # a spectral sea, precomputed for the landing phase
+        deck_from_grid_into(tau, p.ship.grid, p.ship.grid_dt, s.ship, s.ship_euler)
+        roll_s, pitch_s, yaw_s = s.ship_euler[0], s.ship_euler[1], s.ship_euler[2]
+    else:
+        ship_translation(tau, p.ship.drift_mps, p.ship.amps, p.ship.freqs, p.ship.phases,
+                         s.ship)
+        roll_s, pitch_s, yaw_s = ship_attitude(
+            p.simulation.t0_s + tau, s.ship[0], s.ship[1], p.ship.yaw_bearing,
+            p.ship.amps, p.ship.freqs, p.ship.phases,
+        )
+        s.ship_euler[0] = roll_s
+        s.ship_euler[1] = pitch_s
+        s.ship_euler[2] = yaw_s
     deck_rotation_into(roll_s, pitch_s, yaw_s, s.r_ship)
     deck_points_into(s.ship[0:3], s.r_ship, p.target.corners_ship_m, s.corners)
     disturbances_into(tau, p, s.d_t, s.d_tau)

@@ -17,6 +17,7 @@ import numpy as np
 from shipland.config.schema import ScenarioConfig
 from shipland.control.limits import inner_ball, thrust_tilt_rows_into
 from shipland.control.observer import filtered_observer_gains
+from shipland.ship.deck import GRID_COLUMNS, deck_grid
 from shipland.ship.motion import sinusoid_tables, square_corners
 from shipland.sim.integrator import sampler_capacity
 from shipland.vision.camera import desired_area
@@ -69,13 +70,17 @@ class TargetParams(NamedTuple):
 
 
 class ShipParams(NamedTuple):
-    """``ship``: drift and sums of sines of Section V, as tables (see ship.motion)."""
+    """``ship``: drift and sums of sines of Section V, as tables (see ship.motion); or, for a
+    spectral sea, the landing phase's deck motion on a grid (``ship.deck``)."""
 
     drift_mps: np.ndarray  # (3,)
     amps: np.ndarray  # (5, K)
     freqs: np.ndarray  # (5, K)
     phases: np.ndarray  # (5, K)
     yaw_bearing: bool
+    gridded: bool  # the deck moves as grid says (ship.model = "spectral")
+    grid: np.ndarray  # (n, 15) ship.deck.GRID_COLUMNS at tau = j grid_dt
+    grid_dt: float  # s
 
 
 class DisturbanceParams(NamedTuple):
@@ -237,6 +242,11 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
     heli, cam, dist, ctl = cfg.helicopter, cfg.camera, cfg.disturbance, cfg.controller
     frame_period_s = 0.0 if cam.frame_rate_hz is None else 1.0 / cam.frame_rate_hz
     amps, freqs, phases = sinusoid_tables(cfg.ship)
+    gridded = cfg.ship.model == "spectral"
+    if gridded:
+        grid, grid_dt = deck_grid(cfg, float(t0_s), cfg.simulation.duration_s)
+    else:
+        grid, grid_dt = np.zeros((2, GRID_COLUMNS)), 1.0
     force_scale = dist.scale * (1.0 / heli.mass_kg if dist.force_units == "newton" else 1.0)
     limit_rows, limit_bounds = polyhedral_limits(cfg)
     tau_s = cam.feature_filter_time_constant_s
@@ -279,6 +289,9 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             freqs=freqs,
             phases=phases,
             yaw_bearing=cfg.ship.yaw == "bearing",
+            gridded=gridded,
+            grid=grid,
+            grid_dt=grid_dt,
         ),
         disturbance=DisturbanceParams(
             force_scale=force_scale,

@@ -1,0 +1,155 @@
+"""The deck motion a scenario's loop and predictor see, whatever the ship model.
+
+``ship.model = "sinusoids"`` is Section V (:mod:`shipland.ship.motion`), evaluated in the loop
+as it is. ``"spectral"`` (:mod:`shipland.ship.sea`) is precomputed for the landing phase on a
+grid of ``ship.spectral.grid_rate_hz`` and interpolated in the loop (:func:`deck_from_grid_into`),
+so a landing costs the same whatever the number of wave components:
+
+* deck-centre position, velocity and acceleration by the quintic Hermite polynomial that
+  matches position, velocity and acceleration at both ends of the grid interval; the velocity
+  and acceleration the loop uses are that polynomial's derivatives, so the three stay
+  consistent (at 100 Hz the interpolation error is below a micrometre in a sea state 5);
+* roll, pitch and yaw by the cubic Hermite polynomial of the angles and their rates.
+
+The deck of a spectral sea is placed so that at ``tau = 0`` its centre is where the ship's mean
+course puts it at the origin: the scenario's initial helicopter position is relative to it as
+in Scenarios A and B, and the ship's forward speed appears as the deck's velocity (a scenario
+starts the helicopter flying with the ship). Its realisation comes from
+``ship.spectral.seed`` or, unset, from the run's own ``sea`` stream, so a campaign's runs meet
+different seas and one run always the same one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shipland.jit import kernel
+from shipland.ship.motion import ship_roll_pitch
+from shipland.ship.sea import (
+    DeckMotion,
+    FrigateModel,
+    SeaComponents,
+    WaveSystem,
+    deck_motion,
+    sea_components,
+)
+
+KNOT_MPS = 1852.0 / 3600.0
+#: Columns of a deck grid: position (3), velocity (3), acceleration (3), euler (3), rates (3).
+GRID_COLUMNS = 15
+
+
+def sea_stream(seed: int) -> np.random.Generator:
+    """The run's generator of its sea (a fourth child of its seed, beside the noise streams
+    of :func:`shipland.sim.noise.run_streams`, which it leaves unchanged)."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+
+
+def _system(cfg) -> WaveSystem:
+    return WaveSystem(cfg.spectrum, cfg.hs_m, cfg.tp_s, cfg.gamma, cfg.from_direction_deg,
+                      cfg.spreading_s)
+
+
+def spectral_components(scenario) -> SeaComponents:
+    """Wave components of a scenario's spectral sea (``ship.spectral``)."""
+    spec = scenario.ship.spectral
+    systems = [_system(spec.wind_sea)] + ([_system(spec.swell)] if spec.swell else [])
+    rng = (np.random.default_rng(spec.seed) if spec.seed is not None
+           else sea_stream(scenario.simulation.seed))
+    return sea_components(systems, spec.n_components, rng,
+                          random_amplitudes=spec.random_amplitudes)
+
+
+def spectral_motion(scenario, time_s: np.ndarray,
+                    components: SeaComponents | None = None) -> DeckMotion:
+    """Deck motion of a scenario's spectral sea at absolute times ``time_s`` (s)."""
+    spec = scenario.ship.spectral
+    comp = components if components is not None else spectral_components(scenario)
+    return deck_motion(comp, time_s, model=FrigateModel(**spec.frigate.model_dump()),
+                       speed_mps=spec.speed_kn * KNOT_MPS, heading_deg=spec.heading_deg,
+                       lever_arm_m=tuple(spec.deck_lever_arm_m), ramp_s=spec.ramp_s)
+
+
+def scenario_roll_pitch(scenario, t_abs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """True ship roll and pitch (rad) at absolute times ``t_abs`` (s), for the predictor."""
+    if scenario.ship.model == "spectral":
+        motion = spectral_motion(scenario, np.asarray(t_abs, dtype=np.float64))
+        return motion.euler_rad[:, 0].copy(), motion.euler_rad[:, 1].copy()
+    return ship_roll_pitch(scenario.ship, t_abs)
+
+
+def deck_grid(scenario, t0_s: float, duration_s: float) -> tuple[np.ndarray, float]:
+    """The landing phase's deck motion on a grid (module docstring): array (n, 15) of
+    :data:`GRID_COLUMNS` at ``tau = j dt`` for ``t = t0 + tau`` covering the duration and two
+    steps more, and ``dt`` (s)."""
+    spec = scenario.ship.spectral
+    dt = 1.0 / spec.grid_rate_hz
+    n = int(math.ceil(duration_s / dt)) + 3
+    tau = np.arange(n) * dt
+    motion = spectral_motion(scenario, t0_s + tau)
+    heading = math.radians(spec.heading_deg)
+    course_at_t0 = np.array([math.cos(heading), math.sin(heading), 0.0]) * (
+        spec.speed_kn * KNOT_MPS * t0_s)
+    grid = np.empty((n, GRID_COLUMNS))
+    grid[:, 0:3] = motion.position_m - course_at_t0
+    grid[:, 3:6] = motion.velocity_mps
+    grid[:, 6:9] = motion.acceleration_mps2
+    grid[:, 9:12] = motion.euler_rad
+    grid[:, 12:15] = motion.euler_rate_radps
+    return grid, dt
+
+
+@kernel
+def deck_from_grid_into(tau: float, grid: np.ndarray, dt: float, ship: np.ndarray,
+                        euler: np.ndarray) -> None:
+    """Deck-centre position, velocity, acceleration (``ship`` (9,), m, m/s, m/s^2) and roll,
+    pitch, yaw (``euler`` (3,), rad) at ``tau`` (s) from the grid of :func:`deck_grid`
+    (module docstring; held at the grid's ends outside it)."""
+    last = grid.shape[0] - 2
+    x = tau / dt
+    i = int(np.floor(x))
+    i = 0 if i < 0 else (last if i > last else i)
+    s = x - i
+    s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
+    s2 = s * s
+    s3 = s2 * s
+    s4 = s3 * s
+    s5 = s4 * s
+    # quintic Hermite basis (values, first and second derivatives in s)
+    h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5
+    h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5
+    h2 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5
+    h3 = 0.5 * s3 - s4 + 0.5 * s5
+    h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5
+    h5 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5
+    d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4
+    d1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4
+    d2 = s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4
+    d3 = 1.5 * s2 - 4.0 * s3 + 2.5 * s4
+    d4 = -12.0 * s2 + 28.0 * s3 - 15.0 * s4
+    d5 = -d0
+    e0 = -60.0 * s + 180.0 * s2 - 120.0 * s3
+    e1 = -36.0 * s + 96.0 * s2 - 60.0 * s3
+    e2 = 1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3
+    e3 = 3.0 * s - 12.0 * s2 + 10.0 * s3
+    e4 = -24.0 * s + 84.0 * s2 - 60.0 * s3
+    e5 = -e0
+    a = grid[i]
+    b = grid[i + 1]
+    h = dt
+    for k in range(3):
+        p0, v0, a0 = a[k], h * a[3 + k], h * h * a[6 + k]
+        p1, v1, a1 = b[k], h * b[3 + k], h * h * b[6 + k]
+        ship[k] = h0 * p0 + h1 * v0 + h2 * a0 + h3 * a1 + h4 * v1 + h5 * p1
+        ship[3 + k] = (d0 * p0 + d1 * v0 + d2 * a0 + d3 * a1 + d4 * v1 + d5 * p1) / h
+        ship[6 + k] = (e0 * p0 + e1 * v0 + e2 * a0 + e3 * a1 + e4 * v1 + e5 * p1) / (h * h)
+    # cubic Hermite of the angles with their rates
+    c00 = 2.0 * s3 - 3.0 * s2 + 1.0
+    c10 = s3 - 2.0 * s2 + s
+    c01 = -2.0 * s3 + 3.0 * s2
+    c11 = s3 - s2
+    for k in range(3):
+        euler[k] = (c00 * a[9 + k] + c10 * h * a[12 + k] + c01 * b[9 + k]
+                    + c11 * h * b[12 + k])
