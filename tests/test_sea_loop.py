@@ -81,3 +81,39 @@ def test_the_predictor_reads_the_spectral_ship(scenario):
     assert first.roll_order >= 1 and np.isfinite(first.mean_abs_roll_rad)
     # its forecasts are compared with what the ship then did: the same sea
     assert first.roll_rmse_rad is not None and first.roll_rmse_rad < math.radians(10.0)
+
+
+def test_shipland_sea_writes_the_record_its_statistics_and_the_figure(tmp_path, capsys):
+    import json
+
+    from shipland.cli import main
+
+    out = tmp_path / "sea"
+    assert main(["sea", "SS4", "--duration", "900", "--seed", "5", "--heave-rate-limit", "1.0",
+                 "--out", str(out)]) == 0
+    with np.load(out / "sea.npz") as npz:
+        assert str(npz["ship_euler__unit"]) == "rad" and npz["time"].size == 9000
+        assert npz["deck_position"].shape == (9000, 3)
+        elevation = npz["wave_elevation"]
+    report = json.loads((out / "sea.json").read_text())
+    stats = report["statistics"]
+    assert stats["hs_record_m"] == pytest.approx(4.0 * np.std(elevation))
+    assert 0.0 <= report["quiescent"]["fraction_of_time"] <= 1.0
+    assert report["quiescent"]["limits"]["heave_rate_mps"] == 1.0
+    assert len(report["maxima_10min"]["roll_deg"]) == 2  # 900 s: two 10-minute blocks
+    assert (out / "sea_spectra.png").stat().st_size > 10_000
+    assert "Hs of the record" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("argv", "field"), [
+    (["sea", "A"], "ship.model"),
+    (["sea", "SS5", "--duration", "-1"], "--duration"),
+    (["sea", "SS5", "--rate", "nan"], "--rate"),
+    (["sea", "SS5", "--set", "ship.spectral.wind_sea.hs_m=0"], "ship.spectral.wind_sea.hs_m"),
+])
+def test_shipland_sea_refuses_bad_input_in_one_line(tmp_path, capsys, argv, field):
+    from shipland.cli import main
+
+    assert main([*argv, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("shipland: error:") and field in err[0]

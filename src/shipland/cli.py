@@ -194,7 +194,7 @@ def _load_plugins() -> None:
     """Sub-commands that live beside their subsystem register themselves on import."""
     import importlib
 
-    for module in ("shipland.prediction.cli", "shipland.campaign.cli"):
+    for module in ("shipland.prediction.cli", "shipland.ship.cli", "shipland.campaign.cli"):
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -329,3 +329,44 @@ def motion_statistics(motion: DeckMotion) -> dict[str, float]:
         out[f"{name}_significant"] = 2.0 * rms
         out[f"{name}_max"] = float(np.max(np.abs(signal)))
     return out
+
+
+def quiescent_periods(motion: DeckMotion, roll_limit_deg: float, pitch_limit_deg: float,
+                      heave_rate_limit_mps: float | None = None) -> dict:
+    """Periods when the deck is within its limits (|roll|, |pitch| and, if given, |heave rate|
+    at most the limits): the fraction of the record, the number of periods, their durations'
+    mean and longest (s), and a histogram of the durations (edges in s, counts)."""
+    ok = (np.abs(np.degrees(motion.euler_rad[:, 0])) <= roll_limit_deg) & (
+        np.abs(np.degrees(motion.euler_rad[:, 1])) <= pitch_limit_deg)
+    if heave_rate_limit_mps is not None:
+        ok &= np.abs(motion.velocity_mps[:, 2]) <= heave_rate_limit_mps
+    t = motion.time_s
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    edges_of = np.flatnonzero(np.diff(np.concatenate(([0], ok.astype(np.int8), [0]))))
+    durations = (edges_of[1::2] - edges_of[0::2]) * dt
+    bins = np.array([0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 80.0, np.inf])
+    counts, _ = np.histogram(durations, bins=bins)
+    return {
+        "limits": {"roll_deg": roll_limit_deg, "pitch_deg": pitch_limit_deg,
+                   "heave_rate_mps": heave_rate_limit_mps},
+        "fraction_of_time": float(np.mean(ok)) if ok.size else 0.0,
+        "count": int(durations.size),
+        "mean_duration_s": float(np.mean(durations)) if durations.size else 0.0,
+        "longest_s": float(np.max(durations)) if durations.size else 0.0,
+        "histogram_edges_s": [float(b) for b in bins[:-1]] + [None],
+        "histogram_counts": [int(c) for c in counts],
+    }
+
+
+def block_maxima(motion: DeckMotion, block_s: float = 600.0) -> dict[str, list[float]]:
+    """Largest |roll|, |pitch| (deg), |heave| (m) and |heave rate| (m/s) of each ``block_s``
+    block of the record (10 minutes by default)."""
+    t = motion.time_s
+    heave = motion.position_m[:, 2] - np.mean(motion.position_m[:, 2])
+    signals = {"roll_deg": np.degrees(motion.euler_rad[:, 0]),
+               "pitch_deg": np.degrees(motion.euler_rad[:, 1]),
+               "heave_m": heave, "heave_rate_mps": motion.velocity_mps[:, 2]}
+    block = np.floor((t - t[0]) / block_s).astype(int) if t.size else np.zeros(0, int)
+    n_blocks = int(block.max()) + 1 if block.size else 0
+    return {name: [float(np.max(np.abs(x[block == b]))) for b in range(n_blocks)]
+            for name, x in signals.items()}
