@@ -264,6 +264,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     matplotlib.use("Agg")
     from shipland.config import ConfigError
     from shipland.prediction.ar import PredictionError
+    from shipland.ship.recorded import RecordError
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -273,6 +274,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _error(exc)
     except PredictionError as exc:
         _error(f"prediction: {exc}")
+    except RecordError as exc:
+        _error(exc)
     except MemoryError as exc:
         _error(f"out of memory ({exc or 'an array did not fit'}); shorten the run, raise "
                "simulation.dt_s or simulation.log_period_s, or run fewer workers")

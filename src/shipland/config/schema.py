@@ -220,12 +220,21 @@ class SpectralShipConfig(_Model):
     frigate: FrigateConfig = FrigateConfig()
 
 
+class RecordedShipConfig(_Model):
+    """``ship.model = "recorded"``: deck motion from a file (``shipland.ship.recorded``)."""
+
+    path: str | None = Field(default=None, description="CSV or Parquet: time_s and the 6 DOF")
+    grid_rate_hz: Annotated[float, Field(ge=10, le=10000)] = 100.0
+
+
 class ShipConfig(_Model):
     """Ship motion: ``sinusoids`` (Section V: drift plus sums of sines; roll and pitch in absolute
-    time), or ``spectral`` (wave spectra and the ship's RAOs, ``spectral``)."""
+    time), ``spectral`` (wave spectra and the ship's RAOs, ``spectral``) or ``recorded`` (deck
+    motion from a file, ``recorded``)."""
 
-    model: Literal["sinusoids", "spectral"] = "sinusoids"
+    model: Literal["sinusoids", "spectral", "recorded"] = "sinusoids"
     spectral: SpectralShipConfig = SpectralShipConfig()
+    recorded: RecordedShipConfig = RecordedShipConfig()
     drift_mps: Vec3 = [0.5, 0.0, 0.0]
     surge_m: SinusoidSum = SinusoidSum()
     sway_m: SinusoidSum = SinusoidSum(amplitudes=[0.2, 0.6], frequencies_radps=[0.6, 0.4])
@@ -239,6 +248,12 @@ class ShipConfig(_Model):
     yaw: Literal["bearing", "zero"] = Field(
         default="bearing", description="bearing: psi_s = atan2(y_s, x_s) as printed"
     )
+
+    @model_validator(mode="after")
+    def _recorded_needs_a_file(self) -> ShipConfig:
+        if self.model == "recorded" and not self.recorded.path:
+            raise ValueError("recorded.path: ship.model = recorded needs the record's file")
+        return self
 
 
 class DisturbanceConfig(_Model):

@@ -27,6 +27,7 @@ import numpy as np
 
 from shipland.jit import kernel
 from shipland.ship.motion import ship_roll_pitch
+from shipland.ship.recorded import read_deck_record, recorded_motion
 from shipland.ship.sea import (
     DeckMotion,
     FrigateModel,
@@ -72,28 +73,42 @@ def spectral_motion(scenario, time_s: np.ndarray,
                        lever_arm_m=tuple(spec.deck_lever_arm_m), ramp_s=spec.ramp_s)
 
 
+def scenario_motion(scenario, time_s: np.ndarray) -> DeckMotion:
+    """Deck motion of a spectral or recorded ship at absolute times ``time_s`` (s)."""
+    if scenario.ship.model == "recorded":
+        return recorded_motion(scenario.ship.recorded.path, time_s)
+    return spectral_motion(scenario, time_s)
+
+
 def scenario_roll_pitch(scenario, t_abs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """True ship roll and pitch (rad) at absolute times ``t_abs`` (s), for the predictor."""
-    if scenario.ship.model == "spectral":
-        motion = spectral_motion(scenario, np.asarray(t_abs, dtype=np.float64))
+    if scenario.ship.model in ("spectral", "recorded"):
+        motion = scenario_motion(scenario, np.asarray(t_abs, dtype=np.float64))
         return motion.euler_rad[:, 0].copy(), motion.euler_rad[:, 1].copy()
     return ship_roll_pitch(scenario.ship, t_abs)
 
 
 def deck_grid(scenario, t0_s: float, duration_s: float) -> tuple[np.ndarray, float]:
-    """The landing phase's deck motion on a grid (module docstring): array (n, 15) of
+    """The landing phase's deck motion of a spectral or recorded ship on a grid (module
+    docstring, :mod:`shipland.ship.recorded`): array (n, 15) of
     :data:`GRID_COLUMNS` at ``tau = j dt`` for ``t = t0 + tau`` covering the duration and two
     steps more, and ``dt`` (s)."""
+    recorded = scenario.ship.model == "recorded"
     spec = scenario.ship.spectral
-    dt = 1.0 / spec.grid_rate_hz
+    dt = 1.0 / (scenario.ship.recorded.grid_rate_hz if recorded else spec.grid_rate_hz)
     n = int(math.ceil(duration_s / dt)) + 3
     tau = np.arange(n) * dt
-    motion = spectral_motion(scenario, t0_s + tau)
-    heading = math.radians(spec.heading_deg)
-    course_at_t0 = np.array([math.cos(heading), math.sin(heading), 0.0]) * (
-        spec.speed_kn * KNOT_MPS * t0_s)
+    motion = scenario_motion(scenario, t0_s + tau)
+    if recorded:  # horizontally from the deck at t0, vertically from the record's mean
+        _, values = read_deck_record(scenario.ship.recorded.path)
+        start = recorded_motion(scenario.ship.recorded.path, np.array([t0_s])).position_m[0]
+        origin = np.array([start[0], start[1], float(np.mean(values[:, 2]))])
+    else:
+        heading = math.radians(spec.heading_deg)
+        origin = np.array([math.cos(heading), math.sin(heading), 0.0]) * (
+            spec.speed_kn * KNOT_MPS * t0_s)
     grid = np.empty((n, GRID_COLUMNS))
-    grid[:, 0:3] = motion.position_m - course_at_t0
+    grid[:, 0:3] = motion.position_m - origin
     grid[:, 3:6] = motion.velocity_mps
     grid[:, 6:9] = motion.acceleration_mps2
     grid[:, 9:12] = motion.euler_rad

@@ -242,7 +242,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
     heli, cam, dist, ctl = cfg.helicopter, cfg.camera, cfg.disturbance, cfg.controller
     frame_period_s = 0.0 if cam.frame_rate_hz is None else 1.0 / cam.frame_rate_hz
     amps, freqs, phases = sinusoid_tables(cfg.ship)
-    gridded = cfg.ship.model == "spectral"
+    gridded = cfg.ship.model in ("spectral", "recorded")
     if gridded:
         grid, grid_dt = deck_grid(cfg, float(t0_s), cfg.simulation.duration_s)
     else:
