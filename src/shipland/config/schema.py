@@ -218,6 +218,8 @@ class SpectralShipConfig(_Model):
     grid_rate_hz: Annotated[float, Field(ge=10, le=10000)] = Field(
         default=100.0, description="deck motion is precomputed at this rate and interpolated")
     frigate: FrigateConfig = FrigateConfig()
+    rao_table: str | None = Field(
+        default=None, description="RAO table file (shipland.ship.rao_table) instead of frigate")
 
 
 class RecordedShipConfig(_Model):

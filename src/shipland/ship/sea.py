@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -101,6 +102,11 @@ class FrigateModel:
     roll_period_s: float = 10.5
     roll_damping: float = 0.06
     horizontal_gain: float = 0.5
+
+    def raos(self, omega_radps: np.ndarray, chi_rad: np.ndarray,
+             speed_mps: float) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`frigate_raos` of this model."""
+        return frigate_raos(self, omega_radps, chi_rad, speed_mps)
 
 
 @dataclass(frozen=True)
@@ -256,20 +262,21 @@ def _powers(step: np.ndarray, n: int) -> np.ndarray:
 
 
 def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
-                model: FrigateModel | None = None, speed_mps: float = 7.7,
+                model: Any = None, speed_mps: float = 7.7,
                 heading_deg: float = 0.0, lever_arm_m: tuple[float, float, float] = (
                     -45.0, 0.0, -6.0), ramp_s: float = 0.0,
                 chunk: int = 256) -> DeckMotion:
-    """Deck motion of the ship of ``model`` (default :class:`FrigateModel`) in the sea of
-    ``components`` at ``time_s`` (s), module docstring. Sums are evaluated in chunks of
-    ``chunk`` samples as matrix products of the component oscillations with their RAOs; on a
-    uniform grid the oscillations of a chunk are its first sample's phasors times rotations
-    computed once."""
+    """Deck motion of the ship of ``model`` in the sea of ``components`` at ``time_s`` (s),
+    module docstring. ``model`` is :class:`FrigateModel` (the default), an RAO table
+    (:class:`shipland.ship.rao_table.RAOTable`) or anything with ``raos(omega, chi, speed)``.
+    Sums are evaluated in chunks of ``chunk`` samples as matrix products of the component
+    oscillations with their RAOs; on a uniform grid the oscillations of a chunk are its first
+    sample's phasors times rotations computed once."""
     model = model or FrigateModel()
     t = np.asarray(time_s, dtype=np.float64)
     heading = math.radians(heading_deg)
     chi = components.direction_rad - heading
-    omega_e, raos = frigate_raos(model, components.omega_radps, chi, speed_mps)
+    omega_e, raos = model.raos(components.omega_radps, chi, speed_mps)
     rx, ry, rz = (float(v) for v in lever_arm_m)
     k = components.wavenumber_radpm
     # deck displacement in ship axes, eta + theta x r, as RAOs of the deck centre
