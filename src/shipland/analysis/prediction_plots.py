@@ -140,3 +140,25 @@ def plot_window(
     axes[1].set_xlabel("prediction time $t_p$ (s)")
     fig.suptitle(f"Landing-window rule (21): {_t0_label(window_result)}")
     return fig
+
+
+def plot_evaluation(report: dict) -> Figure:
+    """Forecast error against lead time (``shipland predict --evaluate``): RMS error over the
+    forecast origins divided by the signal's standard deviation, the paper's AR beside the
+    decimated long-memory AR, one panel per signal."""
+    names = list(report["signals"])
+    fig = Figure(figsize=(4.2 * len(names), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(names), squeeze=False)[0]
+    lead = np.asarray(report["lead_time_s"])
+    for ax, name in zip(axes, names, strict=True):
+        entry = report["signals"][name]
+        for label, style in (("paper", "-"), ("decimated", "--")):
+            ax.plot(lead, entry[label]["normalised"], style, label=f"{label} AR(AIC)")
+        ax.axhline(1.0, color="0.6", lw=0.8)
+        ax.set_ylim(0.0, 1.6)
+        ax.set_xlabel("lead time (s)")
+        ax.set_title(name)
+    axes[0].set_ylabel("RMS error / std of the signal")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{report.get('scenario', '')}: forecasts over {report['n_origins']} origins")
+    return fig

@@ -8,6 +8,10 @@ from pathlib import Path
 
 from shipland.commands import subcommand
 
+#: Width of the noise of the measured deck heave in ``--evaluate`` (m; the distribution is the
+#: scenario's ``simulation.noise``), as a ship's motion sensor gives it.
+HEAVE_NOISE_M = 0.01
+
 
 def save_prediction_figures(cfg, window, out: Path) -> list[Path]:
     """Write Fig. 4 (forecast vs actual roll and pitch) and Fig. 5 (window means against the
@@ -45,7 +49,67 @@ def _register_predict(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default results/predict-SCENARIO)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--evaluate", action="store_true",
+                   help="judge the predictor on a long record instead: forecast error against "
+                        "the horizon, the paper's AR beside a decimated long-memory AR, and the "
+                        "window decisions against what the ship did")
+    p.add_argument("--duration", type=float, default=1800.0, metavar="S",
+                   help="record length for --evaluate (s; default 1800)")
     p.set_defaults(func=_cmd_predict)
+
+
+def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
+    import numpy as np
+
+    from shipland.config import ConfigError
+    from shipland.jsonio import dumps
+    from shipland.prediction.evaluate import evaluate_predictors
+    from shipland.ship.deck import scenario_motion, scenario_roll_pitch
+    from shipland.sim.noise import run_streams, uniform_noise
+
+    if not (math.isfinite(args.duration) and 400.0 <= args.duration <= 86400.0):
+        raise ConfigError(f"--duration: must be in [400, 86400] s for --evaluate (got "
+                          f"{args.duration:g})")
+    pc = cfg.prediction
+    time_s = np.arange(0.0, args.duration, pc.sample_period_s)
+    truth: dict[str, np.ndarray] = {}
+    if cfg.ship.model in ("spectral", "recorded"):
+        motion = scenario_motion(cfg, time_s)
+        truth = {"roll": motion.euler_rad[:, 0], "pitch": motion.euler_rad[:, 1],
+                 "heave": motion.position_m[:, 2] - np.mean(motion.position_m[:, 2])}
+    else:
+        truth["roll"], truth["pitch"] = scenario_roll_pitch(cfg, time_s)
+    noise = uniform_noise(run_streams(cfg.simulation.seed)["ship"], cfg.simulation.noise,
+                          cfg.noise.attitude_amplitude_rad, (2, time_s.size))
+    measured = dict(truth)
+    measured["roll"] = truth["roll"] + noise[0]
+    measured["pitch"] = truth["pitch"] + noise[1]
+    if "heave" in truth:  # a motion sensor's heave, with its noise
+        measured["heave"] = truth["heave"] + uniform_noise(
+            run_streams(cfg.simulation.seed)["feature"], cfg.simulation.noise,
+            HEAVE_NOISE_M, time_s.size)
+    thresholds = {"roll": math.radians(pc.roll_threshold_deg),
+                  "pitch": math.radians(pc.pitch_threshold_deg)}
+    report = evaluate_predictors(time_s, measured, thresholds=thresholds, truth=truth)
+    report["scenario"] = cfg.name
+    (out / "evaluation.json").write_text(dumps(report, indent=2) + "\n")
+    lead = np.array(report["lead_time_s"])
+    picks = [int(np.argmin(np.abs(lead - s))) for s in (1.0, 5.0, 10.0, 15.0)]
+    print(f"{cfg.name}: {report['n_origins']} forecast origins over {args.duration:g} s; RMS "
+          "error / std of the signal at lead 1, 5, 10, 15 s")
+    for name, entry in report["signals"].items():
+        for label in ("paper", "decimated"):
+            values = "  ".join(f"{entry[label]['normalised'][i]:5.2f}" for i in picks)
+            print(f"  {name:6s} {label:9s} {values}")
+    for label, w in report.get("windows", {}).items():
+        print(f"  windows {label:9s} opened {w['opened']:3d} of {w['origins']}, quiet "
+              f"{w['quiet']:3d}, false {w['false_windows']:3d}, missed {w['missed']:3d}")
+    if not args.no_plots:
+        from shipland.analysis.prediction_plots import plot_evaluation
+
+        plot_evaluation(report).savefig(out / "prediction_evaluation.png", dpi=110)
+    print(f"written to {out}")
+    return 0
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:
@@ -61,6 +125,8 @@ def _cmd_predict(args: argparse.Namespace) -> int:
         overrides["simulation.seed"] = args.seed
     cfg = load_scenario(args.scenario, overrides)
     out = output_dir(args, "predict")
+    if args.evaluate:
+        return _cmd_evaluate(args, cfg, out)
     window = predict_landing_window(cfg, stop_at_first=not args.all_cycles)
     (out / "prediction.json").write_text(
         dumps(window.to_dict(include_forecasts=True), indent=2) + "\n")
