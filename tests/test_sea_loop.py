@@ -117,3 +117,30 @@ def test_shipland_sea_refuses_bad_input_in_one_line(tmp_path, capsys, argv, fiel
     assert main([*argv, "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("shipland: error:") and field in err[0]
+
+
+def test_the_window_can_also_limit_the_deck_heave_rate():
+    base = load_scenario("SS4", {"simulation.seed": 34})
+    plain = predict_landing_window(base)
+    loose = predict_landing_window(load_scenario(
+        "SS4", {"simulation.seed": 34, "prediction.heave_rate_threshold_mps": 100.0}))
+    assert loose.t0_s == plain.t0_s  # a limit nothing reaches changes nothing
+    assert all(c.mean_abs_heave_rate_mps is not None for c in loose.predictions)
+    assert loose.to_dict()["heave_rate_threshold_mps"] == 100.0
+    assert "heave_rate_threshold_mps" not in plain.to_dict()
+    tight_cfg = load_scenario("SS4", {"simulation.seed": 34,
+                                      "prediction.heave_rate_threshold_mps": 1e-4})
+    tight = predict_landing_window(tight_cfg, decision_only=True)
+    assert tight.t0_s is None  # the deck always heaves faster than 0.1 mm/s on average
+    for cycle in tight.predictions:  # fitted only where roll and pitch passed
+        rp_pass = (cycle.mean_abs_pitch_rad is not None
+                   and cycle.mean_abs_roll_rad <= tight.roll_threshold_rad
+                   and cycle.mean_abs_pitch_rad <= tight.pitch_threshold_rad)
+        assert (cycle.mean_abs_heave_rate_mps is not None) == rp_pass
+
+
+def test_a_heave_rate_limit_needs_a_ship_that_heaves_before_t0():
+    from shipland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="prediction.heave_rate_threshold_mps"):
+        load_scenario("A", {"prediction.heave_rate_threshold_mps": 0.5})

@@ -284,6 +284,9 @@ class NoiseConfig(_Model):
 
     feature_amplitude_m: NonNegativeFloat = 0.01
     attitude_amplitude_rad: NonNegativeFloat = 0.01
+    heave_rate_amplitude_mps: NonNegativeFloat = Field(
+        default=0.01, description="noise of the deck heave rate the predictor reads (with "
+                                  "prediction.heave_rate_threshold_mps)")
 
 
 class TranslationalConfig(_Model):
@@ -456,6 +459,9 @@ class PredictionConfig(_Model):
     horizon_s: PositiveFloat = 10.0
     roll_threshold_deg: PositiveFloat = 1.0
     pitch_threshold_deg: PositiveFloat = 1.0
+    heave_rate_threshold_mps: PositiveFloat | None = Field(
+        default=None, description="also limit the deck's mean |heave rate| in the window (a "
+                                  "spectral or recorded ship); unset: roll and pitch only, (21)")
     search_limit_s: PositiveFloat = Field(
         default=150.0,
         description="last prediction time (s): past the paper's 130 s for B; each cycle costs "
@@ -517,6 +523,11 @@ class ScenarioConfig(_Model):
         if cam.frame_rate_hz is not None and cam.frame_rate_hz * dt > 1.0 + 1e-9:
             raise ValueError(f"camera.frame_rate_hz: {cam.frame_rate_hz:g} Hz is more than one "
                              f"frame a step of simulation.dt_s = {dt:g} s")
+        if (self.prediction.heave_rate_threshold_mps is not None
+                and self.ship.model == "sinusoids"):
+            raise ValueError("prediction.heave_rate_threshold_mps: needs ship.model = spectral "
+                             "or recorded (the sinusoids of Section V move the deck in "
+                             "landing-phase time, so it has no heave rate before t0)")
         if cam.latency_s > 0.0 and cam.frame_rate_hz is None:
             raise ValueError("camera.latency_s: a latency needs a frame rate "
                              "(camera.frame_rate_hz)")

@@ -9,7 +9,7 @@ import numpy as np
 
 from shipland.config.schema import ScenarioConfig
 from shipland.prediction.window import WindowResult, find_landing_window
-from shipland.ship.deck import scenario_roll_pitch
+from shipland.ship.deck import scenario_motion, scenario_roll_pitch
 from shipland.sim.noise import run_streams, uniform_noise
 
 
@@ -31,6 +31,20 @@ def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
     return time_s, roll, pitch, roll + noise[0], pitch + noise[1]
 
 
+def measured_heave_rate(cfg: ScenarioConfig, time_s: np.ndarray) -> np.ndarray:
+    """The deck's heave rate (m/s, NED down) at ``time_s`` as the ship's motion sensor gives
+    it: the true rate plus ``noise.heave_rate_amplitude_mps`` of the scenario's noise model,
+    drawn from the run's ``ship`` stream after its roll and pitch samples (which it leaves
+    unchanged). The noise also keeps the AR fit of an otherwise noise-free sea from being
+    explosive (its forecasts would grow without bound)."""
+    rng = run_streams(cfg.simulation.seed)["ship"]
+    uniform_noise(rng, cfg.simulation.noise, cfg.noise.attitude_amplitude_rad,
+                  (2, time_s.size))  # the roll and pitch noise come first
+    noise = uniform_noise(rng, cfg.simulation.noise, cfg.noise.heave_rate_amplitude_mps,
+                          time_s.size)
+    return scenario_motion(cfg, time_s).velocity_mps[:, 2] + noise
+
+
 def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True,
                            decision_only: bool = False) -> WindowResult:
     """Run the prediction schedule of a scenario: fit and forecast every ``prediction_interval``
@@ -38,11 +52,15 @@ def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True,
 
     The samples reach one horizon past the search limit so that every forecast can be compared
     with what the ship then did (the forecast errors in the result); the fits use only the
-    samples before each prediction time. ``decision_only`` skips the pitch fits that cannot
-    change ``t0`` (:func:`~shipland.prediction.window.find_landing_window`).
+    samples before each prediction time. ``decision_only`` skips the fits that cannot change
+    ``t0`` (:func:`~shipland.prediction.window.find_landing_window`). With
+    ``prediction.heave_rate_threshold_mps`` the window also limits the deck's heave rate.
     """
     pc = cfg.prediction
     time_s, _, _, roll_m, pitch_m = measured_ship_attitude(cfg, pc.search_limit_s + pc.horizon_s)
+    heave_rate = None
+    if pc.heave_rate_threshold_mps is not None:
+        heave_rate = measured_heave_rate(cfg, time_s)
     return find_landing_window(
         time_s, roll_m, pitch_m,
         sample_period_s=pc.sample_period_s,
@@ -55,4 +73,6 @@ def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True,
         criterion=pc.criterion,
         stop_at_first=stop_at_first,
         decision_only=decision_only,
+        heave_rate_mps=heave_rate,
+        heave_rate_threshold_mps=pc.heave_rate_threshold_mps,
     )

@@ -55,6 +55,9 @@ class PredictionCycle:
     roll_rmse_rad, pitch_rmse_rad : float or None
         RMS of forecast minus the given samples over those ``n_actual`` samples (rad); None when
         ``n_actual = 0``. With noisy inputs the noise is part of this error.
+    heave_rate_order, heave_rate_forecast_mps, mean_abs_heave_rate_mps, heave_rate_rmse_mps
+        The same for the deck's heave rate (m/s) when the window also limits it; None (empty)
+        otherwise, or where a decision-only search had no need of it.
     """
 
     t_pred_s: float
@@ -70,6 +73,10 @@ class PredictionCycle:
     n_actual: int
     roll_rmse_rad: float | None
     pitch_rmse_rad: float | None
+    heave_rate_order: int | None = None
+    heave_rate_forecast_mps: np.ndarray = field(default_factory=lambda: np.empty(0), repr=False)
+    mean_abs_heave_rate_mps: float | None = None
+    heave_rate_rmse_mps: float | None = None
 
     def to_dict(self, *, include_forecasts: bool = False) -> dict[str, Any]:
         """JSON-serialisable summary (forecast arrays as lists when ``include_forecasts``)."""
@@ -85,10 +92,16 @@ class PredictionCycle:
             "roll_rmse_rad": self.roll_rmse_rad,
             "pitch_rmse_rad": self.pitch_rmse_rad,
         }
+        if self.heave_rate_order is not None or self.mean_abs_heave_rate_mps is not None:
+            out.update(heave_rate_order=self.heave_rate_order,
+                       mean_abs_heave_rate_mps=self.mean_abs_heave_rate_mps,
+                       heave_rate_rmse_mps=self.heave_rate_rmse_mps)
         if include_forecasts:
             out["forecast_time_s"] = self.forecast_time_s.tolist()
             out["roll_forecast_rad"] = self.roll_forecast_rad.tolist()
             out["pitch_forecast_rad"] = self.pitch_forecast_rad.tolist()
+            if self.heave_rate_forecast_mps.size:
+                out["heave_rate_forecast_mps"] = self.heave_rate_forecast_mps.tolist()
         return out
 
 
@@ -118,6 +131,7 @@ class WindowResult:
     sample_period_s: float
     horizon_s: float
     criterion: str
+    heave_rate_threshold_mps: float | None = None
 
     @property
     def found(self) -> bool:
@@ -140,18 +154,23 @@ class WindowResult:
 
     def to_dict(self, *, include_forecasts: bool = False) -> dict[str, Any]:
         """JSON-serialisable summary of the search and of every cycle."""
-        return {
+        out: dict[str, Any] = {
             "t0_s": self.t0_s,
             "found": self.found,
             "roll_threshold_rad": self.roll_threshold_rad,
             "pitch_threshold_rad": self.pitch_threshold_rad,
+        }
+        if self.heave_rate_threshold_mps is not None:
+            out["heave_rate_threshold_mps"] = self.heave_rate_threshold_mps
+        out.update({
             "sample_period_s": self.sample_period_s,
             "horizon_s": self.horizon_s,
             "criterion": self.criterion,
             "predictions": [
                 cycle.to_dict(include_forecasts=include_forecasts) for cycle in self.predictions
             ],
-        }
+        })
+        return out
 
 
 def _steps(duration_s: float, sample_period_s: float, what: str) -> int:
@@ -207,6 +226,17 @@ def _rmse(forecast: np.ndarray, actual: np.ndarray) -> float | None:
     return float(np.sqrt(np.mean(err * err)))
 
 
+def _fit(series: np.ndarray, p: int, steps: int, max_order: int | None, criterion: Criterion,
+         name: str) -> tuple[int, np.ndarray, float, float | None]:
+    """AR fit of ``series[:p]`` and its forecast of ``steps`` samples: order, forecast, window
+    mean of its absolute value (21), RMS error against ``series[p:p+steps]`` (None: none)."""
+    history = series[:p]
+    model = fit_ar(history, max_order, criterion, name=name)
+    forecast = model.forecast(history, steps)
+    return (model.order, forecast, float(np.mean(np.abs(forecast))),
+            _rmse(forecast, series[p : p + steps]))
+
+
 def _cycle(
     t_pred_s: float,
     p: int,
@@ -218,43 +248,48 @@ def _cycle(
     criterion: Criterion,
     max_order: int | None,
     decision_only: bool = False,
+    heave_rate: np.ndarray | None = None,
+    heave_rate_threshold: float | None = None,
 ) -> PredictionCycle:
-    """Fit roll and pitch on samples ``0..p-1`` and test the forecast window ``p..p+steps-1``.
+    """Fit roll and pitch (and the heave rate, when the window limits it) on samples
+    ``0..p-1`` and test the forecast window ``p..p+steps-1``.
 
-    With ``decision_only``, pitch is fitted only when the roll window passes: (21) needs both,
-    so a failed roll window decides the cycle alone."""
-    roll_history = roll[:p]
-    roll_model = fit_ar(roll_history, max_order, criterion, name="roll")
-    roll_forecast = roll_model.forecast(roll_history, steps)
-    mean_roll = float(np.mean(np.abs(roll_forecast)))
-    actual_roll = roll[p : p + steps]
-    actual_pitch = pitch[p : p + steps]
-    pitch_order: int | None = None
-    pitch_forecast = np.empty(0)
-    mean_pitch: float | None = None
-    pitch_rmse: float | None = None
-    if not decision_only or mean_roll <= thresholds[0]:
-        pitch_history = pitch[:p]
-        pitch_model = fit_ar(pitch_history, max_order, criterion, name="pitch")
-        pitch_order = pitch_model.order
-        pitch_forecast = pitch_model.forecast(pitch_history, steps)
-        mean_pitch = float(np.mean(np.abs(pitch_forecast)))
-        pitch_rmse = _rmse(pitch_forecast, actual_pitch)
+    With ``decision_only``, a signal is fitted only while the ones before it passed: (21)
+    needs every window, so the first that fails decides the cycle alone."""
+    roll_order, roll_forecast, mean_roll, roll_rmse = _fit(roll, p, steps, max_order,
+                                                           criterion, "roll")
+    ok = mean_roll <= thresholds[0]
+    pitch_fit: tuple = (None, np.empty(0), None, None)
+    if not decision_only or ok:
+        pitch_fit = _fit(pitch, p, steps, max_order, criterion, "pitch")
+        ok = ok and pitch_fit[2] <= thresholds[1]
+    else:
+        ok = False
+    heave_fit: tuple = (None, np.empty(0), None, None)
+    if heave_rate is not None:
+        if not decision_only or ok:
+            heave_fit = _fit(heave_rate, p, steps, max_order, criterion, "heave rate")
+            ok = ok and heave_fit[2] <= heave_rate_threshold
+        else:
+            ok = False
     return PredictionCycle(
         t_pred_s=float(t_pred_s),
         n_history=p,
-        roll_order=roll_model.order,
-        pitch_order=pitch_order,
+        roll_order=roll_order,
+        pitch_order=pitch_fit[0],
         forecast_time_s=(p + np.arange(steps)) * sample_period_s,
         roll_forecast_rad=roll_forecast,
-        pitch_forecast_rad=pitch_forecast,
+        pitch_forecast_rad=pitch_fit[1],
         mean_abs_roll_rad=mean_roll,
-        mean_abs_pitch_rad=mean_pitch,
-        passed=bool(mean_roll <= thresholds[0] and mean_pitch is not None
-                    and mean_pitch <= thresholds[1]),
-        n_actual=int(actual_roll.size),
-        roll_rmse_rad=_rmse(roll_forecast, actual_roll),
-        pitch_rmse_rad=pitch_rmse,
+        mean_abs_pitch_rad=pitch_fit[2],
+        passed=bool(ok),
+        n_actual=int(roll[p : p + steps].size),
+        roll_rmse_rad=roll_rmse,
+        pitch_rmse_rad=pitch_fit[3],
+        heave_rate_order=heave_fit[0],
+        heave_rate_forecast_mps=heave_fit[1],
+        mean_abs_heave_rate_mps=heave_fit[2],
+        heave_rate_rmse_mps=heave_fit[3],
     )
 
 
@@ -274,6 +309,8 @@ def find_landing_window(
     max_order: int | None = None,
     stop_at_first: bool = True,
     decision_only: bool = False,
+    heave_rate_mps: np.ndarray | None = None,
+    heave_rate_threshold_mps: float | None = None,
 ) -> WindowResult:
     """Find the landing switching time ``t0`` by AR forecasts (16)-(20) and rule (21).
 
@@ -305,6 +342,9 @@ def find_landing_window(
         Fit pitch only in cycles whose roll window passes, as (21) needs both (campaigns, where
         only ``t0`` is used): the same ``t0`` for about half the fits. Cycles whose roll window
         failed then have no pitch fields (None).
+    heave_rate_mps : ndarray, shape (S,), optional
+        The deck's heave rate (m/s) at the same samples; with ``heave_rate_threshold_mps`` the
+        window also needs the mean |forecast heave rate| at most that threshold.
 
     Returns
     -------
@@ -318,6 +358,14 @@ def find_landing_window(
         constant).
     """
     roll, pitch = _check_inputs(time_s, roll_rad, pitch_rad, sample_period_s)
+    heave_rate = None
+    if heave_rate_threshold_mps is not None:
+        if heave_rate_mps is None:
+            raise PredictionError("heave_rate_threshold_mps needs the heave-rate samples")
+        heave_rate = np.asarray(heave_rate_mps, dtype=np.float64)
+        if heave_rate.shape != roll.shape:
+            raise PredictionError(f"heave_rate_mps must have the shape of roll {roll.shape}, "
+                                  f"got {heave_rate.shape}")
     steps = _steps(horizon_s, sample_period_s, "horizon_s")
     if steps < 1:
         raise PredictionError(f"horizon_s must be at least one sample, got {horizon_s}")
@@ -330,7 +378,7 @@ def find_landing_window(
             break
         cycle = _cycle(
             float(t_pred), p, steps, roll, pitch, sample_period_s, thresholds, criterion,
-            max_order, decision_only,
+            max_order, decision_only, heave_rate, heave_rate_threshold_mps,
         )
         cycles.append(cycle)
         if cycle.passed and t0 is None:
@@ -345,4 +393,5 @@ def find_landing_window(
         sample_period_s=float(sample_period_s),
         horizon_s=float(horizon_s),
         criterion=criterion,
+        heave_rate_threshold_mps=heave_rate_threshold_mps,
     )
