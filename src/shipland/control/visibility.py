@@ -149,7 +149,7 @@ def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_b
     return solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
 
 
-@kernel
+@_inline_kernel
 def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndarray,
                         n_rows: int, work: QPWork, out: np.ndarray) -> tuple[bool, bool]:
     """The QP (66) of the worst point without slack: ``out = argmin ||U_con - U||^2`` s.t.
@@ -158,8 +158,19 @@ def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndar
 
     Returns ``(active, solved)``: whether a row is active at ``U_con``; and False for
     ``solved`` when the rows cannot hold together (opposite sides; a zero row with a negative
-    bound), where ``out`` is ``U`` and the caller reports the barrier as relaxed.
+    bound), where ``out`` is ``U`` and the caller reports the barrier as relaxed. The common
+    case, no row violated, is phase 1's short cut taken here (inlined, with the same result),
+    so that the solver's work arrays are passed only when there is a QP to solve.
     """
+    if _satisfied(rows, bounds, n_rows, u_nominal):
+        put(out, 0, u_nominal)
+        return False, True
+    return _worst_point_solve(u_nominal, rows, bounds, n_rows, work, out)
+
+
+@kernel
+def _worst_point_solve(u_nominal, rows, bounds, n_rows, work, out) -> tuple[bool, bool]:
+    """:func:`worst_point_qp_into` when a row is violated: phase 1's QP."""
     work.n_ball[0] = 0  # no rows known to hold inside a ball
     status = _phase_one_into(u_nominal, rows, bounds, n_rows, rows, bounds, 0, work, out)
     if status != QP_OPTIMAL:
