@@ -110,6 +110,19 @@ BAD_CASES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "compare unknown profile": (("compare", "A", *T0, "--profiles", "paper,best"),
                                 ("--profiles", "best")),
     "no command": ((), ("COMMAND",)),
+    "sea of a sinusoid ship": (("sea", "A"), ("ship.model", "spectral")),
+    "sea duration inf": (("sea", "SS5", "--duration", "inf"), ("--duration",)),
+    "wave height nan": (("sea", "SS5", "--set", "ship.spectral.wind_sea.hs_m=nan"),
+                        ("ship.spectral.wind_sea.hs_m", "finite")),
+    "recorded ship without a file": (("run", "A", *T0, "--set", "ship.model=recorded"),
+                                     ("ship.recorded.path",)),
+    "recorded file missing": (("run", "A", *T0, "--set", "ship.model=recorded", "--set",
+                               "ship.recorded.path=nowhere.csv"), ("no such file",)),
+    "heave-rate limit on sinusoids": (("predict", "A", "--set",
+                                       "prediction.heave_rate_threshold_mps=0.5"),
+                                      ("prediction.heave_rate_threshold_mps",)),
+    "evaluate too short": (("predict", "SS4", "--evaluate", "--duration", "60"),
+                           ("--duration",)),
 }
 
 
