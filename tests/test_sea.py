@@ -11,6 +11,7 @@ import pytest
 from scipy import signal, stats
 
 from shipland.ship.sea import (
+    DOFS,
     FrigateModel,
     SeaComponents,
     WaveSystem,
@@ -151,3 +152,32 @@ def test_bad_inputs_are_refused():
         sea_components([replace(SS5, hs_m=-1.0)], 100, np.random.default_rng(0))
     with pytest.raises(ValueError, match="at least one wave system"):
         sea_components([], 100, np.random.default_rng(0))
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # inside waveresponse
+def test_response_variance_matches_waveresponse_calculate_response():
+    """A short-crested JONSWAP sea (cos-2s, s = 4) from 45 deg on the ship at rest: the
+    variance of heave and roll that the components carry (``sum |H a|^2 / 2``, the variance of
+    the generated record in the long run) against ``waveresponse.calculate_response`` of the
+    same spectrum, with the frigate's RAOs given to it on a frequency x direction grid (its
+    convention: directions the waves come from, clockwise, relative to the bow). 20 000
+    components keep the sampling of the spreading within about 1 %."""
+    wr = pytest.importorskip("waveresponse")
+    system = WaveSystem("jonswap", 3.25, 9.7, 3.3, from_direction_deg=45.0, spreading_s=4.0)
+    comp = sea_components([system], 20_000, np.random.default_rng(29), random_amplitudes=False)
+    _, component_raos = frigate_raos(FrigateModel(), comp.omega_radps, comp.direction_rad, 0.0)
+    freq = np.linspace(0.05, 4.0, 400)
+    dirs_deg = np.arange(0.0, 360.0, 2.0)
+    omega_grid, dir_grid = np.meshgrid(freq, dirs_deg, indexing="ij")
+    # coming from theta (relative, clockwise) is going to chi = theta + 180 deg
+    _, raos = frigate_raos(FrigateModel(), omega_grid.ravel(),
+                           np.radians(dir_grid.ravel() + 180.0), 0.0)
+    wave = wr.WaveSpectrum.from_spectrum1d(
+        freq, dirs_deg, jonswap(freq, 3.25, 9.7, 3.3), wr.CosineFullSpreading(4, degrees=True),
+        45.0, degrees=True, clockwise=True, waves_coming_from=True)
+    for dof in (2, 3, 4):  # heave, roll, pitch
+        rao = wr.RAO(freq, dirs_deg, raos[dof].reshape(omega_grid.shape), degrees=True,
+                     clockwise=True, waves_coming_from=True)
+        expected = wr.calculate_response(rao, wave, 0.0, heading_degrees=True).var()
+        ours = float(np.sum(np.abs(component_raos[dof] * comp.amplitude_m) ** 2) / 2.0)
+        assert ours == pytest.approx(expected, rel=0.03), DOFS[dof]
