@@ -4,8 +4,10 @@
 ``z = q_z``. With ``L = 2 [lambda u/z, lambda n/z, -(u^2+n^2)/z]``: ``h_dot = L V_a`` (63) and
 ``h_ddot = L_dot V_a + L V_a_dot`` (64); ``V_a_dot = -U + g e3 - D`` (15) with ``R = R_c``. The
 condition (62) ``h_ddot + (k1+k2) h_dot + k1 k2 h >= 0`` becomes the half-space ``L U <= E``,
-``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)``. The QP (66) with this one row is the
-projection ``U_con = U - max(0, L U - E) L^T / ||L||^2``.
+``E = L_dot V_a + (k1+k2) L V_a + k1 k2 h + L (g e3 - D)``. The QP (66) with this one row (whose
+solution is the projection ``U_con = U - max(0, L U - E) L^T / ||L||^2``) is solved, like every
+row set of the filter, in :mod:`shipland.control.visibility`; the closed form is the tests'
+oracle.
 """
 
 from __future__ import annotations
