@@ -69,6 +69,18 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
     }
 
 
+class _BodyZ:
+    """The body z axis ``R(Q) e3`` of the logged quaternions, computed for the rows asked for
+    only (the contact record needs two)."""
+
+    def __init__(self, quaternion: np.ndarray) -> None:
+        self.quaternion = quaternion
+
+    def __getitem__(self, k):
+        w, x, y, z = self.quaternion[k]
+        return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z])
+
+
 def _max_finite(signal: np.ndarray) -> float:
     finite = signal[np.isfinite(signal)]
     return float(finite.max()) if finite.size else 0.0
@@ -131,14 +143,10 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     after10 = time >= 10.0
     h = signals["h"]
     min_h = float(h.min())
-    q = signals["quaternion"]
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    body_z = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z],
-                      axis=1)
     contact = contact_record(time, signals["gear_height"], signals["position"],
                              signals["velocity"], signals["ship_position"],
-                             signals["ship_velocity"], signals["ship_euler"], body_z,
-                             desired_depth_m)
+                             signals["ship_velocity"], signals["ship_euler"],
+                             _BodyZ(signals["quaternion"]), desired_depth_m)
     return {
         "time_to_5cm_s": float(time[inside[0]]) if inside.size else None,
         "error_at_10s_m": float(np.linalg.norm(at10)) if at10 is not None else None,
