@@ -286,14 +286,30 @@ def test_fig18_campaign_at_paper_settings(tmp_path):
     assert (out / "landing_points.png").is_file()
 
 
+def test_the_campaign_goals_are_checked_on_seeds_never_used_for_tuning():
+    from shipland.config.profiles import (
+        HELD_OUT_MASTER_SEEDS,
+        TUNING_MASTER_SEEDS,
+        TUNING_RUN_SEEDS,
+    )
+
+    assert HELD_OUT_MASTER_SEEDS and not set(HELD_OUT_MASTER_SEEDS) & set(TUNING_MASTER_SEEDS)
+    assert not set(HELD_OUT_MASTER_SEEDS) & set(TUNING_RUN_SEEDS)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario, t0", [("A", "95"), ("B", "130")])
-def test_improved_profile_campaign_meets_the_goals(tmp_path, scenario, t0):
-    """The improved profile's Monte Carlo goals: h >= 0 in at least 99 % of 200 runs, and every
-    run touches down within 5 cm at <= 0.5 m/s within 15 s (paper noise, random disturbances)."""
+@pytest.mark.parametrize("scenario, t0, seed", [("A", "95", 7), ("B", "130", 11)])
+def test_improved_profile_campaign_meets_the_goals(tmp_path, scenario, t0, seed):
+    """The improved profile's Monte Carlo goals on held-out master seeds (never used to tune
+    it, ``config.profiles.HELD_OUT_MASTER_SEEDS``): h >= 0 in at least 99 % of 200 runs, and
+    every run touches down within 5 cm at <= 0.5 m/s within 15 s (paper noise, random
+    disturbances, the gimbal camera)."""
+    from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
+
+    assert seed in HELD_OUT_MASTER_SEEDS
     out = tmp_path / scenario
     code = main(["campaign", scenario, "--runs", "200", "--t0", t0, "--profile", "improved",
-                 "--seed", "0", "--out", str(out), "--no-progress", "--no-plots"])
+                 "--seed", str(seed), "--out", str(out), "--no-progress", "--no-plots"])
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["h_nonnegative"]["fraction"] >= 0.99

@@ -1,5 +1,9 @@
 """The improved profile: its goals on Scenarios A and B at fixed seeds (paper noise), its options,
-and the command limit it adds after the visibility filter."""
+and the command limit it adds after the visibility filter.
+
+The fixed seeds here (0 and 1) are among the seeds the profile was tuned on
+(``config.profiles.TUNING_RUN_SEEDS``); its campaign goals are checked on held-out master seeds
+(``tests/test_campaign.py``, slow)."""
 
 from __future__ import annotations
 

@@ -62,6 +62,15 @@ PROFILES: dict[str, dict[str, Any]] = {
 }
 
 
+#: The seeds the improved profile's gains were tuned on: campaign master seeds and the per-run
+#: seeds of single runs (``simulation.seed``). The campaign goal tests check the profile on master
+#: seeds that are not among these (held out); the fixed-seed tests of single runs use the tuning
+#: seeds and say so.
+TUNING_MASTER_SEEDS: tuple[int, ...] = (0,)
+TUNING_RUN_SEEDS: tuple[int, ...] = (0, 1)
+#: Master seeds never used for tuning, on which the campaign goals are checked.
+HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
+
 # Extra presets of a profile for one camera model. A body-fixed camera turns with the body, so its
 # image moves by about lambda tan(tilt) when the helicopter tilts (2.2 mm at 35 deg, against a
 # 7 mm field of view): the improved profile keeps the tilt within 20 deg (1.2 mm) there, which
