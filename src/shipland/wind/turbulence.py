@@ -133,23 +133,18 @@ def _factor(cov: np.ndarray) -> np.ndarray:
 @kernel
 def _filter_into(phi: np.ndarray, c: np.ndarray, x0: np.ndarray, noise: np.ndarray,
                  out: np.ndarray) -> None:
-    """``out[j] = c x_j``, ``x_{j+1} = phi x_j + noise[j]`` from ``x_0 = x0`` (one component)."""
-    n = x0.shape[0]
-    x = x0  # updated in place: the caller's own array
-    tmp0 = 0.0
-    tmp1 = 0.0
+    """``out[j] = c x_j``, ``x_{j+1} = phi x_j + noise[j]`` from ``x_0 = x0`` (one component of
+    one or two states)."""
+    x = x0  # the state, updated in place (the caller's own array)
     for j in range(out.shape[0]):
-        total = 0.0
-        for i in range(n):
-            total += c[i] * x[i]
-        out[j] = total
-        if n == 1:
+        if x.shape[0] == 1:
+            out[j] = c[0] * x[0]
             x[0] = phi[0, 0] * x[0] + noise[j, 0]
         else:
-            tmp0 = phi[0, 0] * x[0] + phi[0, 1] * x[1] + noise[j, 0]
-            tmp1 = phi[1, 0] * x[0] + phi[1, 1] * x[1] + noise[j, 1]
-            x[0] = tmp0
-            x[1] = tmp1
+            out[j] = c[0] * x[0] + c[1] * x[1]
+            first = phi[0, 0] * x[0] + phi[0, 1] * x[1] + noise[j, 0]
+            x[1] = phi[1, 0] * x[0] + phi[1, 1] * x[1] + noise[j, 1]
+            x[0] = first
 
 
 def one_minus_cosine_gust(time_s: np.ndarray, start_s: float, duration_s: float,
