@@ -8,7 +8,7 @@ import numpy as np
 
 from shipland.control.safety import barrier_gradient_into, barrier_value
 from shipland.dynamics.contact import first_touchdown
-from shipland.frames.quaternion import rotation_zyx
+from shipland.frames.quaternion import body_z_axis, rotation_zyx
 
 CONVERGED_RADIUS_M = 0.05
 
@@ -34,7 +34,7 @@ def _value_at(signal: np.ndarray, time: np.ndarray, at_s: float):
 
 
 def contact_record(time, gear_height, position, velocity, ship_position, ship_velocity,
-                   ship_euler, quaternion_r3, desired_depth_m) -> dict | None:
+                   ship_euler, quaternion, desired_depth_m) -> dict | None:
     """First touchdown: the landing gear (``z*`` below the camera along the body axis) meets the
     deck plane. Linear interpolation between the two logged steps that bracket it.
 
@@ -53,7 +53,8 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
 
     roll, pitch, yaw = at(ship_euler)
     normal = rotation_zyx(yaw, pitch, roll)[:, 2]  # deck normal R_ship e3
-    gear = at(position) + desired_depth_m * at(quaternion_r3)
+    body_z = np.array([body_z_axis(quaternion[k]), body_z_axis(quaternion[k + 1])])
+    gear = at(position) + desired_depth_m * (body_z[0] + frac * (body_z[1] - body_z[0]))
     offset = gear - at(ship_position)
     in_plane = offset - (offset @ normal) * normal
     rel_v = at(velocity) - at(ship_velocity)
@@ -67,18 +68,6 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         "deck_roll_deg": math.degrees(roll),
         "deck_pitch_deg": math.degrees(pitch),
     }
-
-
-class _BodyZ:
-    """The body z axis ``R(Q) e3`` of the logged quaternions, computed for the rows asked for
-    only (the contact record needs two)."""
-
-    def __init__(self, quaternion: np.ndarray) -> None:
-        self.quaternion = quaternion
-
-    def __getitem__(self, k):
-        w, x, y, z = self.quaternion[k]
-        return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z])
 
 
 def _max_finite(signal: np.ndarray) -> float:
@@ -146,7 +135,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     contact = contact_record(time, signals["gear_height"], signals["position"],
                              signals["velocity"], signals["ship_position"],
                              signals["ship_velocity"], signals["ship_euler"],
-                             _BodyZ(signals["quaternion"]), desired_depth_m)
+                             signals["quaternion"], desired_depth_m)
     return {
         "time_to_5cm_s": float(time[inside[0]]) if inside.size else None,
         "error_at_10s_m": float(np.linalg.norm(at10)) if at10 is not None else None,
