@@ -16,16 +16,15 @@ import pytest
 from numba import njit
 
 from shipland.config import load_scenario
-from shipland.control.limits import inner_ball, limit_thrust_tilt_into, thrust_tilt_rows_into
+from shipland.control.limits import inner_ball, thrust_tilt_rows_into
 from shipland.control.visibility import (
-    _row_margin,
+    _report,
     filter_with_row_slacks_into,
     filter_with_slack_into,
     qp_filter,
     soft_rows,
 )
 from shipland.frames.quaternion import dot3
-from shipland.numerics.arrays import put
 from shipland.numerics.qp import QP_OPTIMAL, make_qp_work, solve_qp_into
 from shipland.sim.blocks import make_scratch
 from shipland.sim.params import build_params
@@ -35,7 +34,8 @@ TRIALS = 600
 
 @njit(cache=False)
 def _plain_qp_filter(p, s, omega):
-    """``qp_filter`` without its short cut: the filter, then the check of its answer."""
+    """``qp_filter`` without its short cut: the filter, then the check of its answer against
+    every hard row, then ``qp_filter``'s own report."""
     n_soft = soft_rows(p, s, omega)
     n_hard = p.limits.rows.shape[0]
     if p.safety.per_row_slack:
@@ -55,26 +55,8 @@ def _plain_qp_filter(p, s, omega):
         margin = p.limits.bounds[i] - dot3(p.limits.rows[i], s.u_applied)
         sound = sound and margin >= -scale
         limited = limited or margin <= scale
-    best = 0
-    best_margin = np.inf
-    for i in range(n_soft):
-        margin = _row_margin(s.soft_rows[i], s.soft_bounds[i], s.u_applied)
-        sound = sound and margin >= -(s.slacks[i] + scale)
-        if margin < best_margin:
-            best_margin = margin
-            best = i
-    relaxed = slack > 0.0
-    if not sound:
-        put(s.u_applied, 0, s.u_nominal)
-        limited = p.limits.limit_command and limit_thrust_tilt_into(
-            s.u_applied, p.helicopter.thrust_max_n / p.helicopter.mass_kg, p.limits.max_tilt_tan)
-        relaxed = True
-        slack = np.nan
-    acted = False
-    for i in range(3):
-        acted = acted or s.u_applied[i] != s.u_nominal[i]
-    return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
-            relaxed, slack)
+    # the report both paths end with (the barrier rows within their slacks, the fall-back)
+    return _report(p, s, n_soft, sound, limited, slack)
 
 
 @njit(cache=False)
