@@ -28,7 +28,7 @@ import numpy as np
 from shipland.jit import kernel
 from shipland.ship.motion import ship_roll_pitch
 from shipland.ship.rao_table import load_rao_table
-from shipland.ship.recorded import read_deck_record, recorded_motion
+from shipland.ship.recorded import load_deck_record
 from shipland.ship.sea import (
     DeckMotion,
     FrigateModel,
@@ -79,7 +79,7 @@ def spectral_motion(scenario, time_s: np.ndarray,
 def scenario_motion(scenario, time_s: np.ndarray) -> DeckMotion:
     """Deck motion of a spectral or recorded ship at absolute times ``time_s`` (s)."""
     if scenario.ship.model == "recorded":
-        return recorded_motion(scenario.ship.recorded.path, time_s)
+        return load_deck_record(scenario.ship.recorded.path).motion(time_s)
     return spectral_motion(scenario, time_s)
 
 
@@ -101,12 +101,13 @@ def deck_grid(scenario, t0_s: float, duration_s: float) -> tuple[np.ndarray, flo
     dt = 1.0 / (scenario.ship.recorded.grid_rate_hz if recorded else spec.grid_rate_hz)
     n = int(math.ceil(duration_s / dt)) + 3
     tau = np.arange(n) * dt
-    motion = scenario_motion(scenario, t0_s + tau)
-    if recorded:  # horizontally from the deck at t0, vertically from the record's mean
-        _, values = read_deck_record(scenario.ship.recorded.path)
-        start = recorded_motion(scenario.ship.recorded.path, np.array([t0_s])).position_m[0]
-        origin = np.array([start[0], start[1], float(np.mean(values[:, 2]))])
+    if recorded:  # horizontally from the deck at t0 (tau = 0), vertically from the mean
+        record = load_deck_record(scenario.ship.recorded.path)
+        motion = record.motion(t0_s + tau)
+        origin = np.array([motion.position_m[0, 0], motion.position_m[0, 1],
+                           float(np.mean(record.values[:, 2]))])
     else:
+        motion = spectral_motion(scenario, t0_s + tau)
         heading = math.radians(spec.heading_deg)
         origin = np.array([math.cos(heading), math.sin(heading), 0.0]) * (
             spec.speed_kn * KNOT_MPS * t0_s)

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shipland.ship.recorded import RecordError
+from shipland.ship.recorded import RecordError, read_columns
 from shipland.ship.sea import DOFS, encounter_frequency
 
 _COLUMNS = ("frequency_radps", "heading_deg", "speed_mps", "dof", "amplitude", "phase_deg")
@@ -92,27 +92,10 @@ def _bracket(axis: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     return lo, hi, (xc - axis[lo]) / (axis[hi] - axis[lo])
 
 
-def _read_rows(path: Path) -> dict[str, np.ndarray]:
-    if path.suffix.lower() in (".parquet", ".pq"):
-        import pyarrow.parquet as pq
-
-        table = pq.read_table(path)
-        return {name: table[name].to_numpy() for name in table.column_names}
-    with path.open() as handle:
-        names = [name.strip() for name in handle.readline().split(",")]
-    raw = np.loadtxt(path, delimiter=",", skiprows=1, dtype=str, ndmin=2)
-    return {name: raw[:, i] for i, name in enumerate(names)}
-
-
 def load_rao_table(path: str | Path) -> RAOTable:
     """Read an RAO table file (module docstring)."""
     path = Path(path)
-    if not path.is_file():
-        raise RecordError(f"ship.spectral.rao_table: no such file {str(path)!r}")
-    try:
-        rows = _read_rows(path)
-    except (OSError, ValueError) as exc:
-        raise RecordError(f"ship.spectral.rao_table: cannot read {str(path)!r}: {exc}") from None
+    rows = read_columns(path, "ship.spectral.rao_table")
     missing = [c for c in _COLUMNS if c not in rows]
     if missing:
         raise RecordError(f"{path}: missing column(s) {', '.join(missing)} (needs "

@@ -20,10 +20,11 @@ relative to it, as in Scenarios A and B), the vertical one from the record's mea
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 from shipland.ship.sea import DeckMotion
 
@@ -34,38 +35,47 @@ DOF_UNITS = {"north": ("m", "cm", "mm"), "east": ("m", "cm", "mm"), "down": ("m"
              "roll": ("rad", "deg"), "pitch": ("rad", "deg"), "yaw": ("rad", "deg")}
 
 
+FIELD = "ship.recorded.path"
+
+
 class RecordError(ValueError):
     """A deck-motion record that cannot be used; the message is one line naming the file."""
 
 
-def _columns(path: Path) -> dict[str, np.ndarray]:
-    if path.suffix.lower() in (".parquet", ".pq"):
-        import pyarrow.parquet as pq
+def read_columns(path: str | Path, field: str) -> dict[str, np.ndarray]:
+    """The columns of a CSV (a header row of names, then comma-separated rows, read as text)
+    or Parquet file by name; a missing or unreadable file, or a header that does not match the
+    rows, is a :class:`RecordError` naming the config ``field`` that gave the path."""
+    path = Path(path)
+    if not path.is_file():
+        raise RecordError(f"{field}: no such file {str(path)!r}")
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
 
-        table = pq.read_table(path)
-        return {name: np.asarray(table[name].to_numpy(), dtype=np.float64)
-                for name in table.column_names}
-    with path.open() as handle:
-        header = handle.readline().strip()
-    names = [name.strip() for name in header.split(",")]
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    if data.shape[1] != len(names):
-        raise RecordError(f"{path}: {len(names)} header names but {data.shape[1]} columns")
-    return {name: data[:, i] for i, name in enumerate(names)}
+            table = pq.read_table(path)
+            return {name: table[name].to_numpy() for name in table.column_names}
+        with path.open() as handle:
+            names = [name.strip() for name in handle.readline().split(",")]
+        raw = np.loadtxt(path, delimiter=",", skiprows=1, dtype=str, ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise RecordError(f"{field}: cannot read {str(path)!r}: {exc}") from None
+    if raw.shape[1] != len(names):
+        raise RecordError(f"{path}: {len(names)} header names but {raw.shape[1]} columns")
+    return {name: raw[:, i] for i, name in enumerate(names)}
 
 
 def read_deck_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Time (s) and the six degrees of freedom (north, east, down in m; roll, pitch, yaw in
     rad), shape (T,) and (T, 6), of a record file (module docstring)."""
     path = Path(path)
-    if not path.is_file():
-        raise RecordError(f"ship.recorded.path: no such file {str(path)!r}")
-    try:
-        columns = _columns(path)
-    except (OSError, ValueError) as exc:
+    try:  # every column a number, as the record's rows are
+        columns = {name: np.asarray(column, dtype=np.float64)
+                   for name, column in read_columns(path, FIELD).items()}
+    except ValueError as exc:
         if isinstance(exc, RecordError):
             raise
-        raise RecordError(f"ship.recorded.path: cannot read {str(path)!r}: {exc}") from None
+        raise RecordError(f"{FIELD}: cannot read {str(path)!r}: {exc}") from None
 
     def find(dof: str, units: tuple[str, ...], required: bool) -> np.ndarray | None:
         for unit in units:
@@ -91,15 +101,34 @@ def read_deck_record(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return time_s, values
 
 
-def recorded_motion(path: str | Path, time_s: np.ndarray) -> DeckMotion:
-    """Deck motion of a record at ``time_s`` (s, within the record's span), by its quintic
-    interpolating spline and the spline's derivatives (``wave_elevation_m`` is not known: NaN)."""
+@dataclass(frozen=True)
+class DeckRecord:
+    """A record read once (:func:`load_deck_record`): its samples and their quintic spline."""
+
+    path: Path
+    time_s: np.ndarray  # (T,) s
+    values: np.ndarray  # (T, 6): north, east, down (m); roll, pitch, yaw (rad)
+    spline: BSpline
+
+    def motion(self, time_s: np.ndarray) -> DeckMotion:
+        """Deck motion at ``time_s`` (s, within the record's span), by the spline and its
+        derivatives (``wave_elevation_m`` is not known: NaN)."""
+        t = np.asarray(time_s, dtype=np.float64)
+        first, last = self.time_s[0], self.time_s[-1]
+        if t.size and (t.min() < first - 1e-9 or t.max() > last + 1e-9):
+            raise RecordError(f"{FIELD}: {self.path} covers {first:g} to {last:g} s, the run "
+                              f"needs {t.min():g} to {t.max():g} s")
+        value, rate, accel = self.spline(t), self.spline(t, 1), self.spline(t, 2)
+        return DeckMotion(t, value[:, :3], rate[:, :3], accel[:, :3], value[:, 3:6],
+                          rate[:, 3:6], np.full(t.size, np.nan))
+
+
+def load_deck_record(path: str | Path) -> DeckRecord:
+    """Read a record file (:func:`read_deck_record`) and fit its spline, once."""
     record_t, values = read_deck_record(path)
-    t = np.asarray(time_s, dtype=np.float64)
-    if t.size and (t.min() < record_t[0] - 1e-9 or t.max() > record_t[-1] + 1e-9):
-        raise RecordError(f"ship.recorded.path: {path} covers {record_t[0]:g} to "
-                          f"{record_t[-1]:g} s, the run needs {t.min():g} to {t.max():g} s")
-    spline = make_interp_spline(record_t, values, k=5)
-    value, rate, accel = spline(t), spline(t, 1), spline(t, 2)
-    return DeckMotion(t, value[:, :3], rate[:, :3], accel[:, :3], value[:, 3:6],
-                      rate[:, 3:6], np.full(t.size, np.nan))
+    return DeckRecord(Path(path), record_t, values, make_interp_spline(record_t, values, k=5))
+
+
+def recorded_motion(path: str | Path, time_s: np.ndarray) -> DeckMotion:
+    """Deck motion of a record file at ``time_s`` (s): :meth:`DeckRecord.motion`."""
+    return load_deck_record(path).motion(time_s)
