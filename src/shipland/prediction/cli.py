@@ -64,6 +64,7 @@ def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
     from shipland.config import ConfigError
     from shipland.jsonio import dumps
     from shipland.prediction.evaluate import evaluate_predictors
+    from shipland.prediction.schedule import ship_measurement_noise
     from shipland.ship.deck import scenario_motion, scenario_roll_pitch
     from shipland.sim.noise import run_streams, uniform_noise
 
@@ -79,8 +80,7 @@ def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
                  "heave": motion.position_m[:, 2] - np.mean(motion.position_m[:, 2])}
     else:
         truth["roll"], truth["pitch"] = scenario_roll_pitch(cfg, time_s)
-    noise = uniform_noise(run_streams(cfg.simulation.seed)["ship"], cfg.simulation.noise,
-                          cfg.noise.attitude_amplitude_rad, (2, time_s.size))
+    noise, _ = ship_measurement_noise(cfg, time_s.size)
     measured = dict(truth)
     measured["roll"] = truth["roll"] + noise[0]
     measured["pitch"] = truth["pitch"] + noise[1]

@@ -13,6 +13,19 @@ from shipland.ship.deck import scenario_motion, scenario_roll_pitch
 from shipland.sim.noise import run_streams, uniform_noise
 
 
+def ship_measurement_noise(cfg: ScenarioConfig, n: int, *, heave_rate: bool = False):
+    """Noise of ``n`` samples of the ship's motion sensor from the run's ``ship`` stream: roll
+    and pitch (rad, shape (2, n), the attitude noise of SPEC.md 4) first, then, with
+    ``heave_rate``, the deck heave rate's (m/s, shape (n,); else None), so that the roll and
+    pitch samples are the same either way."""
+    rng = run_streams(cfg.simulation.seed)["ship"]
+    attitude = uniform_noise(rng, cfg.simulation.noise, cfg.noise.attitude_amplitude_rad, (2, n))
+    if not heave_rate:
+        return attitude, None
+    return attitude, uniform_noise(rng, cfg.simulation.noise,
+                                   cfg.noise.heave_rate_amplitude_mps, n)
+
+
 def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
     """Samples ``t = j Ts`` (s) for ``t <= end_s`` of the true and the measured (noisy) ship roll
     and pitch (rad). The noise is the attitude noise of SPEC.md 4 from the run's ``ship``
@@ -26,22 +39,17 @@ def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
     n = int(math.floor(end_s / ts + 1e-9)) + 1
     time_s = np.arange(n) * ts
     roll, pitch = scenario_roll_pitch(cfg, time_s)
-    noise = uniform_noise(run_streams(cfg.simulation.seed)["ship"], cfg.simulation.noise,
-                          cfg.noise.attitude_amplitude_rad, (2, n))
+    noise, _ = ship_measurement_noise(cfg, n)
     return time_s, roll, pitch, roll + noise[0], pitch + noise[1]
 
 
 def measured_heave_rate(cfg: ScenarioConfig, time_s: np.ndarray) -> np.ndarray:
     """The deck's heave rate (m/s, NED down) at ``time_s`` as the ship's motion sensor gives
-    it: the true rate plus ``noise.heave_rate_amplitude_mps`` of the scenario's noise model,
-    drawn from the run's ``ship`` stream after its roll and pitch samples (which it leaves
+    it: the true rate plus ``noise.heave_rate_amplitude_mps`` of the scenario's noise model
+    (:func:`ship_measurement_noise`, after the roll and pitch samples, which it leaves
     unchanged). The noise also keeps the AR fit of an otherwise noise-free sea from being
     explosive (its forecasts would grow without bound)."""
-    rng = run_streams(cfg.simulation.seed)["ship"]
-    uniform_noise(rng, cfg.simulation.noise, cfg.noise.attitude_amplitude_rad,
-                  (2, time_s.size))  # the roll and pitch noise come first
-    noise = uniform_noise(rng, cfg.simulation.noise, cfg.noise.heave_rate_amplitude_mps,
-                          time_s.size)
+    _, noise = ship_measurement_noise(cfg, time_s.size, heave_rate=True)
     return scenario_motion(cfg, time_s).velocity_mps[:, 2] + noise
 
 
