@@ -260,18 +260,13 @@ def _cycle(
                                                            criterion, "roll")
     ok = mean_roll <= thresholds[0]
     pitch_fit: tuple = (None, np.empty(0), None, None)
-    if not decision_only or ok:
+    if not decision_only or ok:  # skipped only where ok is already False
         pitch_fit = _fit(pitch, p, steps, max_order, criterion, "pitch")
         ok = ok and pitch_fit[2] <= thresholds[1]
-    else:
-        ok = False
     heave_fit: tuple = (None, np.empty(0), None, None)
-    if heave_rate is not None:
-        if not decision_only or ok:
-            heave_fit = _fit(heave_rate, p, steps, max_order, criterion, "heave rate")
-            ok = ok and heave_fit[2] <= heave_rate_threshold
-        else:
-            ok = False
+    if heave_rate is not None and (not decision_only or ok):
+        heave_fit = _fit(heave_rate, p, steps, max_order, criterion, "heave rate")
+        ok = ok and heave_fit[2] <= heave_rate_threshold
     return PredictionCycle(
         t_pred_s=float(t_pred_s),
         n_history=p,

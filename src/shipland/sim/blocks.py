@@ -279,9 +279,9 @@ def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None
 @inline_kernel
 def exogenous_into(tau: float, p, s) -> None:
     """Signals that depend on time alone, cached in ``s``: deck-centre motion, ship attitude
-    (Section V's sinusoids, or a spectral sea's grid, :mod:`shipland.ship.deck`), deck rotation
-    and corners, and the disturbances."""
-    if p.ship.gridded:  # a spectral sea, precomputed for the landing phase
+    (Section V's sinusoids, or the grid of a spectral or recorded deck,
+    :mod:`shipland.ship.deck`), deck rotation and corners, and the disturbances."""
+    if p.ship.gridded:  # a spectral or recorded deck, precomputed for the landing phase
         deck_from_grid_into(tau, p.ship.grid, p.ship.grid_dt, s.ship, s.ship_euler)
         roll_s, pitch_s, yaw_s = s.ship_euler[0], s.ship_euler[1], s.ship_euler[2]
     else:

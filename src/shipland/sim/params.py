@@ -71,14 +71,14 @@ class TargetParams(NamedTuple):
 
 class ShipParams(NamedTuple):
     """``ship``: drift and sums of sines of Section V, as tables (see ship.motion); or, for a
-    spectral sea, the landing phase's deck motion on a grid (``ship.deck``)."""
+    spectral or recorded ship, the landing phase's deck motion on a grid (``ship.deck``)."""
 
     drift_mps: np.ndarray  # (3,)
     amps: np.ndarray  # (5, K)
     freqs: np.ndarray  # (5, K)
     phases: np.ndarray  # (5, K)
     yaw_bearing: bool
-    gridded: bool  # the deck moves as grid says (ship.model = "spectral")
+    gridded: bool  # the deck moves as grid says (ship.model = "spectral" or "recorded")
     grid: np.ndarray  # (n, 15) ship.deck.GRID_COLUMNS at tau = j grid_dt
     grid_dt: float  # s
 
