@@ -322,15 +322,20 @@ def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
     return DeckMotion(t, position, velocity, acceleration, euler, xd[:, 3:6].copy(), x[:, 6].copy())
 
 
+def deck_signals(motion: DeckMotion) -> dict[str, np.ndarray]:
+    """The deck motions that deck limits speak of, by name with their unit: roll and pitch
+    (deg), heave about its mean (m, NED down) and heave rate (m/s)."""
+    return {"roll_deg": np.degrees(motion.euler_rad[:, 0]),
+            "pitch_deg": np.degrees(motion.euler_rad[:, 1]),
+            "heave_m": motion.position_m[:, 2] - np.mean(motion.position_m[:, 2]),
+            "heave_rate_mps": motion.velocity_mps[:, 2]}
+
+
 def motion_statistics(motion: DeckMotion) -> dict[str, float]:
     """RMS and significant amplitudes (``2 RMS``) of roll and pitch (deg), heave (m) and heave
     rate (m/s) of the deck, and the ``Hs`` of the encountered elevation (``4 std``, m)."""
-    roll, pitch = np.degrees(motion.euler_rad[:, 0]), np.degrees(motion.euler_rad[:, 1])
-    heave = motion.position_m[:, 2] - np.mean(motion.position_m[:, 2])
-    heave_rate = motion.velocity_mps[:, 2]
     out = {"hs_record_m": float(4.0 * np.std(motion.wave_elevation_m))}
-    for name, signal in (("roll_deg", roll), ("pitch_deg", pitch), ("heave_m", heave),
-                         ("heave_rate_mps", heave_rate)):
+    for name, signal in deck_signals(motion).items():
         rms = float(np.sqrt(np.mean((signal - np.mean(signal)) ** 2)))
         out[f"{name}_rms"] = rms
         out[f"{name}_significant"] = 2.0 * rms
@@ -369,10 +374,7 @@ def block_maxima(motion: DeckMotion, block_s: float = 600.0) -> dict[str, list[f
     """Largest |roll|, |pitch| (deg), |heave| (m) and |heave rate| (m/s) of each ``block_s``
     block of the record (10 minutes by default)."""
     t = motion.time_s
-    heave = motion.position_m[:, 2] - np.mean(motion.position_m[:, 2])
-    signals = {"roll_deg": np.degrees(motion.euler_rad[:, 0]),
-               "pitch_deg": np.degrees(motion.euler_rad[:, 1]),
-               "heave_m": heave, "heave_rate_mps": motion.velocity_mps[:, 2]}
+    signals = deck_signals(motion)
     block = np.floor((t - t[0]) / block_s).astype(int) if t.size else np.zeros(0, int)
     n_blocks = int(block.max()) + 1 if block.size else 0
     return {name: [float(np.max(np.abs(x[block == b]))) for b in range(n_blocks)]
