@@ -1,4 +1,4 @@
-"""Benchmark of the ship-motion predictor (SPEC 5): one prediction cycle and whole schedules.
+"""Benchmark of the ship-motion predictor (16)-(21): one prediction cycle and whole schedules.
 
 Run ``python benchmarks/bench_prediction.py`` (``--repeat`` to change the repeat count). It times
 

@@ -35,10 +35,10 @@ def run_b_clean():
     return simulate("B", overrides={"simulation.t0_s": 130.0, "simulation.noise": "none"})
 
 
-# The paper's estimator saturates at once and switches between +-Theta_D (SPEC.md 6 [finding]): the
-# loop is then a switched system whose acceleration jumps, and finite differences of its signals
-# measure the jumps, not the derivatives. A weak learning rate keeps D_hat inside its bound, so the
-# same equations run on smooth signals.
+# The paper's estimator saturates at once and switches between +-Theta_D
+# (docs/paper-corrections.md §6, finding): the loop is then a switched system whose acceleration
+# jumps, and finite differences of its signals measure the jumps, not the derivatives. A weak
+# learning rate keeps D_hat inside its bound, so the same equations run on smooth signals.
 SMOOTH_LOOP = {"controller.estimator.chi": 1e-3}
 
 

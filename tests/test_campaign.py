@@ -69,7 +69,8 @@ def reference(tmp_path_factory):
 # --- seeds and sampling -------------------------------------------------------------------------
 
 def _expected_draws(master: int, n: int, index: int) -> dict:
-    """Run ``index``'s draws as SPEC.md 11 and the sampling docstring say, from spawn(n)."""
+    """Run ``index``'s draws as docs/paper-corrections.md §11 and the sampling docstring say, from
+    spawn(n)."""
     rng = np.random.default_rng(np.random.SeedSequence(master).spawn(n)[index])
     out = {"noise_seed": int(rng.integers(2**63 - 1))}
     for name, low, high in DISTURBANCE_DRAWS:

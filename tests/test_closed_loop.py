@@ -48,8 +48,8 @@ def test_rk4_is_fourth_order_on_the_closed_loop():
 
 
 def test_paper_estimator_saturates_at_once(run_a_clean):
-    """SPEC.md 6 [finding]: zeta1, zeta2 enter Phi unscaled, W_hat Phi is huge from the first
-    steps and D_hat sits on +-Theta_D."""
+    """docs/paper-corrections.md §6 (finding): zeta1, zeta2 enter Phi unscaled, W_hat Phi is huge
+    from the first steps and D_hat sits on +-Theta_D."""
     raw = np.abs(run_a_clean["d_hat_raw"])
     theta = run_a_clean.config.controller.estimator.theta_d[0]
     assert raw[1:20].min() > theta
@@ -98,7 +98,8 @@ def test_scenario_a_converges_within_about_10_s(run_a_clean):
 
 
 def test_position_error_grows_again_after_10_s(run_a_clean):
-    """SPEC.md 6 [finding]: D_hat settles near 0.7 D, zeta1 absorbs the rest."""
+    """docs/paper-corrections.md §6 (finding): without noise D_hat follows D with a gain of about
+    0.7-0.8 (least squares after 3 s), zeta1 absorbs the rest."""
     m = run_a_clean.metrics
     assert m["max_error_after_10s_m"] > 2 * m["error_at_10s_m"]
 
@@ -113,7 +114,7 @@ def test_without_filter_h_goes_negative_after_10_s(run_a_clean_nofilter):
 
 def test_filter_keeps_points_near_the_circle(run_a_clean, run_a_clean_nofilter, run_b_clean):
     """With the filter the worst radius stays within ~1 mm (A) and ~2 mm (B) of iota = 7 mm;
-    it still leaks (SPEC.md 9 [finding]: estimated V_a and D, attitude lag)."""
+    it still leaks (docs/paper-corrections.md §9, finding: estimated V_a and D, attitude lag)."""
     iota = run_a_clean.config.camera.fov_radius_m
     assert run_a_clean.metrics["worst_image_radius_m"] <= iota + 1e-3
     assert run_b_clean.metrics["worst_image_radius_m"] <= iota + 2e-3
@@ -130,8 +131,8 @@ def test_observer_tracks_velocity(run_a_clean):
 
 
 def test_paper_noise_swamps_the_estimator():
-    """SPEC.md 6 [finding]: at the paper's noise level D_hat chatters between the bounds: its
-    horizontal RMSE exceeds the RMS of D itself."""
+    """docs/paper-corrections.md §6 (finding): at the paper's noise level D_hat chatters between the
+    bounds: its horizontal RMSE exceeds the RMS of D itself."""
     m = simulate("A", overrides={"simulation.t0_s": 95.0}).metrics
     assert m["d_hat_rmse_after_3s"][0] > m["d_rms_after_3s"][0]
     assert m["d_hat_rmse_after_3s"][1] > m["d_rms_after_3s"][1]
@@ -165,8 +166,8 @@ def test_stop_when_target_lost_option():
 
 
 def test_freeze_rule_option_dead_locks():
-    """SPEC.md 6 [finding]: with the literal freeze branch of (30) the rows freeze at once and
-    never release; the helicopter does not land."""
+    """docs/paper-corrections.md §6 (finding): with the literal freeze branch of (30) the rows
+    freeze at once and never release; the helicopter does not land."""
     r = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.noise": "none",
                                  "controller.estimator.freeze_rule": True})
     assert r["frozen_rows"][5] == 3

@@ -157,7 +157,7 @@ def test_barrier_rates_63_64(run_level_deck):
 
 def test_printed_64_sign_is_wrong(run_level_deck):
     """The paper prints '+(u^2+n^2) z_dot' in the third entry of L_dot; that form disagrees with
-    the finite difference, the fixed one agrees (SPEC.md 9 [fix])."""
+    the finite difference, the fixed one agrees (docs/paper-corrections.md §9)."""
     r = run_level_deck
     dt, lam = r.config.simulation.dt_s, r.config.camera.focal_length_m
     h, worst = r["h"], r["worst_point"].astype(int)

@@ -20,12 +20,12 @@ from shipland.prediction import (
 )
 from shipland.prediction.ar import lag_gram
 
-TS = 0.1  # s, sample period (SPEC 5)
+TS = 0.1  # s, sample period (docs/paper-corrections.md §5)
 DEG = np.pi / 180.0
 
 
 # ----------------------------------------------------------------------------------------------
-# Ship motions of SPEC section 3 / paper Section V (absolute time t, rad)
+# Ship motions of the paper's Section V (roll and pitch, absolute time t, rad)
 # ----------------------------------------------------------------------------------------------
 
 _MOTIONS = {
@@ -275,7 +275,8 @@ def test_scenario_a_noise_free_switches_at_95s():
 
 
 def test_scenario_b_true_window_misses_the_paper_threshold():
-    """SPEC 5 [finding]: the true [130, 140) s window of B has mean |roll| above 1.2 deg."""
+    """docs/paper-corrections.md §5 (finding): the true [130, 140) s window of B has mean |roll|
+    above 1.2 deg."""
     roll_mean, pitch_mean = true_window_means("B", 130.0)
     assert roll_mean / DEG == pytest.approx(1.2692, abs=1e-4)  # samples 130.0 .. 139.9 s
     assert pitch_mean / DEG == pytest.approx(1.1643, abs=1e-4)

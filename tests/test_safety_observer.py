@@ -46,7 +46,7 @@ def test_loop_qp_of_one_row_equals_projection_and_quadprog(trial):
     excess = row @ u_nom - bound
     if abs(excess) > 1e-9 * np.linalg.norm(row) * np.abs(u_nom).sum():
         assert active == oracle_active  # ties within the solver's tolerance may go either way
-    scale = np.linalg.norm(row)  # normalise the row for the solver (SPEC.md 9)
+    scale = np.linalg.norm(row)  # normalise the row for the solver (docs/paper-corrections.md §9)
     sol = quadprog.solve_qp(np.eye(3), u_nom, -(row / scale)[:, None],
                             -np.array([bound / scale]))[0]
     np.testing.assert_allclose(out, sol, atol=1e-9)
@@ -84,7 +84,7 @@ def test_barrier_bound_is_62():
 
 def test_observer_error_eigenvalues():
     """Linearise the implemented observer around an arbitrary point: the error dynamics of
-    [q_tilde, V_tilde] per axis have the eigenvalues of SPEC.md 8, -15 +- 1j."""
+    [q_tilde, V_tilde] per axis have the eigenvalues of docs/paper-corrections.md §8, -15 +- 1j."""
     lam1 = lam2 = 15.0
     g = 9.81
     u_applied = np.array([0.2, -0.1, 9.7])

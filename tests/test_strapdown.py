@@ -1,6 +1,7 @@
-"""Strapdown camera (Remark 6, (67)-(69), SPEC.md 10): projection against the virtual plane, every
-derivative against finite differences along random smooth trajectories, the constraint row
-``F U <= E`` against (62) evaluated independently, and the two-row QP against quadprog."""
+"""Strapdown camera (Remark 6, (67)-(69), docs/paper-corrections.md §10): projection against the
+virtual plane, every derivative against finite differences along random smooth trajectories,
+the constraint row ``F U <= E`` against (62) evaluated independently, and the two-row QP against
+quadprog."""
 
 from __future__ import annotations
 

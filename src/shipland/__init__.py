@@ -2,7 +2,8 @@
 
 Implements the constrained image-based visual servoing of Huang, Zhu, Zheng and Low ("Linear
 Velocity-free Visual Servoing Control for Unmanned Helicopter Landing on a Ship with Visibility
-Constraint"), equation numbers as in the paper, conventions and fixes as in ``SPEC.md``.
+Constraint"), equation numbers as in the paper; where the printed equations are wrong or
+incomplete, ``docs/paper-corrections.md`` says what shipland computes instead.
 
 >>> import shipland
 >>> result = shipland.simulate("A", overrides={"simulation.t0_s": 95.0})  # doctest: +SKIP

@@ -1,4 +1,5 @@
-"""Outcome metrics of one landing (SPEC.md 12), computed from the logged signals."""
+"""Outcome metrics of one landing, computed from the logged signals
+(docs/paper-corrections.md §12)."""
 
 from __future__ import annotations
 
@@ -105,7 +106,7 @@ def barrier_at_start(signals: dict[str, np.ndarray], fov_radius_m: float, barrie
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
                     desired_depth_m: float, barrier_k1: float = 10.0,
                     focal_length_m: float | None = None) -> dict:
-    """Metrics of SPEC.md 12 from the logged signals of one run.
+    """Metrics of docs/paper-corrections.md §12 from the logged signals of one run.
 
     Parameters
     ----------

@@ -26,7 +26,7 @@ def _non_negative_int(text: str) -> int:
 def _register_campaign(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "campaign", help="Monte Carlo campaign: N landings with random disturbances (Fig. 18)",
-        description="Run N landings, each with the paper's random disturbances (SPEC.md 11), its "
+        description="Run N landings, each with the paper's random disturbances (Section V.B), its "
                     "own noise seed and the --vary samples, all drawn from "
                     "SeedSequence(MASTER).spawn(N)[i]; on local processes, or on a Dask cluster "
                     "with --scheduler. Rows go to DIR/runs/part-*.parquet as runs finish; "

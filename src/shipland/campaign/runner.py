@@ -253,7 +253,7 @@ def run_campaign(
     progress : bool
         Show a progress bar (tqdm, on stderr).
     random_disturbance : bool
-        Draw the disturbances of SPEC.md 11 per run (default); ``False`` keeps the scenario's.
+        Draw the disturbances of Section V.B per run (default); ``False`` keeps the scenario's.
     chunk_size : int, optional
         Runs per task sent to a worker; default: see :func:`auto_chunk_size`.
     batch_size : int

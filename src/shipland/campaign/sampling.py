@@ -6,13 +6,14 @@ Run ``i`` of a campaign with master seed ``M`` draws everything from one generat
 not depend on ``N``), in this order (sampling version 1):
 
 1. the noise seed ``simulation.seed``: ``rng.integers(2**63 - 1)``;
-2. unless the disturbance draw is off, the disturbances of SPEC.md 11, each a 3-vector, in this
-   order: ``force_sin_amplitude``, ``force_sin_frequency_radps``, ``force_cos_amplitude``,
-   ``force_cos_frequency_radps`` (amplitudes ``U(-0.5, 0.5)``, frequencies ``U(0, 1)``), then
-   ``torque_sin_amplitude_nm``, ``torque_sin_frequency_radps``, ``torque_cos_amplitude_nm``,
-   ``torque_cos_frequency_radps`` (amplitudes ``U(-0.05, 0.05)``, frequencies ``U(0, 1)``), all
-   under ``disturbance.``. The torque bias (0.3) and ``disturbance.scale`` (1.5 in Scenario B)
-   are the scenario's, so the simulation scales the draws as the paper does;
+2. unless the disturbance draw is off, the disturbances of Section V.B (docs/paper-corrections.md
+   §11), each a 3-vector, in this order: ``force_sin_amplitude``, ``force_sin_frequency_radps``,
+   ``force_cos_amplitude``, ``force_cos_frequency_radps`` (amplitudes ``U(-0.5, 0.5)``,
+   frequencies ``U(0, 1)``), then ``torque_sin_amplitude_nm``, ``torque_sin_frequency_radps``,
+   ``torque_cos_amplitude_nm``, ``torque_cos_frequency_radps`` (amplitudes ``U(-0.05, 0.05)``,
+   frequencies ``U(0, 1)``), all under ``disturbance.``. The torque bias (0.3) and
+   ``disturbance.scale`` (1.5 in Scenario B) are the scenario's, so the simulation scales the
+   draws as the paper does;
 3. each ``--vary`` in the order given, one draw per component.
 
 ``--vary`` forms (``KEY`` a dotted schema field, ``KEY[i]`` one component of a list field):
@@ -49,7 +50,7 @@ FORCE_AMPLITUDE = 0.5
 TORQUE_AMPLITUDE = 0.05
 FREQUENCY_RANGE = (0.0, 1.0)
 
-#: (field under ``disturbance.``, low, high) in draw order, SPEC.md 11.
+#: (field under ``disturbance.``, low, high) in draw order (docs/paper-corrections.md §11).
 DISTURBANCE_DRAWS: tuple[tuple[str, float, float], ...] = (
     ("force_sin_amplitude", -FORCE_AMPLITUDE, FORCE_AMPLITUDE),
     ("force_sin_frequency_radps", *FREQUENCY_RANGE),
@@ -324,7 +325,7 @@ def sample_run(
     vary : sequence of VarySpec
         Parsed ``--vary`` specifications, drawn in this order.
     random_disturbance : bool
-        Draw the disturbances of SPEC.md 11 (default); ``False`` keeps the scenario's.
+        Draw the disturbances of Section V.B (default); ``False`` keeps the scenario's.
 
     Returns
     -------

@@ -263,7 +263,8 @@ class DisturbanceConfig(_Model):
 
     force_units: Literal["acceleration", "newton"] = Field(
         default="acceleration",
-        description="acceleration: d_t is added to V_dot as m/s^2 (SPEC 2); newton: divided by m",
+        description="acceleration: d_t is added to V_dot as m/s^2 (docs/paper-corrections.md §2); "
+                    "newton: divided by m",
     )
     force_sin_amplitude: Vec3 = [-0.44, 0.45, -0.23]
     force_sin_frequency_radps: Vec3 = [0.5, 0.5, 0.5]
@@ -315,7 +316,7 @@ class EstimatorConfig(_Model):
     sigma: NonNegativeFloat = 0.028
     theta_d: Vec3 = [1.2, 1.2, 1.2]
     freeze_rule: bool = Field(
-        default=False, description="literal freeze branch of (30) (SPEC 6 [finding])"
+        default=False, description="literal freeze branch of (30) (docs/paper-corrections.md §6)"
     )
     zeta1_scale_m: PositiveFloat = Field(
         default=1.0, description="Phi takes zeta1 / zeta1_scale_m (1: unscaled, as the paper)"
@@ -451,7 +452,7 @@ class ControllerConfig(_Model):
 
 
 class PredictionConfig(_Model):
-    """Ship-motion predictor and landing-window rule (16)-(21), SPEC 5."""
+    """Ship-motion predictor and landing-window rule (16)-(21), docs/paper-corrections.md §5."""
 
     sample_period_s: PositiveFloat = 0.1
     first_prediction_s: NonNegativeFloat = 80.0

@@ -1,5 +1,5 @@
 """Chebyshev neural-network estimator of ``D``: basis (32), its rate (33), output (29) and the
-velocity-free realisation of the update law (30) (SPEC.md 6 [fix]).
+velocity-free realisation of the update law (30), corrected (docs/paper-corrections.md §6).
 
 The basis has 19 terms: ``[1, T1(zeta1), T2(zeta1), T3(zeta1), T1(zeta2), T2(zeta2), T3(zeta2)]``
 with ``T1(x) = x``, ``T2(x) = 2x^2 - 1``, ``T3(x) = 4x^3 - 3x`` per component.

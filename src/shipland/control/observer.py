@@ -1,4 +1,4 @@
-"""Relative-velocity observer (65) [fix] (SPEC.md 8).
+"""Relative-velocity observer (65), corrected (docs/paper-corrections.md §8).
 
 The first line of (65) is algebraic: ``V_a_hat = v_o - Lambda1 q_tilde`` with
 ``v_o_dot = -U + g e3 - D_hat - Lambda1 Lambda2 q_tilde - q_tilde``,

@@ -1,4 +1,4 @@
-"""6-DOF helicopter rigid body (11) with actuator saturation (SPEC.md 2).
+"""6-DOF helicopter rigid body (11) with actuator saturation (docs/paper-corrections.md §2).
 
 State: position ``xi`` (m, inertial NED), velocity ``V`` (m/s, inertial), quaternion ``Q`` (body to
 inertial, scalar first), angular velocity ``Omega`` (rad/s, body axes)::

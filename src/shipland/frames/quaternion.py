@@ -1,4 +1,5 @@
-"""Quaternion and rotation algebra: Hamilton, scalar first, body to inertial (SPEC.md 1).
+"""Quaternion and rotation algebra: Hamilton, scalar first, body to inertial
+(docs/paper-corrections.md §1).
 
 A quaternion is a float64 array ``[eta0, eta1, eta2, eta3]`` of shape (4,). Angular velocities are
 body-axis vectors of shape (3,) in rad/s. Functions ending in ``_into`` write into a caller's

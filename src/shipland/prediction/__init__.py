@@ -1,4 +1,4 @@
-"""Ship-motion prediction (paper Section IV.A, eqs. (16)-(21); SPEC section 5).
+"""Ship-motion prediction (paper Section IV.A, eqs. (16)-(21); docs/paper-corrections.md §5).
 
 AR order selection on one common row set, least-squares refit, forecast (20) and the
 landing-window search of Remark 3.

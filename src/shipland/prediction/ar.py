@@ -3,8 +3,8 @@
 The AR(k) model without intercept (16) is ``y[t] = a_1 y[t-1] + ... + a_k y[t-k] + e[t]``; in
 vector form (17) ``y = B a + e`` with the lag (regressor) matrix ``B``.
 
-Order selection (18)-(19), SPEC section 5
------------------------------------------
+Order selection (18)-(19), docs/paper-corrections.md §5
+-------------------------------------------------------
 Every order ``k = 1..kmax`` is scored on ONE common row set: the targets ``y[kmax:]`` (rows
 ``kmax+1..N`` in the paper's 1-based numbering) and the ``kmax`` lags as regressors. Let
 ``X = [B_kmax | y]`` be that lag matrix with the target appended as its last column and
@@ -45,8 +45,9 @@ matrix, two refinement steps with residuals from the data), or SVD least squares
 
 Information criterion
 ---------------------
-``criterion="aic"`` is the SPEC's [fix] of (18), ``ln(RSS_k/n) + 2k/n``, scaled by ``n`` and
-written as statsmodels writes it so that the values themselves agree:
+``criterion="aic"`` is the corrected (18), ``ln(RSS_k/n) + 2k/n`` (the logarithm closes before
+the penalty; docs/paper-corrections.md §5), scaled by ``n`` and written as statsmodels writes
+it so that the values themselves agree:
 
     AIC_k = -2 llf_k + 2 (k + 1) = n (ln(2 pi RSS_k / n) + 1) + 2 (k + 1),
 
@@ -592,8 +593,9 @@ def fit_ar(
         Largest order scanned, ``kmax``; default ``N // 3`` (Section IV.A). Needs
         ``N >= 2 kmax + 2``.
     criterion : {"aic", "paper"}
-        ``"aic"`` (SPEC [fix], matches statsmodels ``ar_select_order(y, maxlag=kmax, ic="aic",
-        trend="n")``) or ``"paper"`` ((18) as printed; picks k = 1).
+        ``"aic"`` (the corrected (18), docs/paper-corrections.md §5; matches statsmodels
+        ``ar_select_order(y, maxlag=kmax, ic="aic", trend="n")``) or ``"paper"`` ((18) as
+        printed; picks k = 1).
     method : {"auto", "householder"}
         Factorization for the scan. ``"auto"``: certified Cholesky of the structured Gram
         matrix, Householder QR where the certificate fails (module docstring);

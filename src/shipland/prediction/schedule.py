@@ -1,5 +1,6 @@
 """The predictor's schedule for a scenario: measured ship roll and pitch samples, then the landing
-window search of (16)-(21) (SPEC.md 5). This is how ``simulate`` obtains ``t0`` by default."""
+window search of (16)-(21) (docs/paper-corrections.md §5). This is how ``simulate`` obtains
+``t0`` by default."""
 
 from __future__ import annotations
 
@@ -15,9 +16,9 @@ from shipland.sim.noise import run_streams, uniform_noise
 
 def ship_measurement_noise(cfg: ScenarioConfig, n: int, *, heave_rate: bool = False):
     """Noise of ``n`` samples of the ship's motion sensor from the run's ``ship`` stream: roll
-    and pitch (rad, shape (2, n), the attitude noise of SPEC.md 4) first, then, with
-    ``heave_rate``, the deck heave rate's (m/s, shape (n,); else None), so that the roll and
-    pitch samples are the same either way."""
+    and pitch (rad, shape (2, n), the attitude noise of docs/paper-corrections.md §4) first, then,
+    with ``heave_rate``, the deck heave rate's (m/s, shape (n,); else None), so that the roll
+    and pitch samples are the same either way."""
     rng = run_streams(cfg.simulation.seed)["ship"]
     attitude = uniform_noise(rng, cfg.simulation.noise, cfg.noise.attitude_amplitude_rad, (2, n))
     if not heave_rate:
@@ -28,8 +29,8 @@ def ship_measurement_noise(cfg: ScenarioConfig, n: int, *, heave_rate: bool = Fa
 
 def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
     """Samples ``t = j Ts`` (s) for ``t <= end_s`` of the true and the measured (noisy) ship roll
-    and pitch (rad). The noise is the attitude noise of SPEC.md 4 from the run's ``ship``
-    stream, so the same seed gives the same samples.
+    and pitch (rad). The noise is the attitude noise of docs/paper-corrections.md §4 from the run's
+    ``ship`` stream, so the same seed gives the same samples.
 
     Returns
     -------

@@ -1,7 +1,7 @@
 """Landing-window search: periodic AR forecasts of ship roll and pitch and rule (21).
 
-Schedule and sample alignment (SPEC section 5, [choice])
---------------------------------------------------------
+Schedule and sample alignment (a choice, docs/paper-corrections.md §5)
+----------------------------------------------------------------------
 Samples ``y[j]`` are taken at ``t_j = j Ts`` from ``t = 0``. A prediction at time ``t_p`` (with
 ``p = t_p / Ts`` an integer) uses the history of every sample strictly before ``t_p``,
 ``y[0..p-1]`` (``N = p`` samples: 800 at ``t_p = 80 s``), and forecasts ``M = horizon / Ts``

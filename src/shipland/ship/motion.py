@@ -1,4 +1,4 @@
-"""Ship motion of Section V and the deck it carries (SPEC.md 3).
+"""Ship motion of Section V and the deck it carries (docs/paper-corrections.md §3).
 
 Translation of the deck centre (the landing point), inertial NED axes, in the landing-phase time
 ``tau = t - t0`` (s)::
@@ -6,7 +6,8 @@ Translation of the deck centre (the landing point), inertial NED axes, in the la
     p_s(tau) = drift * tau + sum_k a_k sin(w_k tau + phi_k)        (per axis, m)
 
 Roll and pitch use the absolute time ``t`` (rad); yaw is the bearing ``atan2(y_s, x_s)`` as printed
-(SPEC [choice]; 0 at tau = 0). Velocity and acceleration are the analytic derivatives.
+(a choice, docs/paper-corrections.md §3; 0 at tau = 0). Velocity and acceleration are the
+analytic derivatives.
 
 The sinusoid tables are packed as arrays of shape (5, K): rows surge, sway, heave, roll, pitch.
 """

@@ -192,7 +192,8 @@ Y_COMMAND_LIMITED = Y["command_limited"]
 Y_BARRIER_RELAXED = Y["barrier_relaxed"]
 Y_BARRIER_SLACK = Y["barrier_slack"]
 
-# Per-step held inputs (noise samples), SPEC.md 2: held over the RK4 stages of one step.
+# Per-step held inputs (noise samples), held over the RK4 stages of one step
+# (docs/paper-corrections.md §2).
 H_FEATURE_NOISE = 0  # 2 entries: added to q_x, q_y (m)
 H_ATTITUDE_NOISE = 2  # 3 entries: added to roll, pitch, yaw of the measured Q (rad)
 HELD_SIZE = 5

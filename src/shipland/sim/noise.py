@@ -1,4 +1,5 @@
-"""Measurement-noise samples of Section V (SPEC.md 4), drawn once per run from its own stream.
+"""Measurement-noise samples of Section V, drawn once per run from its own stream
+(docs/paper-corrections.md §4).
 
 ``paper``: U(0, A) as printed (mean +A/2); ``centered``: U(-A/2, A/2); ``none``: zeros.
 Feature noise (m) is added to ``q_x, q_y``; attitude noise (rad) to the roll, pitch and yaw of the

@@ -15,7 +15,7 @@ from shipland.sim.layout import SIGNAL_DESCRIPTIONS, SIGNAL_UNITS
 
 
 class RunStatus(enum.StrEnum):
-    """How a run ended (SPEC.md 12)."""
+    """How a run ended (docs/paper-corrections.md §12)."""
 
     LANDED = "landed"  # the landing gear met the deck
     CONVERGED = "converged"  # within 5 cm of q_d at the end, without contact

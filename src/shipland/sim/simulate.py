@@ -97,7 +97,7 @@ def check_run_size(n_steps: int, log_every: int, available: int | None) -> None:
 
 
 def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarray) -> np.ndarray:
-    """Packed initial state of SPEC.md 3 and 6-8.
+    """Packed initial state (docs/paper-corrections.md §3 and §6-§8).
 
     Helicopter from the scenario; ``zeta1(0) = q(0) - q_d`` (measured), ``zeta1_dot = zeta2 =
     rho = 0``, ``M = N = 0``; command filter ``X1(0) = Q_c(0)``, ``X2(0) = 0``;
@@ -163,7 +163,8 @@ def simulate(
         Dotted field names to values (as ``--set``), e.g. ``{"simulation.t0_s": 95.0}``.
     stop_at_contact : bool, optional
         End the run when the gear meets the deck. Default: the profile's rule (``paper``
-        regulates for the whole duration and records the first contact, SPEC.md 12).
+        regulates for the whole duration and records the first contact, docs/paper-corrections.md
+        §12).
     full_prediction : bool
         With a predicted ``t0``, fit and forecast both roll and pitch in every cycle (the
         forecasts that ``shipland run`` writes and plots). False fits pitch only where the roll

@@ -1,8 +1,9 @@
 """Virtual-image-plane camera: projection, velocity relation (12) and image features (14).
 
 The virtual frame has its origin at the camera (the helicopter's centre of mass) and axes parallel
-to the inertial NED axes (SPEC.md 1 [choice]); depths ``z`` are positive below the camera. Image
-coordinates ``u, n`` are in metres on the image plane (focal length ``lambda`` in m).
+to the inertial NED axes (a choice, docs/paper-corrections.md §1); depths ``z`` are positive below
+the camera. Image coordinates ``u, n`` are in metres on the image plane (focal length ``lambda``
+in m).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Body-fixed (strapdown) camera: projection, image kinematics (13) and the visibility barrier of
-Remark 6, (67)-(69), derived afresh (SPEC.md 10).
+Remark 6, (67)-(69), derived afresh (docs/paper-corrections.md §10).
 
 Frames and symbols
 ------------------
@@ -66,7 +66,8 @@ f_row (3,)``:
 3. Its camera point as the controller knows it: ``rotation_matrix_into(s.q_meas_att, r_meas)``;
    ``camera_point_from_ray_into(cam_u[k], cam_n[k], s.q_meas[2], r_meas, R_bc, r_c, lam, p_c)``
    (ray through the measured image point meets the level deck ``q_z`` below the centre of mass;
-   SPEC 9's depth choice). Passing ``points_c[k]`` itself is the true-depth alternative.
+   the depth choice of docs/paper-corrections.md §9). Passing ``points_c[k]`` itself is the
+   true-depth alternative.
 4. ``Omega`` = the state's ``omega`` (a gyro). ``Omega_dot`` is not measured by a real vehicle:
    use the model, :func:`angular_acceleration_estimate_into` ``(omega, torque, d_tau_hat,
    p.inertia, omega_dot_hat)`` (``J^-1 (tau + d_tau_hat - Omega x J Omega)``), or a filtered
