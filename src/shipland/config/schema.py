@@ -258,8 +258,114 @@ class ShipConfig(_Model):
         return self
 
 
+class TurbulenceConfig(_Model):
+    """Dryden turbulence of MIL-HDBK-1797 over the deck (``shipland/wind/turbulence.py``)."""
+
+    model: Literal["dryden", "none"] = "dryden"
+    wind_20ft_kn: NonNegativeFloat | None = Field(
+        default=None, description="wind speed at 20 ft that sets the low-altitude intensities "
+                                  "(null: the true wind, from the wind over the deck and the "
+                                  "ship's velocity)")
+    sigma_mps: Vec3 | None = Field(
+        default=None, description="intensities u, v, w given directly (null: from the handbook)")
+    length_m: Vec3 | None = Field(
+        default=None, description="scale lengths u, v, w given directly (null: from the handbook)")
+    reference_height_m: Annotated[float, Field(ge=3.048, le=304.8)] = Field(
+        default=10.0, description="height above the sea of the handbook's formulas (10-1000 ft)")
+    rotor_diameter_m: PositiveFloat = Field(
+        default=1.8, description="span b of the angular-rate forms p_g, q_g, r_g")
+    grid_rate_hz: Annotated[float, Field(ge=10.0, le=2000.0)] = Field(
+        default=100.0, description="rate of the precomputed realisation the loop interpolates")
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = Field(
+        default=None, description="fixed turbulence (null: each run's own wind stream)")
+
+
+class GustConfig(_Model):
+    """A discrete ``1 - cos`` gust (MIL-HDBK-1797) at the helicopter, inertial NED axes."""
+
+    start_s: NonNegativeFloat = 0.0
+    duration_s: PositiveFloat = 2.0
+    amplitude_mps: float = 3.0
+    direction: Vec3 = [0.0, 1.0, 0.0]
+
+    @model_validator(mode="after")
+    def _direction_not_zero(self) -> GustConfig:
+        if not any(abs(v) > 0.0 for v in self.direction):
+            raise ValueError("direction: a gust needs a non-zero direction vector")
+        return self
+
+
+class AirwakeConfig(_Model):
+    """Parametric airwake behind the hangar (``shipland/wind/airwake.py``): a model scaled with
+    the wind over the deck, not CFD data."""
+
+    enabled: bool = True
+    hangar_distance_m: PositiveFloat = Field(
+        default=10.0, description="hangar face ahead of the landing point")
+    hangar_height_m: PositiveFloat = Field(default=5.0, description="hangar roof above the deck")
+    hangar_half_width_m: PositiveFloat = 6.0
+    deficit: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        default=0.4, description="fraction of the wind over the deck lost in the recirculation")
+    downdraft: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        default=0.15, description="peak downdraft as a fraction of the wind over the deck")
+    recirculation_length_m: PositiveFloat = Field(
+        default=10.0, description="decay length of the deficit; the downdraft peaks there")
+    shear_thickness_m: PositiveFloat = Field(
+        default=1.0, description="shear-layer thickness at the hangar edge")
+    shear_growth: NonNegativeFloat = Field(
+        default=0.1, description="growth of the shear-layer thickness per metre downstream")
+    shear_turbulence: NonNegativeFloat = Field(
+        default=1.0, description="extra turbulence intensity at the shear layer's centre, as a "
+                                 "fraction of the ambient")
+    turbulence_decay_m: PositiveFloat = Field(
+        default=20.0, description="decay length of the shear layer's extra turbulence")
+
+
+class AeroConfig(_Model):
+    """Linear aerodynamics of the helicopter in the air (``shipland/wind/aero.py``)."""
+
+    drag_per_mass_1ps: Vec3 = Field(
+        default=[0.05, 0.15, 0.6],
+        description="-X_u, -Y_v, -Z_w (1/s): force per unit mass per m/s of air velocity "
+                    "relative to the body, body axes (z: the thrust change with inflow)")
+    hub_height_m: NonNegativeFloat = Field(
+        default=0.25, description="rotor hub above the centre of mass: the in-plane drag's arm")
+    yaw_stiffness_nm_per_mps: NonNegativeFloat = Field(
+        default=0.2, description="weathercock yaw moment of the tail per m/s of side wind")
+    rate_moment_nm_per_radps: Vec3 = Field(
+        default=[0.5, 0.5, 0.0], description="moment per rad/s of the angular-rate gusts")
+
+    @model_validator(mode="after")
+    def _non_negative_coefficients(self) -> AeroConfig:
+        for name in ("drag_per_mass_1ps", "rate_moment_nm_per_radps"):
+            if min(getattr(self, name)) < 0.0:
+                raise ValueError(f"{name}: every entry must be >= 0 (got {getattr(self, name)})")
+        return self
+
+
+class WindConfig(_Model):
+    """Wind over the deck (``disturbance.model = "wind"``): the mean wind relative to the ship,
+    its turbulence, discrete gusts and the hangar's airwake, turned into d_t and d_tau by the
+    helicopter's aerodynamics (``shipland/wind/``)."""
+
+    over_deck_kn: Annotated[float, Field(ge=0.0, le=100.0)] = Field(
+        default=20.0, description="mean wind speed relative to the ship (kn)")
+    from_deg: Annotated[float, Field(ge=-180.0, le=180.0)] = Field(
+        default=0.0, description="where the wind over the deck comes from, from the bow, "
+                                 "positive to starboard (0: head wind)")
+    turbulence: TurbulenceConfig = TurbulenceConfig()
+    gusts: list[GustConfig] = []
+    airwake: AirwakeConfig = AirwakeConfig()
+    aero: AeroConfig = AeroConfig()
+
+
 class DisturbanceConfig(_Model):
-    """External disturbances ``d_t``, ``d_tau`` of Section V: bias + a sin(w t) + b cos(w' t)."""
+    """External disturbances ``d_t``, ``d_tau``: those of Section V (bias + a sin(w t) +
+    b cos(w' t), ``model = "sinusoids"``) or the wind's (``model = "wind"``, :class:`WindConfig`;
+    the sinusoid fields are then unused)."""
+
+    model: Literal["sinusoids", "wind"] = "sinusoids"
+    wind: WindConfig = WindConfig()
 
     force_units: Literal["acceleration", "newton"] = Field(
         default="acceleration",

@@ -124,6 +124,7 @@ from shipland.sim.layout import (
     Y_FEATURE,
     Y_FEATURE_CONTROL,
     Y_FEATURE_MEASURED,
+    Y_GUST,
     Y_H,
     Y_H_DOT,
     Y_OMEGA_CMD,
@@ -142,6 +143,7 @@ from shipland.sim.layout import (
     Y_U_NOMINAL,
     Y_V_A,
     Y_V_A_HAT,
+    Y_WIND,
     Y_WORST_POINT,
     Y_ZETA2_DOT,
 )
@@ -149,6 +151,8 @@ from shipland.vision.camera import image_features_into, project_points_into
 from shipland.vision.strapdown import (
     project_strapdown_into,
 )
+from shipland.wind.aero import aero_disturbance_into
+from shipland.wind.field import wind_at_into
 
 #: A camera frame: the measured features q (3, m) and the image points the visibility filter
 #: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
@@ -234,6 +238,9 @@ class Scratch(NamedTuple):
     slacks: np.ndarray  # (8,) slack of each barrier row (m/s^2)
     seen_u: np.ndarray  # (4,) image points the filter sees: the camera's frame (sampled) or the
     seen_n: np.ndarray  # (4,) image now (cam_u/n for a body-fixed camera, else image_u/n)
+    wind: np.ndarray  # (3,) air velocity at the helicopter (m/s, inertial)
+    gust: np.ndarray  # (3,) its turbulent part
+    rate_gust: np.ndarray  # (3,) angular-rate gust (rad/s, inertial)
 
 
 @compiled
@@ -260,7 +267,7 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty((2, 3)), np.empty(2), np.empty((MAX_SOFT_ROWS, 3)),
         np.empty(MAX_SOFT_ROWS), _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
         _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
-        np.empty(4),
+        np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
     )
 
 
@@ -545,6 +552,25 @@ def attitude_block(x, p, s) -> None:
     attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat,
                          p.helicopter.inertia,
                          p.attitude.beta, p.attitude.k_s, p.attitude.varpi, s.torque_demand, s.s2)
+
+
+@inline_kernel
+def wind_block(tau, x, p, s) -> None:
+    """The air at the helicopter and the disturbances it makes (``disturbance.model = "wind"``,
+    :mod:`shipland.wind`): ``s.wind``, ``s.gust`` and ``d_t``, ``d_tau`` replacing Section V's;
+    without wind ``wind_mps`` and ``gust_mps`` are logged as 0. Needs the deck of
+    ``exogenous_into``."""
+    if not p.wind.enabled:
+        for i in range(3):
+            s.wind[i] = 0.0
+            s.gust[i] = 0.0
+        return
+    wind_at_into(tau, x[X_POSITION:X_POSITION + 3], s.ship[0:3], p.wind, s.wind, s.gust,
+                 s.rate_gust)
+    rotation_matrix_into(x[X_QUATERNION:X_QUATERNION + 4], s.r_true)
+    aero_disturbance_into(s.wind, s.rate_gust, x[X_VELOCITY:X_VELOCITY + 3], s.r_true,
+                          p.helicopter.mass_kg, p.wind.drag_per_mass, p.wind.hub_height_m,
+                          p.wind.yaw_stiffness, p.wind.rate_moment, s.d_t, s.d_tau)
 
 
 @inline_kernel

@@ -27,6 +27,7 @@ from shipland.sim.blocks import (
     translational_block,
     translational_rates_block,
     visibility_block,
+    wind_block,
 )
 from shipland.sim.layout import (
     LOG_FROM_STATE,
@@ -88,6 +89,7 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, log_no
     observer_block(x, p, s)  # (65)
     visibility_block(x, p, s, torque_held)  # (60)-(66), limits
     attitude_block(x, p, s)  # (46)-(52)
+    wind_block(tau, x, p, s)  # the air's d_t, d_tau (disturbance.model = wind)
     plant_block(x, xdot, p, s)  # actuators, (11)
     translational_rates_block(x, xdot, p, s, frozen)  # (23), (24), (30)
     attitude_rates_block(x, xdot, p, s)  # (49), (53)

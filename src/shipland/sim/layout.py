@@ -89,6 +89,9 @@ SIGNAL_FIELDS: tuple[Field, ...] = (
           "1 when the thrust/tilt limit left a barrier row violated (the hard limits win)"),
     Field("barrier_slack", 1, "m/s^2",
           "slack of the QP filter's barrier rows (0 when they all hold, NaN on solver fallback)"),
+    Field("wind_mps", 3, "m/s",
+          "air velocity at the helicopter, inertial (disturbance.model = wind; else 0)"),
+    Field("gust_mps", 3, "m/s", "its turbulent part: turbulence and discrete gusts"),
 )
 
 
@@ -174,6 +177,8 @@ Y_OMEGA_CMD = Y["omega_cmd"]
 Y_D_TAU_HAT = Y["d_tau_hat"]
 Y_D_T = Y["d_t"]
 Y_D_TAU = Y["d_tau"]
+Y_WIND = Y["wind_mps"]
+Y_GUST = Y["gust_mps"]
 Y_IMAGE_U = Y["image_u"]
 Y_IMAGE_N = Y["image_n"]
 Y_H = Y["h"]

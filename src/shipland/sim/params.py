@@ -22,6 +22,7 @@ from shipland.ship.motion import sinusoid_tables, square_corners
 from shipland.sim.integrator import sampler_capacity
 from shipland.vision.camera import desired_area
 from shipland.vision.strapdown import camera_tilt_rotation
+from shipland.wind.field import WindParams, wind_params
 
 
 class SimulationParams(NamedTuple):
@@ -194,6 +195,7 @@ class LoopParams(NamedTuple):
     target: TargetParams
     ship: ShipParams
     disturbance: DisturbanceParams
+    wind: WindParams
     translational: TranslationalParams
     estimator: EstimatorParams
     attitude: AttitudeParams
@@ -306,6 +308,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             torque_cos_freq=_vec(dist.torque_cos_frequency_radps),
             torque_scale=dist.scale,
         ),
+        wind=wind_params(cfg, cfg.simulation.duration_s),
         translational=_same_names(TranslationalParams, ctl.translational),
         estimator=EstimatorParams(
             chi=ctl.estimator.chi,

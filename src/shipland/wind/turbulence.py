@@ -98,28 +98,83 @@ def dryden_filter_psd(omega_radps: np.ndarray, sigma: float, length: float, airs
     return scale * (1.0 + 12.0 * x**2) / (1.0 + 4.0 * x**2) ** 2
 
 
+def _rate_systems(params: DrydenParameters, airspeed: float, rotor_diameter_m: float):
+    """``[(A, B, C, columns)]`` of the six-column realisation: u alone; v with the yaw rate
+    ``r_g`` it drives; w with the pitch rate ``q_g``; the roll rate ``p_g`` alone (module
+    docstring). ``C`` has one row per output column."""
+    span = rotor_diameter_m
+    systems = []
+    a_u, b_u, c_u = _state_space(params.sigma_mps[0], params.length_m[0], airspeed, True)
+    systems.append((a_u, b_u, c_u, (0,)))
+    for k, rate_column, lag_s, sign in ((1, 5, 3.0 * span / (math.pi * airspeed), -1.0),
+                                         (2, 4, 4.0 * span / (math.pi * airspeed), 1.0)):
+        a, b, c = _state_space(params.sigma_mps[k], params.length_m[k], airspeed, False)
+        # rate = sign (s / V) / (1 + lag s) applied to the velocity: with the low-pass state
+        # x_l = velocity / (1 + lag s), rate = sign (velocity - x_l) / (lag V)
+        a_aug = np.zeros((3, 3))
+        a_aug[:2, :2] = a
+        a_aug[2, :2] = c[0] / lag_s
+        a_aug[2, 2] = -1.0 / lag_s
+        b_aug = np.vstack([b, [[0.0]]])
+        c_aug = np.zeros((2, 3))
+        c_aug[0, :2] = c[0]
+        c_aug[1, :2] = sign * c[0] / (lag_s * airspeed)
+        c_aug[1, 2] = -sign / (lag_s * airspeed)
+        systems.append((a_aug, b_aug, c_aug, (k, rate_column)))
+    lag_p = 4.0 * span / (math.pi * airspeed)
+    gain_p = (params.sigma_mps[2] * math.sqrt(0.8 / airspeed) * (math.pi / (4.0 * span)) ** (1 / 6)
+              / params.length_m[2] ** (1 / 3))
+    systems.append((np.array([[-1.0 / lag_p]]), np.array([[1.0]]),
+                    np.array([[gain_p / lag_p]]), (3,)))
+    return systems
+
+
+def roll_rate_psd(omega_radps: np.ndarray, sigma_w: float, length_w: float, airspeed: float,
+                  rotor_diameter_m: float) -> np.ndarray:
+    """One-sided spectral density ((rad/s)^2 per rad/s) of the Dryden roll-rate gust ``p_g``."""
+    w = np.asarray(omega_radps, dtype=np.float64)
+    lag = 4.0 * rotor_diameter_m / (math.pi * airspeed)
+    scale = (sigma_w**2 * 0.8 / airspeed * (math.pi / (4.0 * rotor_diameter_m)) ** (1 / 3)
+             / length_w ** (2 / 3))
+    return scale / (1.0 + (lag * w) ** 2)
+
+
 def dryden_series(params: DrydenParameters, airspeed_mps: float, dt_s: float, n_samples: int,
-                  rng: np.random.Generator) -> np.ndarray:
+                  rng: np.random.Generator, rotor_diameter_m: float | None = None) -> np.ndarray:
     """Turbulence velocities (m/s), shape (n_samples, 3), columns u, v, w, at ``j dt_s`` for a
     vehicle moving through frozen turbulence at ``airspeed_mps``, started from the filters'
-    stationary distribution (no transient)."""
+    stationary distribution (no transient).
+
+    With ``rotor_diameter_m`` (the span ``b`` of the handbook's rate forms, m), shape
+    (n_samples, 6): u, v, w and the angular-rate gusts p, q, r (rad/s) of MIL-HDBK-1797,
+    ``q_g = (s/V) / (1 + 4b s/(pi V)) w_g`` and ``r_g = -(s/V) / (1 + 3b s/(pi V)) v_g`` (the
+    gradients ``dw/dx`` and ``-dv/dx`` of a frozen field passed at ``V``, lagged over the span),
+    realised jointly with the velocity they come from.
+    """
     if not (math.isfinite(airspeed_mps) and airspeed_mps > 0.0):
         raise ValueError(f"airspeed_mps must be positive (frozen turbulence needs the vehicle "
                          f"to move through the air), got {airspeed_mps}")
     if not (math.isfinite(dt_s) and dt_s > 0.0):
         raise ValueError(f"dt_s must be positive, got {dt_s}")
-    out = np.empty((int(n_samples), 3))
-    for k in range(3):
-        a, b, c = _state_space(params.sigma_mps[k], params.length_m[k], airspeed_mps, k == 0)
+    if rotor_diameter_m is None:
+        systems = [(*_state_space(params.sigma_mps[k], params.length_m[k], airspeed_mps,
+                                  k == 0), (k,)) for k in range(3)]
+        out = np.empty((int(n_samples), 3))
+    else:
+        if not (math.isfinite(rotor_diameter_m) and rotor_diameter_m > 0.0):
+            raise ValueError(f"rotor_diameter_m must be positive, got {rotor_diameter_m}")
+        systems = _rate_systems(params, airspeed_mps, rotor_diameter_m)
+        out = np.empty((int(n_samples), 6))
+    for a, b, c, columns in systems:
         # white noise of one-sided density 1 per rad/s: E[eta(t) eta(t')] = pi delta(t - t')
         phi, q = _discretise(a, b, dt_s, math.pi)
         stationary = solve_continuous_lyapunov(a, -math.pi * (b @ b.T))
         n = a.shape[0]
         x0 = _factor(stationary) @ rng.standard_normal(n)
         noise = rng.standard_normal((int(n_samples), n)) @ _factor(q).T
-        column = np.empty(int(n_samples))
-        _filter_into(phi, c[0], x0, noise, column)
-        out[:, k] = column
+        states = np.empty((int(n_samples), n))
+        _states_into(phi, x0, noise, states)
+        out[:, list(columns)] = states @ c.T
     return out
 
 
@@ -131,20 +186,17 @@ def _factor(cov: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _filter_into(phi: np.ndarray, c: np.ndarray, x0: np.ndarray, noise: np.ndarray,
-                 out: np.ndarray) -> None:
-    """``out[j] = c x_j``, ``x_{j+1} = phi x_j + noise[j]`` from ``x_0 = x0`` (one component of
-    one or two states)."""
-    x = x0  # the state, updated in place (the caller's own array)
-    for j in range(out.shape[0]):
-        if x.shape[0] == 1:
-            out[j] = c[0] * x[0]
-            x[0] = phi[0, 0] * x[0] + noise[j, 0]
-        else:
-            out[j] = c[0] * x[0] + c[1] * x[1]
-            first = phi[0, 0] * x[0] + phi[0, 1] * x[1] + noise[j, 0]
-            x[1] = phi[1, 0] * x[0] + phi[1, 1] * x[1] + noise[j, 1]
-            x[0] = first
+def _states_into(phi: np.ndarray, x0: np.ndarray, noise: np.ndarray, out: np.ndarray) -> None:
+    """``out[0] = x0``, ``out[j + 1] = phi out[j] + noise[j]``: the filter's states."""
+    n = x0.shape[0]
+    for i in range(n):
+        out[0, i] = x0[i]
+    for j in range(out.shape[0] - 1):
+        for i in range(n):
+            acc = noise[j, i]
+            for m in range(n):
+                acc += phi[i, m] * out[j, m]
+            out[j + 1, i] = acc
 
 
 def one_minus_cosine_gust(time_s: np.ndarray, start_s: float, duration_s: float,
