@@ -369,6 +369,11 @@ def test_summary_matches_the_rows(reference):
     assert (goals["count"], goals["of"]) == (len(met), N)
     times = [r["contact_time_s"] for r in rows if r["contact"]]
     assert summary["contact_time_s"]["max"] == (pytest.approx(max(times)) if times else None)
+    margins = np.array([r["thrust_margin"] for r in rows])
+    assert summary["thrust_margin"]["near_limit"] == int(np.sum(margins < 0.05))
+    assert summary["thrust_margin"]["statistics"]["min"] == pytest.approx(margins.min())
+    peaks = np.array([r["peak_thrust_demand_n"] for r in rows])
+    np.testing.assert_allclose(margins, 1.0 - peaks / 85.0, rtol=1e-12)
     timing = summary["timing"]
     assert timing["runs"] == N and timing["runs_per_second"] > 0
     for name in ("landing_points.png", "landing_error_hist.png", "min_h_hist.png"):

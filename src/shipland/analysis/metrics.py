@@ -103,9 +103,19 @@ def barrier_at_start(signals: dict[str, np.ndarray], fov_radius_m: float, barrie
             "admissible": bool(h0 >= 0.0 and h_dot_plus >= 0.0)}
 
 
+def command_tilt_deg(u_applied: np.ndarray) -> float:
+    """Largest angle (deg) of the passed-on command ``U_con`` (m/s^2, NED: hover is ``g e3``)
+    from the vertical over the rows; NaN rows (none in a finished run) are ignored."""
+    norm = np.linalg.norm(u_applied, axis=1)
+    cos = np.clip(u_applied[:, 2] / np.where(norm > 0.0, norm, np.nan), -1.0, 1.0)
+    angles = np.degrees(np.arccos(cos))
+    return float(np.nanmax(angles)) if np.isfinite(angles).any() else float("nan")
+
+
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
                     desired_depth_m: float, barrier_k1: float = 10.0,
-                    focal_length_m: float | None = None) -> dict:
+                    focal_length_m: float | None = None, thrust_max_n: float | None = None,
+                    max_tilt_deg: float | None = None) -> dict:
     """Metrics of docs/paper-corrections.md §12 from the logged signals of one run.
 
     Parameters
@@ -124,6 +134,10 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     focal_length_m : float, optional
         ``lambda`` (m) of a virtual-plane camera: ``barrier_at_start`` then checks every point
         (:func:`barrier_at_start`); without it, the logged worst point.
+    thrust_max_n, max_tilt_deg : float, optional
+        The rotor's thrust limit (N) and the tilt limit of the command (deg): the margins
+        ``thrust_margin`` (``1 - peak demand / limit``) and ``tilt_margin_deg`` (the limit less
+        ``peak_tilt_deg``, the largest angle of the passed-on ``U_con`` from the vertical).
     """
     time = signals["time"]
     err = signals["feature_error"]
@@ -133,6 +147,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     after10 = time >= 10.0
     h = signals["h"]
     min_h = float(h.min())
+    peak_tilt = command_tilt_deg(signals["u_applied"])
     contact = contact_record(time, signals["gear_height"], signals["position"],
                              signals["velocity"], signals["ship_position"],
                              signals["ship_velocity"], signals["ship_euler"],
@@ -162,4 +177,8 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         "d_rms_after_3s": _rmse_after(np.zeros_like(signals["d_true"]), signals["d_true"], time,
                                       3.0),
         "v_hat_rmse_after_1s": _rmse_after(signals["v_a_hat"], signals["v_a"], time, 1.0),
+        "peak_tilt_deg": peak_tilt,
+        "thrust_margin": (None if thrust_max_n is None
+                          else 1.0 - float(signals["thrust_demand"].max()) / thrust_max_n),
+        "tilt_margin_deg": None if max_tilt_deg is None else max_tilt_deg - peak_tilt,
     }

@@ -79,6 +79,8 @@ def _print_summary(summary: dict, out: Path) -> None:
     square = summary["inside_square"]
     h = summary["h_nonnegative"]
     timing = summary["timing"]
+    margin = summary["thrust_margin"]
+    margin_stats = margin["statistics"]
     lines = [
         f"runs              {summary['rows']} of {summary['runs']}: {counts}",
         f"h >= 0            {h['count']} of {h['of']} runs",
@@ -91,6 +93,10 @@ def _print_summary(summary: dict, out: Path) -> None:
         f"{goals['max_error_m'] * 100:g} cm, <= {goals['max_speed_mps']:g} m/s, within "
         f"{goals['max_time_s']:g} s; latest contact "
         f"{fmt(summary['contact_time_s']['max'], ' s', 2)})",
+        f"thrust margin     min {fmt(margin_stats and margin_stats['min'], '', 3)}, "
+        f"p50 {fmt(margin_stats and margin_stats['p50'], '', 3)}; "
+        f"{'n/a' if margin['near_limit'] is None else margin['near_limit']} runs within "
+        f"{margin['near_fraction'] * 100:g} % of the thrust limit",
         f"this session      {timing['runs']} runs in {fmt(timing['wall_time_s'], ' s', 1)} "
         f"({fmt(timing['runs_per_second'], ' runs/s', 2)}, {timing['executor']}, "
         f"{timing['workers']} workers)",

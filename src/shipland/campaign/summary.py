@@ -38,11 +38,12 @@ def horizontal_landing_error(table: pa.Table) -> np.ndarray:
 
 
 def statistics(values: np.ndarray) -> dict[str, Any]:
-    """Count, mean, median, 95th percentile and maximum of the finite values (None if none)."""
+    """Count, minimum, mean, median, 95th percentile and maximum of the finite values (None if
+    none)."""
     finite = values[np.isfinite(values)]
     if finite.size == 0:
-        return {"count": 0, "mean": None, "p50": None, "p95": None, "max": None}
-    return {"count": int(finite.size), "mean": float(finite.mean()),
+        return {"count": 0, "min": None, "mean": None, "p50": None, "p95": None, "max": None}
+    return {"count": int(finite.size), "min": float(finite.min()), "mean": float(finite.mean()),
             "p50": float(np.percentile(finite, 50)), "p95": float(np.percentile(finite, 95)),
             "max": float(finite.max())}
 
@@ -63,6 +64,16 @@ def touchdown_goals(table: pa.Table, max_error_m: float = 0.05, max_speed_mps: f
     return {"max_error_m": max_error_m, "max_speed_mps": max_speed_mps,
             "max_time_s": max_time_s, "count": int(met.sum()), "of": table.num_rows,
             "fraction": _fraction(int(met.sum()), table.num_rows)}
+
+
+def thrust_margin_summary(table: pa.Table, near: float = 0.05) -> dict[str, Any]:
+    """Statistics of the runs' thrust margin (``1 - peak demand / limit``) and how many runs
+    came within ``near`` of the limit (or past it); absent in tables of older campaigns."""
+    if "thrust_margin" not in table.column_names:
+        return {"near_fraction": near, "near_limit": None, "statistics": None}
+    margin = column(table, "thrust_margin")
+    return {"near_fraction": near, "near_limit": int(np.sum(margin < near)),
+            "statistics": statistics(margin)}
 
 
 def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
@@ -91,7 +102,7 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
         missing or non-finite ``min_h_m2`` counts as failing); ``landing_error_10s_m``
         (horizontal landing-point error at 10 s) and ``contact_error_m`` (contact position
         error, runs with contact) and ``contact_time_s`` statistics; ``touchdown_goals``
-        (:func:`touchdown_goals`);
+        (:func:`touchdown_goals`); ``thrust_margin`` (:func:`thrust_margin_summary`);
         ``inside_square`` (landing points with ``|x|, |y| <= half side``, among all rows: a run
         without a finite landing point counts as outside); ``timing``, this session's, with
         its runs per second; ``sessions``, the number of sessions and their runs and wall time
@@ -121,6 +132,7 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
         "contact_error_m": statistics(column(table, "contact_position_error_m")),
         "contact_time_s": statistics(column(table, "contact_time_s")),
         "touchdown_goals": touchdown_goals(table),
+        "thrust_margin": thrust_margin_summary(table),
         "inside_square": {"side_m": 2 * target_half_side_m, "count": int(inside.sum()),
                           "of": rows, "fraction": _fraction(int(inside.sum()), rows)},
         "timing": {

@@ -206,7 +206,9 @@ def simulate(
 
     metrics = landing_metrics(signals, sim.dt_s * log_every, cfg.camera.fov_radius_m,
                               cfg.camera.desired_depth_m, cfg.controller.safety.k1,
-                              cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None)
+                              cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
+                              thrust_max_n=cfg.helicopter.thrust_max_n,
+                              max_tilt_deg=cfg.controller.limits.max_tilt_deg)
     if code in END_REASONS:
         status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
