@@ -236,3 +236,13 @@ def test_a_gust_needs_a_direction():
     with pytest.raises(Exception, match="direction"):
         load_scenario("A", {"disturbance.model": "wind",
                             "disturbance.wind.gusts": [{"direction": [0.0, 0.0, 0.0]}]})
+
+
+def test_the_tilt_of_the_command_is_its_angle_from_the_vertical():
+    from shipland.analysis.metrics import command_tilt_deg
+
+    g = 9.81
+    u = np.array([[0.0, 0.0, g], [g * math.tan(math.radians(20.0)), 0.0, g],
+                  [0.0, -g * math.tan(math.radians(35.0)), g]])
+    assert command_tilt_deg(u) == pytest.approx(35.0)
+    assert command_tilt_deg(u[:1]) == pytest.approx(0.0)
