@@ -125,9 +125,9 @@ def test_board_layout(board):
     assert central_cells_white(DEFAULT_BIG_ID)
     assert board.nested_half_side_m == pytest.approx(1.25 * (H / 4.0) / 2.0)
     c0 = board.corners_texture_px(0)
-    # 128 texels per cell, 2 quiet cells: the big marker's black square spans texels 256..1279
-    np.testing.assert_allclose(c0, [[1279.5, 1279.5], [255.5, 1279.5], [255.5, 255.5],
-                                    [1279.5, 255.5]])
+    # 64 texels per cell, 2 quiet cells: the big marker's black square spans texels 128..639
+    np.testing.assert_allclose(c0, [[639.5, 639.5], [127.5, 639.5], [127.5, 127.5],
+                                    [639.5, 127.5]])
     np.testing.assert_allclose(board.corners_texture_px(2), c0 / 4.0)
     # pyrDown keeps pixel 2 i at i (level L coordinate = level 0 coordinate / 2^L)
     impulse = np.zeros((64, 64), np.float32)
@@ -420,7 +420,7 @@ def _attitude_errors(board, tilt_deg: float, z: float, n: int, seed: int) -> np.
 
 def test_deck_attitude_tilted_deck(board):
     """Camera 3 m above, looking down, deck tilted 15 deg (any axis and heading), 2 grey levels
-    of noise: attitude error under 1 deg (measured: mean 0.23, max 0.58 deg over 20 frames)."""
+    of noise: attitude error under 1 deg (measured: mean 0.24, max 0.61 deg over 20 frames)."""
     err = _attitude_errors(board, 15.0, 3.0, 20, seed=2)
     print(f"\n15 deg tilt at 3 m: mean {err.mean():.2f}, max {err.max():.2f} deg")
     assert err.max() < 1.0
@@ -429,7 +429,7 @@ def test_deck_attitude_tilted_deck(board):
 def test_deck_attitude_level_deck_seen_straight_down(board):
     """Level deck at 4 m, straight down, with noise: the two IPPE poses of a square seen
     face-on are close in reprojection, so noise picks the wrong one often. Measured over 20
-    frames: mean 2.9 deg, max 7.1 deg, against a mean of 0.3 deg for a 15 deg tilt at 4 m. A
+    frames: mean 3.0 deg, max 7.0 deg, against a mean of 0.3 deg for a 15 deg tilt at 4 m. A
     controller should not take the deck attitude from the image near face-on."""
     err = _attitude_errors(board, 0.0, 4.0, 20, seed=2)
     tilted = _attitude_errors(board, 15.0, 4.0, 20, seed=2)
@@ -446,7 +446,7 @@ def test_deck_attitude_level_deck_seen_straight_down(board):
 def test_nested_marker_close_to_the_deck(board, hfov_deg, z_range):
     """The big marker overflows the image; the nested one gives the target's corners through
     the deck plane, to 0.5 % of the target's side (then 500 to 1200 px; the nested corners'
-    errors grow 6.4 times and more on the target's). Measured: nested corners within 0.07 px,
+    errors grow 6.4 times and more on the target's). Measured: nested corners within 0.04 px,
     target corners within 0.25 % of its side."""
     s = SensorModel(hfov_deg=hfov_deg)
     renderer, detector = FrameRenderer(s, board), MarkerDetector(s, board)

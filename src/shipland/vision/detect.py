@@ -64,9 +64,10 @@ from shipland.vision.sensor import SensorModel, import_cv2
 _MASK_QUANTILE = 0.9
 #: Smallest module (cell) size (px) whose edges are refined; smaller markers keep OpenCV's corners.
 _MIN_MODULE_PX = 1.2
-#: Edge profiles reach this many modules either side of the edge (1 px at least, 6 px at most):
-#: the black border is one module wide.
+#: Edge profiles reach this many modules either side of the edge (1 px at least, 6 px at
+#: most): the black border is one module wide.
 _REACH_MODULES = 0.8
+_MAX_REACH_PX = 6.0
 #: The edge-width gate never goes under this (px): a sharp edge is about a pixel wide.
 _MIN_BLUR_GATE_PX = 1.5
 #: Next and previous corner of each corner (cheaper than np.roll on four rows).
@@ -280,7 +281,8 @@ class MarkerDetector:
         ``max(roi_margin_px, roi_margin_fraction * side)``.
     half_res_side_px, upsample_side_px : float
         Search at half resolution when the previous marker's side exceeds the first, at double
-        resolution when it is under the second (px).
+        resolution when it is under the second (px). At half resolution a marker is still 40 px
+        and more, well above OpenCV's 17 px limit; the corners are refined at full resolution.
     threshold_window_px : int
         Window of OpenCV's adaptive threshold (px at the search resolution, odd). One window,
         not OpenCV's three (3, 13, 23): the 3 px one mostly finds noise and costs most of the time;
@@ -297,7 +299,7 @@ class MarkerDetector:
                  max_jump_fraction: float = 0.25, max_edge_rms_px: float = 0.5,
                  max_edge_width_modules: float = 0.4,
                  roi_margin_px: float = 24.0, roi_margin_fraction: float = 0.5,
-                 half_res_side_px: float = 160.0, upsample_side_px: float = 28.0,
+                 half_res_side_px: float = 80.0, upsample_side_px: float = 28.0,
                  threshold_window_px: int = 7, refine_edges: bool = True):
         cv2 = import_cv2()
         if threshold_window_px < 3 or threshold_window_px % 2 == 0:
@@ -357,7 +359,12 @@ class MarkerDetector:
             return self._search(image, box, 1.0, None, previous)
         if previous is not None:
             target_side = _side_px(previous.corners_px)
-            box = self._roi_around(previous.corners_px, target_side)
+            if previous.marker == "nested" and not _within(previous.corners_px, (w, h), 0.0):
+                # the big marker overflows the image: look around the nested one only (the big
+                # one is looked for where the nested one puts it, _find_big_behind)
+                box = self._roi_around(previous.marker_corners_px, previous.side_px)
+            else:
+                box = self._roi_around(previous.corners_px, target_side)
             scale = self._search_scale(previous.side_px)
             det = self._search(image, box, scale, target_side, previous)
             if det is not None:
@@ -495,7 +502,7 @@ class MarkerDetector:
 
     def _refine(self, image: np.ndarray, corners: np.ndarray, side: float) -> np.ndarray | None:
         """Corners from lines fitted to the four edges (module docstring), or ``None``."""
-        reach = float(np.clip(_REACH_MODULES * side / 8.0, 1.0, 6.0))
+        reach = float(np.clip(_REACH_MODULES * side / 8.0, 1.0, _MAX_REACH_PX))
         stations = int(np.clip(side / 1.5, 6, _MAX_STATIONS))
         max_width = max(_MIN_BLUR_GATE_PX, self.max_edge_width_modules * side / 8.0)
         pts, which, width = _edge_points(image, corners, reach, stations)

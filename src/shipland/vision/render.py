@@ -165,7 +165,7 @@ class MarkerBoard:
     @classmethod
     def create(cls, half_side_m: float = 0.1, *, big_id: int = DEFAULT_BIG_ID,
                nested_id: int = DEFAULT_NESTED_ID, nested_cells: float = 1.25,
-               quiet_cells: int = 2, texels_per_cell: int = 128,
+               quiet_cells: int = 2, texels_per_cell: int = 64,
                deck_half_extent_m: float = 6.0, deck_texel_m: float = 0.01,
                seed: int = 0) -> MarkerBoard:
         """Build the textures.
@@ -451,12 +451,18 @@ class FrameRenderer:
     texel_px : float
         Target size of a texel on the image (px) when picking a pyramid level
         (:func:`_mip_level`): texels then cover ``[texel_px / 2, texel_px)`` px, or more close up.
+    deck_half_res : bool
+        Warp the deck texture at half resolution and upsample it (bilinear): a quarter of the
+        dearest step for a background that carries no measured edge (the marker patch, quiet
+        zone included, is always warped at full resolution).
     """
 
-    def __init__(self, sensor: SensorModel, board: MarkerBoard, *, texel_px: float = 1.0):
+    def __init__(self, sensor: SensorModel, board: MarkerBoard, *, texel_px: float = 1.0,
+                 deck_half_res: bool = True):
         self.sensor = sensor
         self.board = board
         self.texel_px = float(texel_px)
+        self.deck_half_res = bool(deck_half_res)
         maps = sensor.distortion_maps()
         if maps is None:
             self._canvas_size = sensor.size
@@ -532,11 +538,7 @@ class FrameRenderer:
         in_front = bool(np.all(proj[:, 2] > 0.0))
         xy = proj[:, :2] / proj[:, 2:] if in_front else None
         if not (in_front and _covers(xy, w, h)):
-            lv = _mip_level(h_plane @ board.texture_to_deck("deck", 0), self._deck_centre,
-                            len(board.deck_levels), self.texel_px)
-            cv2.warpPerspective(board.deck_levels[lv], h_plane @ board.texture_to_deck("deck", lv),
-                                (w, h), dst=canvas, flags=cv2.INTER_LINEAR,
-                                borderMode=cv2.BORDER_CONSTANT, borderValue=SEA)
+            self._draw_deck(cv2, canvas, h_plane)
         if in_front:
             x0 = max(0, int(math.floor(xy[:, 0].min())) - 1)
             y0 = max(0, int(math.floor(xy[:, 1].min())) - 1)
@@ -550,6 +552,33 @@ class FrameRenderer:
         cv2.warpPerspective(board.patch_levels[lp], to_box @ h_patch, (x1 - x0, y1 - y0),
                             dst=canvas[y0:y1, x0:x1], flags=cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_TRANSPARENT)
+
+    def _draw_deck(self, cv2, canvas: np.ndarray, h_plane: np.ndarray) -> None:
+        """The deck texture over the whole canvas, at half resolution if so set: a half-size
+        pixel ``i`` is centred on full-size ``2 i + 1/2`` (as :func:`cv2.resize` has it)."""
+        board = self.board
+        w, h = self._canvas_size
+        if self.deck_half_res:
+            hw, hh = (w + 1) // 2, (h + 1) // 2
+            to_half = np.array([[0.5, 0.0, -0.25], [0.0, 0.5, -0.25], [0.0, 0.0, 1.0]])
+            h_half = to_half @ h_plane
+            lv = _mip_level(h_half @ board.texture_to_deck("deck", 0), self._deck_centre,
+                            len(board.deck_levels), self.texel_px)
+            half = cv2.warpPerspective(board.deck_levels[lv],
+                                       h_half @ board.texture_to_deck("deck", lv), (hw, hh),
+                                       flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                                       borderValue=SEA)
+            if 2 * hw == w and 2 * hh == h:
+                cv2.resize(half, (w, h), dst=canvas, interpolation=cv2.INTER_LINEAR)
+            else:  # odd size: upsample to even, keep the top-left part (same pixel centres)
+                canvas[:] = cv2.resize(half, (2 * hw, 2 * hh),
+                                       interpolation=cv2.INTER_LINEAR)[:h, :w]
+            return
+        lv = _mip_level(h_plane @ board.texture_to_deck("deck", 0), self._deck_centre,
+                        len(board.deck_levels), self.texel_px)
+        cv2.warpPerspective(board.deck_levels[lv], h_plane @ board.texture_to_deck("deck", lv),
+                            (w, h), dst=canvas, flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_CONSTANT, borderValue=SEA)
 
     def _fill_sky(self, cv2, canvas: np.ndarray, n_c: np.ndarray) -> None:
         """Fill the pixels whose rays do not meet the deck plane in front of the camera.
