@@ -8,6 +8,8 @@ the deck), so the order checked here is the order the loop uses.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -23,10 +25,12 @@ from shipland.vision.detect import (  # noqa: E402
     undistort_corners,
 )
 from shipland.vision.render import (  # noqa: E402
+    BLACK,
     DARK,
     DEFAULT_BIG_ID,
     DICTIONARY,
     SKY,
+    WHITE,
     FrameRenderer,
     MarkerBoard,
     blur_displacement_px,
@@ -34,6 +38,7 @@ from shipland.vision.render import (  # noqa: E402
     central_cells_white,
     deck_frame_from_corners,
     noise_table,
+    plane_homography,
     render_frame,
     true_corners_px,
 )
@@ -193,6 +198,30 @@ def test_horizon_and_camera_below_the_deck(board):
     assert (below == DARK).all()
 
 
+def test_rendered_edges_sit_at_the_true_edges(board):
+    """The big marker's left edge, found on rows of a clean frame where the grey level crosses
+    half-way from white to black, against its true position, over sub-pixel shifts of the camera
+    and heights from 0.2 m (sharp level-0 texture) to 4 m. Measured RMS: 0.04 px at most (0.17 px
+    close up if the level-0 texture is not blurred to the pyramid's edge width)."""
+    renderer = FrameRenderer(CLEAN, board)
+    rng = np.random.default_rng(0)
+    level = 0.5 * (WHITE + BLACK)
+    for z in (0.2, 0.27, 0.35, 1.0, 2.5, 4.0):
+        errors = []
+        for _ in range(12):
+            pos = np.array([rng.uniform(-0.003, 0.003) * z, 0.0004, -z])
+            image = renderer.render(down(), pos, deck_corners())
+            truth = true_corners_px(CLEAN, down(), pos, deck_corners())
+            row = int(round(truth[:, 1].mean()))
+            profile = image[row - 2:row + 3].astype(float).mean(axis=0)
+            x = np.arange(int(truth[2, 0]) - 4, int(truth[2, 0]) + 5)
+            v = profile[x]
+            k = np.nonzero((v[:-1] >= level) & (v[1:] < level))[0][0]
+            errors.append(x[k] + (v[k] - level) / (v[k] - v[k + 1]) - truth[2, 0])
+        rms = float(np.sqrt(np.mean(np.square(errors))))
+        assert rms < 0.08, (z, rms)
+
+
 def test_deck_frame_from_corners():
     corners = deck_corners(12.0, 0.7, 30.0, centre=(3.0, -2.0, 0.5))
     centre, r_id, half = deck_frame_from_corners(corners)
@@ -201,6 +230,15 @@ def test_deck_frame_from_corners():
     expected = (Rotation.from_euler("z", 30.0, degrees=True) * Rotation.from_rotvec(
         np.radians(12.0) * np.array([np.cos(0.7), np.sin(0.7), 0.0]))).as_matrix()
     np.testing.assert_allclose(r_id, expected, atol=1e-12)
+
+
+def test_plane_homography_maps_the_board_onto_the_corners(board):
+    corners = deck_corners(12.0, 0.7, 30.0)
+    cam, pos = down(10.0), np.array([0.2, -0.1, -2.5])
+    hom = plane_homography(CLEAN, cam, pos, corners, board)
+    deck = np.c_[square_corners(H)[:, :2], np.ones(4)] @ hom.T
+    np.testing.assert_allclose(deck[:, :2] / deck[:, 2:],
+                               true_corners_px(CLEAN, cam, pos, corners), atol=1e-9)
 
 
 def test_blur_displacement_of_a_moving_camera():
@@ -216,7 +254,8 @@ def test_blur_displacement_of_a_moving_camera():
 # --- corners ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("hfov_deg", "z_range"), [(70.0, (2.0, 5.5)), (40.0, (2.0, 8.0))])
+@pytest.mark.parametrize(("hfov_deg", "z_range"), [(70.0, (2.0, 5.5)), (40.0, (2.0, 8.0)),
+                                                    (70.0, (0.25, 0.6))])
 def test_corner_accuracy_on_clean_frames(board, hfov_deg, z_range):
     """Many random poses, tilted deck (up to 15 deg) and camera (up to 10 deg), any heading.
 
@@ -366,7 +405,7 @@ def test_jump_gate_and_roi(board):
     tracked = detector.detect(image, previous=full)  # region of interest around the last one
     assert tracked is not None
     np.testing.assert_allclose(tracked.corners_px, full.corners_px, atol=0.05)
-    moved = type(full)(**{**full.__dict__, "corners_px": full.corners_px + 60.0})
+    moved = dataclasses.replace(full, corners_px=full.corners_px + 60.0)
     assert detector.detect(image, previous=moved) is None  # a 60 px jump
     x0, y0 = np.floor(full.corners_px.min(axis=0)).astype(int) - 10
     x1, y1 = np.ceil(full.corners_px.max(axis=0)).astype(int) + 10

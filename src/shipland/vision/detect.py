@@ -35,19 +35,20 @@ image).
 
 Nested markers and OpenCV
 -------------------------
-OpenCV (4.7 to 5.1) drops a marker candidate that contains an identified marker, so with both
-markers in view it returns only the nested one. The detector then masks the nested marker with
-the white of the big marker's central cells (where it sits, :class:`MarkerBoard`) and runs once
-more on the region where the big marker must be. Where the parameters offer
-``detectNestedMarkers`` it is switched on instead.
+OpenCV 5.1 (and the 4.x releases with its candidate tree) drops a marker candidate that contains
+an identified marker, so with both markers in view it returns only the nested one. The detector
+then masks the nested marker with the white of the big marker's central cells (where it sits,
+:class:`MarkerBoard`) and runs once more on the region where the big marker must be. Where the
+parameters offer ``detectNestedMarkers`` it is switched on instead.
 
 Speed
 -----
 With ``previous`` (the last detection), the search is confined to a region of interest around
 its target corners, at half resolution when the marker is large (``half_res_side_px``) and at
-double resolution when it is small (``upsample_side_px``, which also extends the detection range);
-the corners are always refined on the full-resolution image. A region that finds nothing falls
-back to the whole frame.
+double resolution when it is small (``upsample_side_px``: a 0.2 m marker seen by the default
+sensor is then tracked out to 6 m, 15 px, against 4.8 m without; found from nothing, it needs
+16 px, 5.7 m); the corners are always refined on the full-resolution image. A region that finds
+nothing falls back to the whole frame.
 """
 
 from __future__ import annotations
@@ -70,9 +71,9 @@ _REACH_MODULES = 0.8
 _MAX_REACH_PX = 6.0
 #: The edge-width gate never goes under this (px): a sharp edge is about a pixel wide.
 _MIN_BLUR_GATE_PX = 1.5
-#: Next and previous corner of each corner (cheaper than np.roll on four rows).
 #: Profiles per side at most (more average the noise down but cost time).
 _MAX_STATIONS = 40
+#: Next and previous corner of each corner (cheaper than np.roll on four rows).
 _NEXT = np.array([1, 2, 3, 0])
 _PREV = np.array([3, 0, 1, 2])
 
@@ -273,9 +274,10 @@ class MarkerDetector:
         Reject a marker whose edges fit their lines worse than this (RMS, px).
     max_edge_width_modules : float
         Reject a marker with a side whose median edge width (25 % to 75 % of the contrast) exceeds
-        this many modules (cells), 1.5 px at least: motion blur of more than about twice that
-        (a box blur of length ``L`` has a width ``L / 2``), where the bits and the corners blur
-        together.
+        this many modules (cells), 1.5 px at least. A motion blur of length ``L`` widens edges
+        across it by about ``L / 2``: this rejects blur of more than about 0.8 module, where the
+        border and the bits next to it smear together and the corners drift (a 10 px blur on a
+        46 px marker moved them 1.4 px before this gate).
     roi_margin_px, roi_margin_fraction : float
         Region of interest: the box of the previous target corners grown by
         ``max(roi_margin_px, roi_margin_fraction * side)``.
@@ -285,9 +287,9 @@ class MarkerDetector:
         and more, well above OpenCV's 17 px limit; the corners are refined at full resolution.
     threshold_window_px : int
         Window of OpenCV's adaptive threshold (px at the search resolution, odd). One window,
-        not OpenCV's three (3, 13, 23): the 3 px one mostly finds noise and costs most of the time;
-        a ring a few pixels wide along the black border is all a candidate needs, so one
-        small window finds markers of any size.
+        not OpenCV's three (3, 13, 23): a ring a few pixels wide along the black border is all a
+        candidate needs, so one small window finds markers of any size from about 16 px, at a
+        third of the cost (the three find a few more markers of 12 to 16 px).
     refine_edges : bool
         Refine OpenCV's corners from the edges (module docstring); off: OpenCV's
         ``CORNER_REFINE_SUBPIX`` corners.
@@ -320,7 +322,7 @@ class MarkerDetector:
         self.refine_edges = bool(refine_edges)
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-        params.minDistanceToBorder = 0  # OpenCV >= 4.14 drops markers near the border otherwise
+        params.minDistanceToBorder = 0  # OpenCV's own (3 px in 5.1) would drop edge markers
         params.adaptiveThreshWinSizeMin = int(threshold_window_px)
         params.adaptiveThreshWinSizeMax = int(threshold_window_px)
         self._nested_native = hasattr(params, "detectNestedMarkers")
@@ -452,7 +454,7 @@ class MarkerDetector:
         cv2 = import_cv2()
         guess = self._big_from_nested(nested)
         side = _side_px(guess)
-        if not _within(guess, self.sensor.size, -0.25 * side):  # (a rough guess)
+        if not _within(guess, self.sensor.size, -0.1 * side):  # (a rough guess)
             return None
         x0, y0, x1, y1 = self._roi_around(guess, 0.5 * side)
         sub = image[y0:y1, x0:x1].copy()

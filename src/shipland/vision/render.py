@@ -125,11 +125,12 @@ class MarkerBoard:
     * Nested marker: 36h11 ``nested_id``, same orientation, centred at the landing point, black
       square of ``nested_cells`` big cells, so its half side is ``nested_half_side_m =
       nested_cells c / 2``. It lies on the big marker's four central data cells, which must be
-      white (``big_id`` is checked): with ``nested_cells <= 1.5`` its black part covers at most
-      a third of the sampled area of each of those cells (OpenCV samples each cell away from a
-      13 % margin and thresholds at half), so no bit of the big marker flips and both decode with
-      no corrected bits. The big marker's white around it is the nested marker's quiet zone
-      (``(2 - nested_cells) / 2`` big cells).
+      white (``big_id`` is checked). OpenCV reads a cell as white when more than half of it is
+      white (on a perspective-free copy of the marker); with ``nested_cells <= 1.25`` the nested
+      marker covers at most ``(1.25 / 2)^2 = 0.39`` of each of those cells and is about 70 %
+      black, so they stay 70 % white or more: no bit of the big marker flips and both decode
+      with no corrected bits (``tests/test_vision_render.py`` checks it). The big marker's white
+      around it is the nested marker's quiet zone (``(2 - nested_cells) / 2`` big cells).
     * Deck: a square texture of half extent ``deck_half_extent_m``, grey with low-contrast noise,
       a touchdown circle (radius ``10 h``) and a centreline along deck x; the sea beyond.
 
@@ -177,7 +178,7 @@ class MarkerBoard:
         big_id, nested_id : int
             36h11 ids; ``big_id`` must have white central cells (:func:`central_cells_white`).
         nested_cells : float
-            Nested marker's side in big cells, in (0, 1.5]; ``nested_cells * texels_per_cell``
+            Nested marker's side in big cells, in (0, 1.25]; ``nested_cells * texels_per_cell``
             must be a multiple of 8.
         quiet_cells : int
             White border around the big marker (cells).
@@ -191,8 +192,9 @@ class MarkerBoard:
         cv2 = import_cv2()
         if half_side_m <= 0.0:
             raise ValueError("half_side_m: must be positive")
-        if not 0.0 < nested_cells <= 1.5:
-            raise ValueError("nested_cells: in (0, 1.5] (it must stay on the central cells)")
+        if not 0.0 < nested_cells <= 1.25:
+            raise ValueError("nested_cells: in (0, 1.25] (the big marker's central cells must "
+                             "stay white)")
         nested_tex = nested_cells * texels_per_cell
         if abs(nested_tex - round(nested_tex)) > 1e-9 or round(nested_tex) % MARKER_CELLS:
             raise ValueError("nested_cells * texels_per_cell: must be a multiple of 8 texels")
@@ -453,8 +455,8 @@ class FrameRenderer:
         (:func:`_mip_level`): texels then cover ``[texel_px / 2, texel_px)`` px, or more close up.
     deck_half_res : bool
         Warp the deck texture at half resolution and upsample it (bilinear): a quarter of the
-        dearest step for a background that carries no measured edge (the marker patch, quiet
-        zone included, is always warped at full resolution).
+        work of the costliest step, for a background that carries no measured edge (the marker
+        patch, quiet zone included, is always warped at full resolution).
     """
 
     def __init__(self, sensor: SensorModel, board: MarkerBoard, *, texel_px: float = 1.0,
