@@ -12,8 +12,9 @@ incomplete, ``docs/paper-corrections.md`` says what shipland computes instead.
 
 import shipland.jit  # noqa: F401  (first: it keys numba's disk cache before anything compiles)
 from shipland.config import ConfigError, ScenarioConfig, load_scenario
+from shipland.metadata import __version__
 from shipland.sim.result import RunStatus, SimResult
 from shipland.sim.simulate import simulate
 
-__all__ = ["ConfigError", "RunStatus", "ScenarioConfig", "SimResult", "load_scenario", "simulate"]
-__version__ = "0.1.0"
+__all__ = ["ConfigError", "RunStatus", "ScenarioConfig", "SimResult", "__version__",
+           "load_scenario", "simulate"]

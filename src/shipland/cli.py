@@ -184,9 +184,49 @@ def _register_validate(sub: argparse._SubParsersAction) -> None:
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from shipland.config import load_scenario
+    from shipland.config.loader import ScenarioValidationError
 
-    cfg = load_scenario(args.file)
+    try:
+        cfg = load_scenario(args.file)
+    except ScenarioValidationError as exc:  # every bad field, one line each
+        for problem in exc.problems:
+            _error(problem)
+        return EXIT_BAD_INPUT
     print(f"{args.file}: valid scenario {cfg.name!r}")
+    return 0
+
+
+@subcommand
+def _register_schema(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("schema", help="print the JSON Schema of a scenario file (for editors "
+                                      "that complete and check TOML)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="write it to FILE instead of printing it")
+    p.set_defaults(func=_cmd_schema)
+
+
+def scenario_json_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a scenario file, from the pydantic schema."""
+    from shipland import __version__
+    from shipland.config import ScenarioConfig
+
+    schema = ScenarioConfig.model_json_schema()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "title": "shipland scenario",
+            "description": f"A shipland {__version__} scenario file (TOML): "
+                           "every field name carries its unit.", **{
+                k: v for k, v in schema.items() if k not in ("title", "description")}}
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    import json
+
+    text = json.dumps(scenario_json_schema(), indent=2) + "\n"
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        args.out.write_text(text)
+        print(f"written to {args.out}")
     return 0
 
 

@@ -364,6 +364,9 @@ class DaskExecutor:
         self.max_in_flight = CHUNKS_IN_FLIGHT_PER_WORKER
 
     def __enter__(self) -> DaskExecutor:
+        from shipland.metadata import require
+
+        require("distributed", "dask", "--scheduler")
         from dask.distributed import Client
 
         from shipland.campaign.dask_plugin import InitWorker

@@ -24,8 +24,31 @@ class ConfigError(ValueError):
     """A scenario configuration that cannot be used; the message is one line."""
 
 
+class ScenarioValidationError(ConfigError):
+    """A scenario the schema rejects. The message is one line (the first problem and how many
+    more); :attr:`problems` holds every problem, one line each, ``FIELD: message (got VALUE)``.
+    """
+
+    def __init__(self, message: str, problems: list[str] | None = None) -> None:
+        super().__init__(message)
+        self.problems = list(problems) if problems else [message]
+
+
+def validation_problems(err: ValidationError) -> list[str]:
+    """Every problem of a pydantic validation error, one line each,
+    ``FIELD: message (got VALUE)``."""
+    return [_format_error_line(item) for item in err.errors()]
+
+
 def _format_validation_error(err: ValidationError) -> str:
-    first = err.errors()[0]
+    text = _format_error_line(err.errors()[0])
+    more = len(err.errors()) - 1
+    if more:
+        text += f" [+{more} more error{'s' if more > 1 else ''}]"
+    return text
+
+
+def _format_error_line(first: dict[str, Any]) -> str:
     loc = ".".join(str(part) for part in first["loc"])
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
@@ -39,10 +62,7 @@ def _format_validation_error(err: ValidationError) -> str:
     text = f"{loc}: {msg}" if loc else msg
     if first["type"] != "extra_forbidden" and not isinstance(given, dict):
         text += f" (got {given!r})"
-    more = len(err.errors()) - 1
-    if more:
-        text += f" [+{more} more error{'s' if more > 1 else ''}]"
-    return text
+    return " ".join(text.split())
 
 
 def builtin_scenario_text(name: str) -> str:
@@ -127,7 +147,8 @@ def validate_scenario(data: dict[str, Any]) -> ScenarioConfig:
     try:
         return ScenarioConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(_format_validation_error(exc)) from None
+        raise ScenarioValidationError(_format_validation_error(exc),
+                                      validation_problems(exc)) from None
 
 
 def load_scenario(

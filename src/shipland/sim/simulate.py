@@ -15,6 +15,7 @@ from shipland.control.chebyshev import N_BASIS
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.jit import compile_notice
 from shipland.jsonio import finite_or_none
+from shipland.metadata import __version__
 from shipland.sim.blocks import (
     CAMERA_FRAME_SIZE,
     camera_frame_into,
@@ -237,6 +238,7 @@ def simulate(
         "dt_s": sim.dt_s,
         "duration_s": sim.duration_s,
         "log_period_s": sim.dt_s * log_every,
+        "shipland_version": __version__,
     }
     if prediction is not None:
         metrics["prediction"] = prediction.to_dict()
@@ -259,6 +261,7 @@ def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> Sim
         "visibility": cfg.controller.safety.enabled,
         "prediction": prediction.to_dict(),
         "wall_time_s": _time.perf_counter() - wall_start,
+        "shipland_version": __version__,
     }
     empty = {f.name: np.zeros((0, f.size)) if f.size > 1 else np.zeros(0) for f in SIGNAL_FIELDS}
     return SimResult(cfg, RunStatus.NO_WINDOW, message, metrics, empty, prediction)
