@@ -81,31 +81,43 @@ def _register_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default results/run-SCENARIO)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    add_format_option(p)
     p.set_defaults(func=_cmd_run)
 
 
+def add_format_option(parser: argparse.ArgumentParser) -> None:
+    """``--format npz|netcdf``: the time-series file of a run folder."""
+    parser.add_argument("--format", choices=["npz", "netcdf"], default="npz",
+                        help="time series as timeseries.npz (default) or timeseries.nc "
+                             "(netCDF with dimensions and units; needs shipland[analysis])")
+
+
+def save_run_figures(result, out: Path) -> list[Path]:
+    """Write every figure of a run into its folder (the predictor's too, when it chose t0);
+    returns their paths."""
+    paths = result.plot_all(out) if result.signals["time"].size else []
+    if result.prediction is not None:
+        from shipland.prediction.cli import save_prediction_figures
+
+        paths += save_prediction_figures(result.config, result.prediction, out)
+    return paths
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from shipland.config import dump_scenario, load_scenario
-    from shipland.jsonio import dumps
+    from shipland.config import load_scenario
+    from shipland.metadata import require
     from shipland.sim.simulate import simulate
 
     overrides = overrides_from_args(args)
     cfg = load_scenario(args.scenario, overrides)  # bad input is named before the folder
+    if args.format == "netcdf":
+        require("xarray", "analysis", "--format netcdf")
     out = output_dir(args, "run")
     result = simulate(cfg)
-    (out / "config.toml").write_text(dump_scenario(result.config))
-    result.save_metrics(out / "metrics.json")
-    result.save_timeseries(out / "timeseries.npz")
-    if result.prediction is not None:
-        (out / "prediction.json").write_text(
-            dumps(result.prediction.to_dict(include_forecasts=True), indent=2) + "\n")
+    result.save(out, timeseries_format=args.format)
     print_metrics_summary(result.metrics)
     if not args.no_plots:
-        paths = result.plot_all(out) if result.signals["time"].size else []
-        if result.prediction is not None:
-            from shipland.prediction.cli import save_prediction_figures
-
-            paths += save_prediction_figures(result.config, result.prediction, out)
+        paths = save_run_figures(result, out)
         print(f"figures           {len(paths)} PNG files")
     print(f"written to        {out}")
     return 0

@@ -5,13 +5,16 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from shipland.config.schema import ScenarioConfig
 from shipland.jsonio import dumps
 from shipland.sim.layout import SIGNAL_DESCRIPTIONS, SIGNAL_UNITS
+
+if TYPE_CHECKING:
+    import xarray
 
 
 class RunStatus(enum.StrEnum):
@@ -62,10 +65,23 @@ class SimResult:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
 
-    def save_timeseries(self, path: str | Path) -> Path:
-        """Write every signal to one self-describing ``.npz``: arrays by name, plus
-        ``<name>__unit`` and ``<name>__description`` strings."""
+    def save_timeseries(self, path: str | Path, format: str | None = None) -> Path:
+        """Write every signal to one self-describing file.
+
+        ``npz`` (the default, and for any suffix but ``.nc``): arrays by name, plus
+        ``<name>__unit`` and ``<name>__description`` strings. ``netcdf``: :meth:`to_xarray`
+        as a netCDF-3 file (needs the ``analysis`` extra).
+        """
         path = Path(path)
+        if format is None:
+            format = "netcdf" if path.suffix == ".nc" else "npz"
+        if format != "npz":
+            from shipland.analysis.timeseries import write_netcdf
+
+            if format != "netcdf":
+                raise ValueError(f"format: {format!r} is not a time-series format "
+                                 "(allowed: npz, netcdf)")
+            return write_netcdf(self, path)
         payload: dict[str, Any] = {}
         for name, values in self.signals.items():
             payload[name] = values
@@ -73,6 +89,32 @@ class SimResult:
             payload[f"{name}__description"] = np.array(SIGNAL_DESCRIPTIONS[name])
         np.savez_compressed(path, **payload)
         return path
+
+    def to_xarray(self) -> xarray.Dataset:
+        """The signals as an :class:`xarray.Dataset`: dimensions ``time``, ``axis``, ``point``,
+        ``component``, ``units`` and ``description`` on each variable, the run's version,
+        scenario, profile, seed and status as global attributes
+        (:func:`shipland.analysis.timeseries.to_xarray`; needs the ``analysis`` extra)."""
+        from shipland.analysis.timeseries import to_xarray
+
+        return to_xarray(self)
+
+    def save(self, out_dir: str | Path, *, timeseries_format: str = "npz") -> list[Path]:
+        """Write the run folder: ``config.toml``, ``metrics.json``, ``timeseries.npz`` (or
+        ``.nc`` with ``timeseries_format="netcdf"``) and ``prediction.json`` when the predictor
+        chose t0; returns the paths. :meth:`load` reads it back."""
+        from shipland.analysis.timeseries import save_run
+
+        return save_run(self, out_dir, timeseries_format)
+
+    @classmethod
+    def load(cls, directory: str | Path) -> SimResult:
+        """Read a run folder written by :meth:`save` (or ``shipland run``): the same
+        configuration, metrics and signals, bit for bit, so its figures can be made again
+        (:func:`shipland.analysis.timeseries.load_run`)."""
+        from shipland.analysis.timeseries import load_run
+
+        return load_run(directory)
 
     def save_metrics(self, path: str | Path) -> Path:
         """Write ``metrics.json`` (strict JSON: a metric the run could not give is null)."""
