@@ -121,3 +121,56 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         batch_size=args.batch_size, plots=not args.no_plots)
     _print_summary(result.summary, result.out_dir)
     return 0
+
+
+def _run_index(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a run index, an integer >= 0 (got {text!r})"
+                                         ) from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a run index, an integer >= 0 (got {value})")
+    return value
+
+
+@subcommand
+def _register_replay(sub: argparse._SubParsersAction) -> None:
+    from shipland.cli import add_format_option
+
+    p = sub.add_parser(
+        "replay", help="run one row of a campaign again, exactly, with every signal and figure",
+        description="Simulate run INDEX of the campaign in DIR again from its campaign.json: "
+                    "the same configuration, noise seed, disturbances and --vary samples, so "
+                    "its metrics equal the campaign's row; writes a run folder (as shipland "
+                    "run does) with its figures.")
+    p.add_argument("campaign_dir", type=Path, metavar="DIR", help="the campaign folder")
+    p.add_argument("index", type=_run_index, metavar="INDEX", help="the run's index (the "
+                   "table's index column)")
+    p.add_argument("--out", type=Path, default=None, metavar="OUT",
+                   help="run folder to write (default DIR/replay-INDEX)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    add_format_option(p)
+    p.set_defaults(func=_cmd_replay)
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from shipland.campaign.replay import read_manifest, replay, replay_overrides
+    from shipland.cli import print_metrics_summary, save_run_figures
+    from shipland.commands import prepare_output_dir
+    from shipland.metadata import require
+
+    # a wrong folder or index is named before anything is made
+    replay_overrides(read_manifest(args.campaign_dir), args.index)
+    if args.format == "netcdf":
+        require("xarray", "analysis", "--format netcdf")
+    out = prepare_output_dir(args.out or args.campaign_dir / f"replay-{args.index}")
+    args.error_log_dir = out
+    result = replay(args.campaign_dir, args.index)
+    result.save(out, timeseries_format=args.format)
+    print(f"run {args.index} of {args.campaign_dir}")
+    print_metrics_summary(result.metrics)
+    if not args.no_plots:
+        print(f"figures           {len(save_run_figures(result, out))} PNG files")
+    print(f"written to        {out}")
+    return 0

@@ -38,7 +38,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
 
@@ -53,6 +53,9 @@ from shipland.campaign.sampling import (
 from shipland.campaign.store import MANIFEST_FORMAT, CampaignError, CampaignStore, config_digest
 from shipland.config import ScenarioConfig, load_scenario
 from shipland.config.schema import MAX_SEED
+
+if TYPE_CHECKING:
+    import pandas
 
 FAILED = "failed"
 MAX_CHUNK = 8
@@ -83,9 +86,59 @@ class CampaignResult:
     manifest: dict[str, Any]
     figures: list[Path] = field(default_factory=list)
 
-    def to_pandas(self):
-        """The rows as a pandas DataFrame (needs pandas)."""
+    def to_pandas(self) -> pandas.DataFrame:
+        """The rows as a pandas DataFrame, one per run, sorted by ``index``.
+
+        Raises
+        ------
+        MissingExtraError
+            pandas is not installed (``pip install "shipland[analysis]"``).
+        """
+        from shipland.metadata import require
+
+        require("pandas", "analysis", "CampaignResult.to_pandas")
         return self.table.to_pandas()
+
+    @property
+    def units(self) -> dict[str, str]:
+        """The unit of each column that has one (the Parquet schema metadata)."""
+        from shipland.analysis.catalog import column_unit
+
+        return {name: unit for name in self.table.column_names if (unit := column_unit(name))}
+
+    @classmethod
+    def load(cls, directory: str | Path) -> CampaignResult:
+        """Read a campaign folder: its rows (one per index, the latest written), manifest,
+        ``summary.json`` (empty when the campaign has not finished) and figures.
+
+        Raises
+        ------
+        CampaignError
+            No such folder, no ``campaign.json``, or no rows yet.
+        """
+        import json
+
+        from shipland.campaign.replay import read_manifest
+
+        manifest = read_manifest(directory)
+        store = CampaignStore(directory)
+        table = store.read_table()
+        if table is None:
+            raise CampaignError(f"{store.root}: no rows in {store.runs_dir} yet")
+        summary_path = store.root / "summary.json"
+        try:
+            summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+        except json.JSONDecodeError as exc:
+            raise CampaignError(f"{summary_path}: not valid JSON ({exc})") from None
+        figures = sorted(store.root.glob("*.png"))
+        return cls(store.root, table, summary, manifest, figures)
+
+    def replay(self, index: int):
+        """Simulate run ``index`` again, exactly as the campaign did
+        (:func:`shipland.campaign.replay.replay`); returns its :class:`SimResult`."""
+        from shipland.campaign.replay import replay
+
+        return replay(self.out_dir, index)
 
 
 def _check_arguments(runs: int, master_seed: int, overrides: dict[str, Any]) -> None:

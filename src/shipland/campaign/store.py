@@ -40,6 +40,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from shipland.analysis.catalog import column_unit
 from shipland.config import ConfigError
 from shipland.jsonio import dumps
 
@@ -75,7 +76,7 @@ KNOWN_TYPES: dict[str, pa.DataType] = {
     "seed": pa.int64(), "visibility": pa.bool_(), "contact": pa.bool_(),
     "barrier_at_start_admissible": pa.bool_(),
     **{k: pa.string() for k in ("status", "message", "error", "scenario", "t0_source", "profile",
-                                "noise")},
+                                "noise", "shipland_version")},
     **{k: pa.float64() for k in _FLOAT_METRICS},
 }
 
@@ -414,8 +415,19 @@ def rows_to_table(rows: Sequence[dict[str, Any]], schema: pa.Schema | None = Non
             dtype = _infer_type(values)
             array = pa.array([_cell(v, dtype) for v in values], type=dtype)
         arrays.append(array)
-        fields.append(pa.field(name, dtype))
-    return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
+        unit = column_unit(name)
+        fields.append(pa.field(name, dtype, metadata={"unit": unit} if unit else None))
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=schema_metadata(names)))
+
+
+def schema_metadata(names: Sequence[str]) -> dict[str, str]:
+    """The Parquet schema metadata of a part: ``shipland_version`` (the shipland that wrote
+    it) and ``units``, a JSON object of the unit of each column that has one (also on each
+    field as its ``unit`` metadata; see :func:`shipland.analysis.catalog.column_unit`)."""
+    from shipland import __version__
+
+    units = {name: unit for name in names if (unit := column_unit(name))}
+    return {"shipland_version": __version__, "units": json.dumps(units)}
 
 
 class PartWriter:
