@@ -1,0 +1,57 @@
+site_name: shipland
+site_description: >-
+  Vision-based autonomous landing of an unmanned helicopter on a moving ship: constrained IBVS,
+  simulation, Monte Carlo.
+docs_dir: docs
+site_dir: site
+# the generated tables and the CLI reference are made from the code at build time
+hooks:
+  - docs/hooks.py
+exclude_docs: |
+  hooks.py
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - The method: method.md
+  - Architecture: architecture.md
+  - Paper corrections: paper-corrections.md
+  - Profiles and ablation: profiles.md
+  - Results: results.md
+  - File formats: file-formats.md
+  - Command line: cli.md
+  - Python API: api.md
+  - Changelog: changelog.md
+
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: false
+            members_order: source
+            heading_level: 3
