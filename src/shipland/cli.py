@@ -119,6 +119,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         paths = save_run_figures(result, out)
         print(f"figures           {len(paths)} PNG files")
+    if not args.no_report:
+        from shipland.report.cli import report_after
+
+        report_after(out)
     print(f"written to        {out}")
     return 0
 
@@ -161,6 +165,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         results[name] = simulate(args.scenario,
                                  overrides={**base, "simulation.profile": name})
     columns = {name: compare.flatten_metrics(r.metrics) for name, r in results.items()}
+    for name, r in results.items():  # each profile's run folder, for the report's overlays
+        r.save(out / f"profile-{name}")
     figures = {"image_plane": compare.overlay_image_plane(results),
                "barrier": compare.overlay_barrier(results)}
     if args.runs > 0:
@@ -183,6 +189,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     paths = compare.write_comparison(out, columns, figures,
                                      f"Scenario {args.scenario}: {', '.join(profiles)}")
     print(compare.comparison_table({k: v for k, v in columns.items() if "runs)" not in k}))
+    if not args.no_report:
+        from shipland.report.cli import report_after
+
+        report_after(out)
     print(f"written to {out} ({len(paths)} files)")
     return 0
 
@@ -246,7 +256,8 @@ def _load_plugins() -> None:
     """Sub-commands that live beside their subsystem register themselves on import."""
     import importlib
 
-    for module in ("shipland.prediction.cli", "shipland.ship.cli", "shipland.campaign.cli"):
+    for module in ("shipland.prediction.cli", "shipland.ship.cli", "shipland.campaign.cli",
+                   "shipland.report.cli"):
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -51,6 +51,8 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override any config field by dotted name, "
                         "e.g. --set helicopter.mass_kg=8.0 (repeatable)")
+    parser.add_argument("--no-report", action="store_true",
+                        help="do not write report.html (see 'shipland report')")
 
 
 def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:

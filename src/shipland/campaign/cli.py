@@ -120,6 +120,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         random_disturbance=not args.fixed_disturbance, chunk_size=args.chunk_size,
         batch_size=args.batch_size, plots=not args.no_plots)
     _print_summary(result.summary, result.out_dir)
+    if not args.no_report:
+        from shipland.report.cli import report_after
+
+        report_after(result.out_dir)
     return 0
 
 
