@@ -103,6 +103,40 @@ class HelicopterConfig(_Model):
         return self
 
 
+class RenderedCameraConfig(_Model):
+    """A rendered camera image and a marker detector (``camera.perception = "rendered"``,
+    ``shipland/vision/perception.py``): the sensor, the marker board, the detector's gates and
+    what the loop does when it loses the target."""
+
+    width_px: Annotated[int, Field(ge=64, le=4096)] = 640
+    height_px: Annotated[int, Field(ge=48, le=4096)] = 480
+    horizontal_fov_deg: Annotated[float, Field(gt=5.0, lt=170.0)] = 70.0
+    k1: Annotated[float, Field(ge=-1.0, le=1.0)] = Field(default=0.0, description="radial "
+                                                         "distortion r^2 coefficient")
+    k2: Annotated[float, Field(ge=-1.0, le=1.0)] = Field(default=0.0, description="radial "
+                                                         "distortion r^4 coefficient")
+    exposure_s: Annotated[float, Field(ge=0.0, le=0.1)] = Field(
+        default=0.004, description="exposure time: motion blur of the body's and the deck's "
+                                   "motion during it")
+    pixel_noise: Annotated[float, Field(ge=0.0, le=50.0)] = Field(
+        default=2.0, description="standard deviation of the pixel noise (grey levels of 255)")
+    edge_margin_px: Annotated[float, Field(ge=0.0, le=50.0)] = Field(
+        default=2.0, description="corners closer to the image edge are rejected")
+    max_jump_px: Annotated[float, Field(gt=0.0)] = Field(
+        default=40.0, description="a corner that moved more since the last detection is "
+                                  "rejected")
+    wave_off_after_s: Annotated[float, Field(gt=0.0)] = Field(
+        default=1.0, description="time without a detection after which the helicopter climbs "
+                                 "instead of descending blind")
+    wave_off_height_m: PositiveFloat = Field(
+        default=6.0, description="feature height q_d z (about the height above the deck) of the "
+                                 "climb of a wave-off")
+    reacquire_frames: Annotated[int, Field(ge=1, le=100)] = Field(
+        default=3, description="consecutive detections that end a wave-off")
+    blackout: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
+        default=None, description="[start, end] (s) of a camera blackout: no image at all")
+
+
 class CameraConfig(_Model):
     """Pinhole camera (Section III.C) and its field of view (60).
 
@@ -146,6 +180,13 @@ class CameraConfig(_Model):
         description="time from a frame's capture to its use by the controller and the filter "
                     "(needs frame_rate_hz)",
     )
+    perception: Literal["ideal", "rendered"] = Field(
+        default="ideal",
+        description="ideal: the target points projected exactly, with the noise of Section V; "
+                    "rendered: a rendered image and a marker detector (camera.rendered; needs "
+                    "frame_rate_hz and the vision extra)",
+    )
+    rendered: RenderedCameraConfig = RenderedCameraConfig()
 
 
 class TargetConfig(_Model):
@@ -635,6 +676,13 @@ class ScenarioConfig(_Model):
             raise ValueError("prediction.heave_rate_threshold_mps: needs ship.model = spectral "
                              "or recorded (the sinusoids of Section V move the deck in "
                              "landing-phase time, so it has no heave rate before t0)")
+        if cam.perception == "rendered" and cam.frame_rate_hz is None:
+            raise ValueError("camera.frame_rate_hz: rendered perception needs a frame rate "
+                             "(a camera's, e.g. 30)")
+        blackout = cam.rendered.blackout
+        if blackout is not None and not 0.0 <= blackout[0] < blackout[1]:
+            raise ValueError(f"camera.rendered.blackout: needs 0 <= start < end (got "
+                             f"{blackout})")
         if cam.latency_s > 0.0 and cam.frame_rate_hz is None:
             raise ValueError("camera.latency_s: a latency needs a frame rate "
                              "(camera.frame_rate_hz)")

@@ -155,8 +155,14 @@ from shipland.wind.aero import aero_disturbance_into
 from shipland.wind.field import wind_at_into
 
 #: A camera frame: the measured features q (3, m) and the image points the visibility filter
-#: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane).
-CAMERA_FRAME_SIZE = 11
+#: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane),
+#: and the wave-off flag (1: the perception lost the target and the set-point climbs; only a
+#: rendered camera sets it, :mod:`shipland.vision.perception`).
+CAMERA_FRAME_SIZE = 12
+FRAME_WAVE_OFF = 11
+#: Time constant (s) with which a wave-off pulls the gated descent's reference up to the
+#: wave-off height, so that the descent starts again from there.
+WAVE_OFF_TIME_CONSTANT_S = 1.0
 
 _make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
 _make_slack_work = compiled(make_slack_work)
@@ -241,6 +247,7 @@ class Scratch(NamedTuple):
     wind: np.ndarray  # (3,) air velocity at the helicopter (m/s, inertial)
     gust: np.ndarray  # (3,) its turbulent part
     rate_gust: np.ndarray  # (3,) angular-rate gust (rad/s, inertial)
+    wave_off: np.ndarray  # (1,) 1 while the held frame asks for a wave-off
 
 
 @compiled
@@ -268,6 +275,7 @@ def make_scratch() -> Scratch:
         np.empty(MAX_SOFT_ROWS), _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
         _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
+        np.zeros(1),
     )
 
 
@@ -379,6 +387,7 @@ def camera_frame_into(tau, x, held, p, s, frame) -> None:
     put(frame, 0, s.q_meas)
     put(frame, 3, s.seen_u)
     put(frame, 7, s.seen_n)
+    frame[FRAME_WAVE_OFF] = 0.0
 
 
 @inline_kernel
@@ -389,6 +398,7 @@ def hold_frame(frame, s) -> None:
     for i in range(4):
         s.seen_u[i] = frame[3 + i]
         s.seen_n[i] = frame[7 + i]
+    s.wave_off[0] = frame[FRAME_WAVE_OFF]
 
 
 @inline_kernel
@@ -410,12 +420,18 @@ def feature_filter_block(x, xdot, p, s) -> None:
 @inline_kernel
 def set_point_block(x, xdot, p, s) -> float:
     """Set-point ``q_d`` (``s.q_d_now``, m): fixed (paper) or the gated descent of its height
-    (state ``descent_ref``, :mod:`shipland.control.descent`). Returns the set-point's vertical
-    acceleration to feed forward (m/s^2; 0 without ``descent.feed_forward``)."""
+    (state ``descent_ref``, :mod:`shipland.control.descent`); while a rendered camera waves off
+    (``s.wave_off``), its height is ``camera.wave_off_height_m`` and the descent's reference
+    follows it up. Returns the set-point's vertical acceleration to feed forward (m/s^2; 0
+    without ``descent.feed_forward``)."""
     s.q_d_now[0] = p.target.q_d[0]
     s.q_d_now[1] = p.target.q_d[1]
     set_point_accel = 0.0
-    if p.descent.enabled:
+    if s.wave_off[0] > 0.0:  # the camera lost the target: climb to the wave-off height
+        s.q_d_now[2] = p.camera.wave_off_height_m
+        xdot[X_DESCENT_REF] = ((p.camera.wave_off_height_m - x[X_DESCENT_REF])
+                               / WAVE_OFF_TIME_CONSTANT_S if p.descent.enabled else 0.0)
+    elif p.descent.enabled:
         s.q_d_now[2] = x[X_DESCENT_REF]
         rate = descent_rate(
             np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],

@@ -17,12 +17,14 @@ held until the first release.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
 from shipland.dynamics.contact import touched_down
 from shipland.jit import compiled, kernel
-from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into, make_scratch
+from shipland.sim.blocks import CAMERA_FRAME_SIZE, Scratch, camera_frame_into, make_scratch
 from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.layout import (
     X_OMEGA,
@@ -45,6 +47,7 @@ RUN_TARGET_LOST = 3  # a point left the view (camera.stop_when_target_lost)
 RUN_RAN_AWAY = 4  # farther than simulation.divergence_distance_m from the deck
 RUN_SPUN_UP = 5  # a body rate above simulation.divergence_rate_radps
 RUN_TARGET_BEHIND = 6  # a target point at or behind the camera (depth <= MIN_DEPTH_M)
+RUN_FRAME_DUE = 7  # paused: a frame is due (integrate_from with pause_for_frames)
 MIN_DEPTH_M = 1e-3
 
 
@@ -112,6 +115,48 @@ def _finite(v: np.ndarray) -> bool:
     return True
 
 
+class LoopCarry(NamedTuple):
+    """Everything the integrator keeps from one step to the next, so that a run can pause at a
+    step and go on from it exactly (:func:`integrate_from`): the state, the RK4 stages, the
+    literal freeze rule's rows, the torque of the previous step, the sampled camera's frames
+    and queue, the work arrays of the blocks, and where the run is (``cursor``: the next step
+    and the next log row; ``gear_prev``: the gear's height at the last step, for the touchdown
+    crossing)."""
+
+    x: np.ndarray
+    stages: np.ndarray  # (4, n) k1..k4 of RK4
+    stage: np.ndarray
+    frozen: np.ndarray
+    frozen_before: np.ndarray
+    no_freeze: np.ndarray
+    w_hold: np.ndarray
+    w_offset: np.ndarray
+    torque_held: np.ndarray  # applied torque of the previous step (strapdown filter)
+    frame: np.ndarray  # the camera's frame: captured, waiting for release, and held
+    frame_held: np.ndarray
+    frame_queue: np.ndarray
+    frame_release: np.ndarray
+    frame_state: np.ndarray
+    cursor: np.ndarray  # (2,) int64: next step, next log row
+    gear_prev: np.ndarray  # (1,)
+    s: Scratch
+
+
+@compiled
+def make_carry(x0, p) -> LoopCarry:
+    """A run's carry at its first step, from the initial state ``x0``."""
+    n_x = x0.shape[0]
+    return LoopCarry(
+        x0.copy(), np.empty((4, n_x)), np.empty(n_x), np.zeros(3), np.zeros(3), np.zeros(3),
+        np.zeros((3, N_BASIS)), np.zeros((3, N_BASIS)), np.zeros(3),
+        np.zeros(CAMERA_FRAME_SIZE), np.zeros(CAMERA_FRAME_SIZE),
+        np.zeros((p.camera.frame_queue_size, CAMERA_FRAME_SIZE)),
+        np.zeros(p.camera.frame_queue_size), np.zeros(3), np.zeros(2, dtype=np.int64),
+        np.full(1, -np.inf),  # contact needs a crossing from above, as the contact record does
+        make_scratch(),
+    )
+
+
 @compiled
 def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     """Classical RK4 over the whole closed loop with noise held over each step.
@@ -144,33 +189,55 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     x : ndarray
         Final state.
     """
-    n_x = x0.shape[0]
-    x = x0.copy()
-    stages = np.empty((4, n_x))  # k1..k4 of RK4
+    carry = make_carry(x0, p)
+    n_logged, code = integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log,
+                                    log_every, False)
+    return n_logged, code, carry.x
+
+
+@compiled
+def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every,
+                   pause_for_frames):
+    """:func:`integrate` from the step and state held in ``carry`` (:class:`LoopCarry`), which
+    it updates.
+
+    With ``pause_for_frames`` and a sampled camera, the run stops at each step where a frame is
+    due and returns ``RUN_FRAME_DUE``, ``carry.cursor`` at that step, before the step is
+    taken: the caller makes the frame (a rendered image and a detector,
+    :mod:`shipland.vision.perception`), queues it with :func:`sampler_push`, and calls again
+    to go on. Returns ``(n_logged, code)``.
+    """
+    x = carry.x
+    n_x = x.shape[0]
+    stages = carry.stages
     k1 = stages[0]
     k2 = stages[1]
-    stage = np.empty(n_x)
-    s = make_scratch()
-    frozen = np.zeros(3)
-    frozen_before = np.zeros(3)
-    no_freeze = np.zeros(3)
-    w_hold = np.zeros((3, N_BASIS))
-    w_offset = np.zeros((3, N_BASIS))
-    torque_held = np.zeros(3)  # applied torque of the previous step (strapdown filter)
-    # the camera's frames (sampled camera): captured, waiting for release, and held
-    frame = np.zeros(CAMERA_FRAME_SIZE)
-    frame_held = np.zeros(CAMERA_FRAME_SIZE)
-    frame_queue = np.zeros((p.camera.frame_queue_size, CAMERA_FRAME_SIZE))
-    frame_release = np.zeros(p.camera.frame_queue_size)
-    frame_state = np.zeros(3)
+    stage = carry.stage
+    s = carry.s
+    frozen = carry.frozen
+    frozen_before = carry.frozen_before
+    no_freeze = carry.no_freeze
+    w_hold = carry.w_hold
+    w_offset = carry.w_offset
+    torque_held = carry.torque_held
+    frame = carry.frame
+    frame_held = carry.frame_held
+    frame_queue = carry.frame_queue
+    frame_release = carry.frame_release
+    frame_state = carry.frame_state
     tol_s = 1e-6 * dt
-    gear_prev = -np.inf  # contact needs a crossing from above, as the contact record does
-    row = 0
-    for k in range(n_steps + 1):
+    gear_prev = carry.gear_prev[0]
+    row = carry.cursor[1]
+    for k in range(carry.cursor[0], n_steps + 1):
         tau = k * dt
         held = noise[k]
         if p.camera.sampled:
             if sampler_due(frame_state, tau, p.camera.frame_period_s, tol_s):
+                if pause_for_frames:
+                    carry.cursor[0] = k
+                    carry.cursor[1] = row
+                    carry.gear_prev[0] = gear_prev
+                    return row, RUN_FRAME_DUE
                 camera_frame_into(tau, x, held, p, s, frame)
                 if k == 0:  # the camera ran before the landing phase began
                     frame_held[:] = frame
@@ -200,7 +267,10 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
                 log[row, i] = y[i]
             row += 1
         if last:
-            return row, code, x
+            carry.cursor[0] = k + 1
+            carry.cursor[1] = row
+            carry.gear_prev[0] = gear_prev
+            return row, code
         # RK4 stages, noise and discrete logic held: k2, k3 at tau + dt/2, k4 at tau + dt
         for j in range(1, 4):
             advance = dt if j == 3 else 0.5 * dt
@@ -215,7 +285,10 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
                      + x[X_QUATERNION + 2] ** 2 + x[X_QUATERNION + 3] ** 2)
         for i in range(4):
             x[X_QUATERNION + i] /= qn  # qn = 0 gives nan: the next step ends the run diverged
-    return row, RUN_COMPLETED, x
+    carry.cursor[0] = n_steps + 1
+    carry.cursor[1] = row
+    carry.gear_prev[0] = gear_prev
+    return row, RUN_COMPLETED
 
 
 @kernel

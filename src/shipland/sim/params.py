@@ -61,6 +61,7 @@ class CameraParams(NamedTuple):
     frame_period_s: float  # 1 / camera.frame_rate_hz (0 when not sampled)
     latency_s: float
     frame_queue_size: int  # frames that can wait for their release at once
+    wave_off_height_m: float  # feature height q_d z of a wave-off (rendered perception)
 
 
 class TargetParams(NamedTuple):
@@ -280,6 +281,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             frame_period_s=frame_period_s,
             latency_s=cam.latency_s,
             frame_queue_size=sampler_capacity(frame_period_s or 1.0, cam.latency_s),
+            wave_off_height_m=cam.rendered.wave_off_height_m,
         ),
         target=TargetParams(
             q_d=np.array([0.0, 0.0, cam.desired_depth_m]),

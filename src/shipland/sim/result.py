@@ -53,6 +53,11 @@ class SimResult:
     metrics: dict[str, Any]
     signals: dict[str, np.ndarray] = field(repr=False)
     prediction: Any = field(default=None, repr=False)
+    #: rendered perception (camera.perception = "rendered"): per-frame arrays of
+    #: :class:`shipland.vision.perception.PerceptionLog`, and the frames kept for the contact
+    #: sheet as (time s, image, detected corners px or None)
+    perception: dict[str, np.ndarray] | None = field(default=None, repr=False)
+    frames: list | None = field(default=None, repr=False)
 
     units = SIGNAL_UNITS
     descriptions = SIGNAL_DESCRIPTIONS

@@ -25,11 +25,15 @@ from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.integrator import (
     MIN_DEPTH_M,
     RUN_DIVERGED,
+    RUN_FRAME_DUE,
     RUN_RAN_AWAY,
     RUN_SPUN_UP,
     RUN_TARGET_BEHIND,
     RUN_TARGET_LOST,
     integrate,
+    integrate_from,
+    make_carry,
+    sampler_push,
 )
 from shipland.sim.layout import (
     HELD_SIZE,
@@ -179,6 +183,10 @@ def simulate(
     wall_start = _time.perf_counter()
     cfg = load_scenario(scenario, overrides)
     sim = cfg.simulation
+    if cfg.camera.perception == "rendered":  # named before anything is computed
+        from shipland.metadata import require
+
+        require("cv2", "vision", "camera.perception = \"rendered\"")
     t0_s, t0_source, prediction = resolve_t0(cfg, full_prediction=full_prediction)
     if t0_s is None:
         return _no_window_result(cfg, prediction, wall_start)
@@ -194,10 +202,15 @@ def simulate(
     if stop_at_contact is None:
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
+    camera = None
     with compile_notice((closed_loop_rates, integrate)):
         x0 = initial_state(cfg, params, noise[0])
-        n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps, stop_at_contact,
-                                      log, log_every)
+        if cfg.camera.perception == "rendered":
+            camera, n_logged, code = _integrate_rendered(cfg, params, x0, noise, n_steps,
+                                                         stop_at_contact, log, log_every)
+        else:
+            n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps,
+                                          stop_at_contact, log, log_every)
     log = log[:n_logged]
     # named views into the one log array (no copies)
     signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
@@ -242,9 +255,42 @@ def simulate(
     }
     if prediction is not None:
         metrics["prediction"] = prediction.to_dict()
+    if camera is not None:
+        height = signals["ship_position"][:, 2] - signals["position"][:, 2]
+        metrics["perception"] = camera.metrics(signals["time"], height)
     metrics["wall_time_s"] = _time.perf_counter() - wall_start
     metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
-    return SimResult(cfg, status, message, metrics, signals, prediction)
+    result = SimResult(cfg, status, message, metrics, signals, prediction)
+    if camera is not None:
+        result.perception = camera.log.as_arrays()
+        result.frames = camera.sheet
+    return result
+
+
+def _integrate_rendered(cfg: ScenarioConfig, params: LoopParams, x0: np.ndarray,
+                        noise: np.ndarray, n_steps: int, stop_at_contact: bool, log: np.ndarray,
+                        log_every: int):
+    """The run with a rendered camera: the compiled loop pauses at every frame, which
+    :class:`shipland.vision.perception.RenderedCamera` renders and detects, and goes on with it
+    queued for its release. Returns ``(camera, n_logged, code)``."""
+    from shipland.vision.perception import RenderedCamera
+
+    camera = RenderedCamera(cfg, params)
+    carry = make_carry(x0, params)
+    dt = cfg.simulation.dt_s
+    cam = params.camera
+    while True:
+        n_logged, code = integrate_from(carry, noise, params, dt, n_steps, stop_at_contact, log,
+                                        log_every, True)
+        if code != RUN_FRAME_DUE:
+            return camera, n_logged, code
+        k = int(carry.cursor[0])
+        tau = k * dt
+        frame = camera.capture(tau, carry.x, noise[k], carry.s)
+        if k == 0:  # the camera ran before the landing phase began
+            carry.frame_held[:] = frame
+        sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, tau,
+                     cam.frame_period_s, cam.latency_s, 1e-6 * dt)
 
 
 def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> SimResult:

@@ -1,0 +1,273 @@
+"""Rendered perception in the loop (``camera.perception = "rendered"``): at each frame of the
+sampled camera the deck is rendered as the camera sees it, the marker detector finds the
+target's corners, and the frame the controller and the visibility filter receive is made of
+what it found.
+
+The compiled integrator pauses at each capture (:func:`shipland.sim.integrator.integrate_from`);
+:meth:`RenderedCamera.capture` then
+
+1. computes the truth of that instant (the deck corners, the measured attitude) with the loop's
+   own camera block, and the camera's pose: the gimbal camera looks straight down with the
+   virtual plane's axes, a body-fixed one has the body's attitude and mounting;
+2. renders the frame (:class:`shipland.vision.render.FrameRenderer`: the textured deck, the
+   AprilTag and its nested marker, lens distortion, motion blur of the camera's and the deck's
+   motion over the exposure, pixel noise from the run's own ``vision`` stream) unless the camera
+   is blacked out;
+3. detects the marker (:class:`shipland.vision.detect.MarkerDetector`, gated against the image
+   edge, jumps from the last detection, small and blurred markers), undistorts the corners and
+   puts them on the metric image plane, ``u = lambda x_n``;
+4. forms the features: on the virtual plane directly (gimbal), or derotated through the measured
+   attitude (body-fixed, Remark 6), as the ideal camera does.
+
+**Losing the target.** A frame without a detection is a normal output: the controller receives
+the features of the last detection propagated at the observer's relative velocity of that
+moment (``q_dot = -V_a_hat``, (65): the features are the target's position from the camera;
+the estimate of now would close a loop through the observer, which then diverges) and the
+visibility filter keeps the image points of the last detection. After
+``camera.rendered.wave_off_after_s`` without a detection the frame asks for a wave-off: the
+set-point climbs to ``camera.rendered.wave_off_height_m`` instead of descending blind, until
+``reacquire_frames`` consecutive detections end it. The initial state of a run is made from the
+ideal measurement (the camera is taken to have tracked the target before the landing phase);
+without a detection in the first frames the loss timer runs from tau = 0.
+
+**Deck attitude from the image** (Remark 2): the homography of the square, solved by
+``solvePnP`` with ``IPPE_SQUARE`` and turned into inertial axes through the measured attitude,
+logged per frame beside the true deck roll and pitch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shipland.frames.quaternion import rotation_matrix_into
+from shipland.sim.blocks import CAMERA_FRAME_SIZE, FRAME_WAVE_OFF, _derotate_into, camera_frame_into
+from shipland.sim.layout import X_OMEGA, X_POSITION, X_QUATERNION, X_VELOCITY
+from shipland.vision.camera import image_features_into
+
+#: Frames of the descent kept for the contact sheet of a rendered run.
+CONTACT_SHEET_FRAMES = 12
+
+
+def vision_stream(seed: int) -> np.random.Generator:
+    """The run's generator of its pixel noise: a sixth child of its seed, beside the noise, sea
+    and wind streams, which it leaves unchanged."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(6)[5])
+
+
+@dataclass
+class PerceptionLog:
+    """One row per frame of a rendered camera (arrays once :meth:`as_arrays` is called)."""
+
+    time_s: list[float] = field(default_factory=list)
+    detected: list[bool] = field(default_factory=list)
+    nested: list[bool] = field(default_factory=list)  # measured on the nested marker
+    blackout: list[bool] = field(default_factory=list)
+    wave_off: list[bool] = field(default_factory=list)
+    corner_error_px: list[float] = field(default_factory=list)  # RMS of the four, NaN if none
+    deck_roll_image_rad: list[float] = field(default_factory=list)
+    deck_pitch_image_rad: list[float] = field(default_factory=list)
+    deck_roll_true_rad: list[float] = field(default_factory=list)
+    deck_pitch_true_rad: list[float] = field(default_factory=list)
+
+    def as_arrays(self) -> dict[str, np.ndarray]:
+        return {name: np.asarray(values) for name, values in self.__dict__.items()}
+
+
+def _euler_of_deck(r_id: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch (rad) of a deck whose axes are the columns of ``r_id`` (ZYX angles)."""
+    return (math.atan2(r_id[2, 1], r_id[2, 2]),
+            -math.asin(max(-1.0, min(1.0, r_id[2, 0]))))
+
+
+class RenderedCamera:
+    """The rendered camera of one run (module docstring)."""
+
+    def __init__(self, cfg, params) -> None:
+        from shipland.vision.detect import MarkerDetector
+        from shipland.vision.render import FrameRenderer, MarkerBoard
+        from shipland.vision.sensor import SensorModel
+
+        rc = cfg.camera.rendered
+        self.params = params
+        self.sensor = SensorModel(width_px=rc.width_px, height_px=rc.height_px,
+                                  hfov_deg=rc.horizontal_fov_deg, k1=rc.k1, k2=rc.k2,
+                                  exposure_s=rc.exposure_s, noise_std=rc.pixel_noise)
+        self.board = MarkerBoard.create(cfg.target.half_side_m)
+        self.renderer = FrameRenderer(self.sensor, self.board)
+        self.detector = MarkerDetector(self.sensor, self.board, edge_margin_px=rc.edge_margin_px,
+                                       max_jump_px=rc.max_jump_px)
+        self.rng = vision_stream(cfg.simulation.seed)
+        self.wave_off_after_s = rc.wave_off_after_s
+        self.reacquire_frames = rc.reacquire_frames
+        self.blackout = rc.blackout
+        self.log = PerceptionLog()
+        self.previous = None
+        self.last_detection_s = 0.0
+        self.consecutive = 0
+        self.waving_off = False
+        self.wave_offs = 0
+        self.loss_episodes = 0
+        self.seen = np.zeros(8)  # image points of the last detection (u then n, m)
+        self.last_q = np.zeros(3)  # features of the last detection (m)
+        self.last_v = np.zeros(3)  # and the observer's relative velocity then (m/s)
+        self.ideal = np.empty(CAMERA_FRAME_SIZE)
+        self.r_body = np.empty((3, 3))
+        self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
+        self.sheet_times = np.linspace(0.0, cfg.simulation.duration_s, CONTACT_SHEET_FRAMES,
+                                       endpoint=False)
+
+    def _pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Camera axes to inertial ``R_ic``, its position (m), its velocity (m/s, inertial) and
+        its angular rate (rad/s, camera axes)."""
+        p = self.params.camera
+        position = x[X_POSITION:X_POSITION + 3]
+        velocity = x[X_VELOCITY:X_VELOCITY + 3]
+        if not p.strapdown:  # a gimbal holds the virtual plane's axes
+            return np.eye(3), position.copy(), velocity.copy(), np.zeros(3)
+        rotation_matrix_into(np.ascontiguousarray(x[X_QUATERNION:X_QUATERNION + 4]),
+                             self.r_body)
+        r_ic = self.r_body @ p.r_bc
+        return (r_ic, position + self.r_body @ p.r_c_m, velocity,
+                p.r_bc.T @ x[X_OMEGA:X_OMEGA + 3])
+
+    def capture(self, tau: float, x: np.ndarray, held: np.ndarray, s) -> np.ndarray:
+        """The frame (``sim.blocks.CAMERA_FRAME_SIZE``) captured at ``tau`` (s) in state ``x``
+        with the step's noise ``held``; ``s`` is the loop's work arrays."""
+        from shipland.vision.detect import deck_attitude_from_corners, undistort_corners
+        from shipland.vision.render import blur_displacement_px, true_corners_px
+
+        p = self.params
+        camera_frame_into(tau, x, held, p, s, self.ideal)  # truth and the measured attitude
+        if not self.log.time_s:  # the initial state was made from the ideal measurement
+            self.last_q = self.ideal[0:3].copy()
+        corners = s.corners.copy()
+        r_ic, position, velocity, omega = self._pose(x)
+        dark = self.blackout is not None and self.blackout[0] <= tau < self.blackout[1]
+        detection = None
+        image = None
+        if not dark:
+            blur = blur_displacement_px(self.sensor, r_ic, position, corners,
+                                        camera_velocity_mps=velocity, camera_omega_radps=omega,
+                                        corners_velocity_mps=s.ship[3:6].copy())
+            image = self.renderer.render(r_ic, position, corners, rng=self.rng,
+                                         blur_displacement_px=blur)
+            detection = self.detector.detect(image, previous=self.previous)
+        lam = p.camera.focal_length_m
+        frame = np.empty(CAMERA_FRAME_SIZE)
+        roll_img = pitch_img = math.nan
+        error = math.nan
+        if detection is not None:
+            normalised = undistort_corners(self.sensor, detection.corners_px)
+            u = np.ascontiguousarray(lam * normalised[:, 0])
+            n = np.ascontiguousarray(lam * normalised[:, 1])
+            q = np.empty(3)
+            if p.camera.strapdown:
+                virt_u, virt_n = np.empty(4), np.empty(4)
+                _derotate_into(u, n, s.r_meas, p.camera.r_bc, lam, virt_u, virt_n)
+                image_features_into(virt_u, virt_n, lam, p.camera.desired_depth_m,
+                                    p.camera.desired_area_m2, q)
+            else:
+                image_features_into(u, n, lam, p.camera.desired_depth_m,
+                                    p.camera.desired_area_m2, q)
+            self.seen[:4], self.seen[4:] = u, n
+            frame[0:3] = q
+            self.last_q = q
+            self.last_v = s.v_a_hat.copy()
+            truth = true_corners_px(self.sensor, r_ic, position, corners)
+            error = float(np.sqrt(np.mean(np.sum((detection.corners_px - truth) ** 2, axis=1))))
+            r_cd, _ = deck_attitude_from_corners(self.sensor, detection.corners_px,
+                                                 p.target.corners_ship_m[0, 0])
+            if p.camera.strapdown:
+                r_meas_ic = s.r_meas @ p.camera.r_bc
+            else:
+                r_meas_ic = np.eye(3)
+            roll_img, pitch_img = _euler_of_deck(r_meas_ic @ r_cd)
+            self.last_detection_s = tau
+            self.consecutive += 1
+            if self.waving_off and self.consecutive >= self.reacquire_frames:
+                self.waving_off = False
+        else:
+            # propagate the last features with the observer's relative velocity at that
+            # detection: q is the target's position from the camera (m, virtual axes), so
+            # q_dot = -V_a (the velocity of now would close a loop through the observer)
+            frame[0:3] = self.last_q - (tau - self.last_detection_s) * self.last_v
+            if self.consecutive > 0 or not self.log.time_s:
+                self.loss_episodes += 1
+            self.consecutive = 0
+            if not self.waving_off and tau - self.last_detection_s >= self.wave_off_after_s:
+                self.waving_off = True
+                self.wave_offs += 1
+        if detection is None and not self.log.time_s:  # nothing seen yet: the initial state's
+            self.seen[:4], self.seen[4:] = self.ideal[3:7], self.ideal[7:11]
+        frame[3:11] = self.seen
+        frame[FRAME_WAVE_OFF] = 1.0 if self.waving_off else 0.0
+        self.previous = detection  # after a miss, the next frame is searched whole
+        self._record(tau, detection, dark, error, roll_img, pitch_img, s)
+        if image is not None and len(self.sheet) < CONTACT_SHEET_FRAMES and (
+                tau >= self.sheet_times[len(self.sheet)]):
+            self.sheet.append((tau, image, None if detection is None
+                               else detection.corners_px.copy()))
+        return frame
+
+    def _record(self, tau, detection, dark, error, roll_img, pitch_img, s) -> None:
+        log = self.log
+        log.time_s.append(tau)
+        log.detected.append(detection is not None)
+        log.nested.append(detection is not None and detection.marker == "nested")
+        log.blackout.append(dark)
+        log.wave_off.append(self.waving_off)
+        log.corner_error_px.append(error)
+        log.deck_roll_image_rad.append(roll_img)
+        log.deck_pitch_image_rad.append(pitch_img)
+        log.deck_roll_true_rad.append(float(s.ship_euler[0]))
+        log.deck_pitch_true_rad.append(float(s.ship_euler[1]))
+
+    def metrics(self, time_s: np.ndarray, height_m: np.ndarray) -> dict:
+        """``perception`` metrics of the run: frames, detected fraction, corner error RMS (px,
+        against the true projection), loss episodes, wave-offs, and the largest height lost
+        while waving off (m; ``time_s``, ``height_m``: the logged time and the height above
+        the deck)."""
+        arrays = self.log.as_arrays()
+        errors = arrays["corner_error_px"][arrays["detected"]] if arrays["detected"].size else []
+        blind = 0.0
+        times, waving = arrays["time_s"], arrays["wave_off"]
+        for start, end in _intervals(times, waving):
+            inside = (time_s >= start) & (time_s <= end)
+            if inside.any():
+                h = height_m[inside]
+                blind = max(blind, float(h[0] - h.min()))
+        roll_err = arrays["deck_roll_image_rad"] - arrays["deck_roll_true_rad"]
+        pitch_err = arrays["deck_pitch_image_rad"] - arrays["deck_pitch_true_rad"]
+        finite = np.isfinite(roll_err)
+        return {
+            "frames": int(times.size),
+            "detected_fraction": float(np.mean(arrays["detected"])) if times.size else None,
+            "corner_error_px_rms": (float(np.sqrt(np.mean(np.square(errors))))
+                                    if len(errors) else None),
+            "loss_episodes": self.loss_episodes,
+            "wave_offs": self.wave_offs,
+            "blind_descent_m": blind,
+            "nested_fraction": float(np.mean(arrays["nested"])) if times.size else None,
+            "deck_attitude_error_deg_rms": (
+                float(np.degrees(np.sqrt(np.mean(roll_err[finite] ** 2 + pitch_err[finite] ** 2))))
+                if finite.any() else None),
+        }
+
+
+def _intervals(times: np.ndarray, flags: np.ndarray) -> list[tuple[float, float]]:
+    """``(start, end)`` times of the runs of ``True`` in ``flags`` (the end: the next frame's
+    time, or the last)."""
+    out = []
+    start = None
+    for t, f in zip(times, flags, strict=True):
+        if f and start is None:
+            start = t
+        elif not f and start is not None:
+            out.append((start, t))
+            start = None
+    if start is not None:
+        out.append((start, float(times[-1]) if times.size else start))
+    return out

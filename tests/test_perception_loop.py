@@ -1,0 +1,154 @@
+"""Rendered perception in the loop: the pause-and-resume integrator against the uninterrupted one
+bit for bit, a rendered landing against the ideal camera's, losing the target (a blackout, a
+wave-off that climbs and re-acquires), and the errors of a run that cannot render."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipland.config.loader import ConfigError, load_scenario
+from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into
+from shipland.sim.integrator import (
+    RUN_FRAME_DUE,
+    integrate,
+    integrate_from,
+    make_carry,
+    sampler_push,
+)
+from shipland.sim.layout import SIGNAL_SIZE, SIGNAL_SLICES
+from shipland.sim.noise import step_noise
+from shipland.sim.params import build_params
+from shipland.sim.simulate import initial_state, simulate
+
+#: A start from which the 70 deg lens sees the target (Scenario A starts 47 deg off its axis),
+#: a 30 Hz camera with 30 ms latency (at 50 ms the improved profile's lateral loop rings at
+#: +-8 cm with either camera: a margin of the controller, not of the perception).
+IN_VIEW = {"simulation.t0_s": 95.0, "simulation.profile": "improved",
+           "helicopter.initial_position_m": [-1.0, 1.0, -4.0],
+           "camera.frame_rate_hz": 30.0, "camera.latency_s": 0.03,
+           "simulation.duration_s": 14.0}
+
+
+def test_pausing_at_every_frame_and_going_on_is_the_uninterrupted_run_bit_for_bit():
+    cfg = load_scenario("A", {"simulation.t0_s": 95.0, "simulation.duration_s": 2.0,
+                              "camera.frame_rate_hz": 30.0, "camera.latency_s": 0.05,
+                              "simulation.profile": "improved"})
+    params = build_params(cfg, 95.0)
+    dt, n = cfg.simulation.dt_s, int(round(2.0 / cfg.simulation.dt_s))
+    noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
+    x0 = initial_state(cfg, params, noise[0])
+    whole = np.empty((n + 2, SIGNAL_SIZE))
+    n_whole, code_whole, x_whole = integrate(x0, noise, params, dt, n, False, whole, 1)
+    paused = np.empty((n + 2, SIGNAL_SIZE))
+    carry = make_carry(x0, params)
+    frame = np.empty(CAMERA_FRAME_SIZE)
+    pauses = 0
+    while True:
+        n_paused, code = integrate_from(carry, noise, params, dt, n, False, paused, 1, True)
+        if code != RUN_FRAME_DUE:
+            break
+        pauses += 1
+        k = int(carry.cursor[0])
+        camera_frame_into(k * dt, carry.x, noise[k], params, carry.s, frame)  # the ideal frame
+        if k == 0:
+            carry.frame_held[:] = frame
+        sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, k * dt,
+                     params.camera.frame_period_s, params.camera.latency_s, 1e-6 * dt)
+    assert pauses == 61  # 30 frames a second for 2 s, both ends included
+    assert (n_paused, code) == (n_whole, code_whole)
+    np.testing.assert_array_equal(paused[:n_paused], whole[:n_whole])
+    np.testing.assert_array_equal(carry.x, x_whole)
+
+
+@pytest.fixture(scope="module")
+def rendered_and_ideal():
+    pytest.importorskip("cv2")
+    ideal = simulate("A", overrides=IN_VIEW)
+    rendered = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered"})
+    return ideal, rendered
+
+
+def test_a_rendered_landing_stays_close_to_the_ideal_camera(rendered_and_ideal):
+    ideal, rendered = rendered_and_ideal
+    assert ideal.status == rendered.status == "landed"
+    m = rendered.metrics["perception"]
+    assert m["frames"] == rendered.perception["time_s"].size > 200
+    assert m["detected_fraction"] > 0.9
+    assert m["corner_error_px_rms"] < 0.5
+    assert m["wave_offs"] == 0
+    # what the detector sees is close to the truth: the touchdown with it is close to the ideal
+    a, b = ideal.metrics["contact"], rendered.metrics["contact"]
+    assert abs(a["position_error_m"] - b["position_error_m"]) < 0.03
+    assert b["position_error_m"] < 0.05 and abs(b["vertical_speed_mps"]) < 0.5
+    assert abs(a["time_s"] - b["time_s"]) < 1.0
+    # the image's deck attitude is logged beside the true one
+    detected = rendered.perception["detected"]
+    roll_error = (rendered.perception["deck_roll_image_rad"]
+                  - rendered.perception["deck_roll_true_rad"])[detected]
+    assert np.all(np.isfinite(roll_error)) and np.degrees(np.abs(roll_error)).max() < 15.0
+
+
+def test_the_same_seed_renders_the_same_run(rendered_and_ideal):
+    _, rendered = rendered_and_ideal
+    again = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered",
+                                     "simulation.duration_s": 3.0})
+    for name in ("feature_measured", "position", "u_applied"):
+        rows = again.signals[name].shape[0]
+        np.testing.assert_array_equal(again.signals[name], rendered.signals[name][:rows])
+    assert again.frames[0][1].tobytes() == rendered.frames[0][1].tobytes()
+
+
+def test_a_half_second_blackout_mid_descent_is_reacquired():
+    pytest.importorskip("cv2")
+    result = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered",
+                                      "camera.rendered.blackout": [4.0, 4.5]})
+    log = result.perception
+    dark = log["blackout"]
+    assert dark.sum() == 15 and not log["detected"][dark].any()  # 0.5 s at 30 Hz
+    after = log["time_s"] >= 4.5
+    assert log["detected"][after][:3].all()  # found again at once
+    assert result.metrics["perception"]["wave_offs"] == 0  # shorter than the wave-off time
+    assert result.status == "landed"
+
+
+def test_a_long_blackout_waves_off_and_climbs_instead_of_descending_blind():
+    pytest.importorskip("cv2")
+    result = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered",
+                                      "camera.rendered.blackout": [3.0, 5.0],
+                                      "simulation.duration_s": 6.0})
+    m = result.metrics["perception"]
+    log = result.perception
+    assert m["wave_offs"] == 1
+    waving = log["time_s"][log["wave_off"]]
+    assert waving[0] == pytest.approx(3.0 + 1.0, abs=0.05)  # 1 s after the last detection
+    t = result.time
+    after = t >= waving[0] + 0.05  # the latency: the frame that asks for it is released
+    assert np.all(result["q_d"][after, 2] == 6.0)  # the set-point climbs
+    climb_rate = result["ship_velocity"][:, 2] - result["velocity"][:, 2]
+    assert climb_rate[t >= waving[0] + 1.0].min() > 0.0  # within a second it goes up
+    assert m["blind_descent_m"] < 0.6  # what its descent rate carries it on
+
+
+def test_rendered_perception_needs_a_frame_rate():
+    with pytest.raises(ConfigError, match="camera.frame_rate_hz"):
+        load_scenario("A", {"camera.perception": "rendered"})
+
+
+def test_without_opencv_a_rendered_run_names_the_extra(monkeypatch):
+    import sys
+
+    from shipland.metadata import MissingExtraError
+
+    monkeypatch.setitem(sys.modules, "cv2", None)
+    with pytest.raises(MissingExtraError, match=r"shipland\[vision\]"):
+        simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered"})
+
+
+def test_an_ideal_sampled_run_logs_no_wave_off_and_signals_are_unchanged():
+    # the frame's wave-off slot is 0 for the ideal camera: q_d keeps the profile's value
+    result = simulate("A", overrides={**IN_VIEW, "simulation.duration_s": 2.0})
+    assert result.perception is None
+    q_d = result.signals["q_d"]
+    assert np.all(q_d[:, 2] <= q_d[0, 2] + 1e-12)  # the gated descent only goes down
+    assert SIGNAL_SLICES["q_d"].stop <= SIGNAL_SIZE
