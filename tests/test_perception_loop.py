@@ -152,3 +152,38 @@ def test_an_ideal_sampled_run_logs_no_wave_off_and_signals_are_unchanged():
     q_d = result.signals["q_d"]
     assert np.all(q_d[:, 2] <= q_d[0, 2] + 1e-12)  # the gated descent only goes down
     assert SIGNAL_SLICES["q_d"].stop <= SIGNAL_SIZE
+
+
+def test_shipland_render_writes_the_frame_with_the_detection(tmp_path, capsys):
+    pytest.importorskip("cv2")
+    import cv2
+
+    from shipland.cli import main
+
+    out = tmp_path / "frame.png"
+    args = ["render", "A", "--t0", "95", "--profile", "improved", "--time", "2.0",
+            "--set", "helicopter.initial_position_m=[-1.0, 1.0, -4.0]", "--out", str(out)]
+    assert main(args) == 0
+    image = cv2.imread(str(out))
+    assert image.shape == (480, 640, 3)
+    assert "detected (big marker)" in capsys.readouterr().out
+    # the outline is drawn in red on a grey frame
+    red = (image[:, :, 2] > 200) & (image[:, :, 0] < 80) & (image[:, :, 1] < 80)
+    assert red.sum() > 20
+    assert main(["render", "A", "--time", "-1", "--out", str(out)]) == 2
+
+
+def test_a_rendered_run_writes_its_contact_sheet(tmp_path):
+    pytest.importorskip("cv2")
+    from shipland.cli import main
+
+    out = tmp_path / "run"
+    args = ["run", "A", "--t0", "95", "--profile", "improved", "--duration", "3",
+            "--set", "helicopter.initial_position_m=[-1.0, 1.0, -4.0]",
+            "--set", "camera.perception=rendered", "--set", "camera.frame_rate_hz=30",
+            "--no-report", "--out", str(out)]
+    assert main(args) == 0
+    sheet = out / "contact_sheet.png"
+    assert sheet.read_bytes()[:4] == b"\x89PNG"
+    import json
+    assert json.loads((out / "metrics.json").read_text())["perception"]["frames"] == 91

@@ -71,6 +71,14 @@ def print_metrics_summary(metrics: dict[str, Any]) -> None:
             f"{100 * contact['position_error_m']:.1f} cm off centre, "
             f"{contact['vertical_speed_mps']:.3f} m/s vertical"
         )
+    seen = metrics.get("perception")
+    if seen:
+        lines.append(
+            f"camera            {seen['frames']} frames, detected "
+            f"{fmt(seen['detected_fraction'], ' %', 100.0, 1)}, corner error "
+            f"{fmt(seen['corner_error_px_rms'], ' px')} RMS, {seen['loss_episodes']} losses, "
+            f"{seen['wave_offs']} wave-offs"
+        )
     print("\n".join(lines))
 
 
@@ -119,6 +127,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         paths = save_run_figures(result, out)
         print(f"figures           {len(paths)} PNG files")
+        if result.frames:  # a rendered camera: frames through the descent
+            from shipland.vision.cli import write_contact_sheet
+
+            write_contact_sheet(result.frames, out / "contact_sheet.png")
+            print(f"camera frames     {len(result.frames)} in contact_sheet.png")
     if not args.no_report:
         from shipland.report.cli import report_after
 
@@ -257,7 +270,7 @@ def _load_plugins() -> None:
     import importlib
 
     for module in ("shipland.prediction.cli", "shipland.ship.cli", "shipland.campaign.cli",
-                   "shipland.report.cli"):
+                   "shipland.report.cli", "shipland.vision.cli"):
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -37,13 +37,19 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 KEEP_OLD_CACHES = 3
 #: Parts of the package that run in Python only: no compiled function and no constant that one
 #: reads lives there (a test checks it), so editing them keeps the cache.
-PYTHON_ONLY = ("analysis", "campaign", "config", "cli.py", "__main__.py")
+#: Entries are top-level parts of the package or paths inside it.
+PYTHON_ONLY = ("analysis", "campaign", "config", "report", "cli.py", "__main__.py",
+               "commands.py", "metadata.py", "jsonio.py", "sim/simulate.py", "sim/result.py",
+               "ship/cli.py", "prediction/cli.py", "vision/cli.py", "vision/perception.py")
 
 
 def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
     """The source files whose change can change compiled code: all but :data:`PYTHON_ONLY`."""
-    return sorted(path for path in package_dir.rglob("*.py")
-                  if path.relative_to(package_dir).parts[0] not in PYTHON_ONLY)
+    def python_only(path: Path) -> bool:
+        relative = path.relative_to(package_dir)
+        return relative.parts[0] in PYTHON_ONLY or relative.as_posix() in PYTHON_ONLY
+
+    return sorted(path for path in package_dir.rglob("*.py") if not python_only(path))
 
 
 def source_digest(package_dir: Path = PACKAGE_DIR) -> str:

@@ -102,6 +102,20 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
     OutputField("prediction.predictions", "", "every prediction cycle (t_pred_s, orders, "
                                               "window means, passed, ...); in a campaign "
                                               "table, its JSON text"),
+    OutputField("perception", "", "the rendered camera's record (camera.perception = "
+                                  "rendered; absent with the ideal camera)"),
+    OutputField("perception.frames", "1", "frames captured"),
+    OutputField("perception.detected_fraction", "1", "frames with an accepted detection"),
+    OutputField("perception.corner_error_px_rms", "px", "RMS of the detected corners against "
+                                                        "the true projection"),
+    OutputField("perception.loss_episodes", "1", "times the detections stopped"),
+    OutputField("perception.wave_offs", "1", "wave-offs (climbs after "
+                                             "camera.rendered.wave_off_after_s without a "
+                                             "detection)"),
+    OutputField("perception.blind_descent_m", "m", "largest height lost during a wave-off"),
+    OutputField("perception.nested_fraction", "1", "frames measured on the nested marker"),
+    OutputField("perception.deck_attitude_error_deg_rms", "deg",
+                "RMS of the deck roll and pitch from the image against the true ones"),
     OutputField("wall_time_s", "s", "wall-clock time of the run"),
 )
 
