@@ -520,3 +520,12 @@ def test_descent_tracks_from_far_to_the_deck(board):
         kinds.append(det.marker)
         previous = det
     assert kinds[0] == "big" and kinds[-1] == "nested"
+
+
+def test_a_huge_or_non_finite_blur_gives_a_bounded_kernel():
+    from shipland.vision.render import MAX_BLUR_PX, motion_blur_kernel
+
+    for d in ([54_509.0, 10.0], [np.nan, 0.0], [np.inf, 1.0]):
+        k = motion_blur_kernel(np.array(d))
+        assert k.shape[0] <= 2 * (MAX_BLUR_PX // 2 + 2) + 1
+        assert abs(float(k.sum()) - 1.0) < 1e-5

@@ -381,16 +381,27 @@ def _rotvec_matrix(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(theta) * kx + (1.0 - math.cos(theta)) * (kx @ kx)
 
 
+#: Longest blur (px) a kernel is made for: a faster image motion (a spinning or crashing
+#: helicopter) gives a frame blurred this much, which no detector reads.
+MAX_BLUR_PX = 64.0
+
+
 def motion_blur_kernel(displacement_px: np.ndarray) -> np.ndarray | None:
-    """Normalised line kernel of the displacement ``d`` (px), centred; ``None`` under 0.5 px.
+    """Normalised line kernel of the displacement ``d`` (px), centred; ``None`` under 0.5 px;
+    at most :data:`MAX_BLUR_PX` long (non-finite: that long).
 
     The segment ``[-d/2, d/2]`` is sampled every 1/4 px and splatted bilinearly: the kernel is the
     exposure-time average of a point moving at constant speed along ``d``.
     """
     d = np.asarray(displacement_px, dtype=float)
+    if not np.all(np.isfinite(d)):  # a corner at or behind the camera: smear it all
+        d = np.array([MAX_BLUR_PX, 0.0])
     length = float(np.hypot(d[0], d[1]))
     if length < 0.5:
         return None
+    if length > MAX_BLUR_PX:  # far past what any detector reads: cap the kernel's size
+        d = d * (MAX_BLUR_PX / length)
+        length = MAX_BLUR_PX
     half = int(math.ceil(0.5 * length)) + 1
     k = np.zeros((2 * half + 1, 2 * half + 1))
     for f in np.linspace(-0.5, 0.5, int(math.ceil(4.0 * length)) + 1):
