@@ -334,7 +334,9 @@ def test_failing_runs_are_recorded_and_the_others_complete(tmp_path):
     assert failed and ok
     for row in failed:
         assert row["status"] == "failed"
-        assert "helicopter.mass_kg" in row["error"] and "ConfigError" in row["error"]
+        # the schema's own error (a ConfigError), named with the field
+        assert "helicopter.mass_kg" in row["error"]
+        assert row["error"].startswith("ScenarioValidationError:")
         assert row["min_h_m2"] is None and row["noise_seed"] is not None
     for row in ok:
         assert row["error"] is None and row["status"] in set(RunStatus)

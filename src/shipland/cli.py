@@ -21,6 +21,7 @@ from shipland.commands import (  # noqa: F401  (part of this module's interface)
     _SUBCOMMANDS,
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
+    add_format_option,
     add_run_options,
     default_out,
     output_dir,
@@ -91,13 +92,6 @@ def _register_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_format_option(p)
     p.set_defaults(func=_cmd_run)
-
-
-def add_format_option(parser: argparse.ArgumentParser) -> None:
-    """``--format npz|netcdf``: the time-series file of a run folder."""
-    parser.add_argument("--format", choices=["npz", "netcdf"], default="npz",
-                        help="time series as timeseries.npz (default) or timeseries.nc "
-                             "(netCDF with dimensions and units; needs shipland[analysis])")
 
 
 def save_run_figures(result, out: Path) -> list[Path]:

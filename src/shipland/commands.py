@@ -55,6 +55,13 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
                         help="do not write report.html (see 'shipland report')")
 
 
+def add_format_option(parser: argparse.ArgumentParser) -> None:
+    """``--format npz|netcdf``: the time-series file of a run folder."""
+    parser.add_argument("--format", choices=["npz", "netcdf"], default="npz",
+                        help="time series as timeseries.npz (default) or timeseries.nc "
+                             "(netCDF with dimensions and units; needs shipland[analysis])")
+
+
 def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
     """The ``--set`` overrides plus the dedicated flags, as dotted names."""
     from shipland.config import parse_override

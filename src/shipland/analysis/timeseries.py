@@ -12,7 +12,7 @@ vector signals, ``axis`` (x, y, z), ``point`` (the four target points of ``image
 ``image_n``) or ``component`` (w, x, y, z of a scalar-first quaternion); each variable has
 ``units`` and ``description`` attributes from :mod:`shipland.sim.layout`. The netCDF file is
 that dataset written by scipy's netCDF-3 writer (no compiled package beyond scipy; netCDF-3 has no
-64-bit integers, so a seed beyond 2^31 is written as its decimal text). :func:`load_run` reads a
+64-bit integers, so a seed beyond 2^31 is written as its decimal text). :func:`read_run` reads a
 folder back into a :class:`~shipland.sim.result.SimResult` whose signals are the logged ones bit
 for bit, so every figure can be made again from the folder.
 """
@@ -34,7 +34,9 @@ from shipland.sim.layout import SIGNAL_DESCRIPTIONS, SIGNAL_FIELDS, SIGNAL_UNITS
 if TYPE_CHECKING:
     import xarray
 
-    from shipland.sim.result import SimResult
+#: What the functions here take as ``result``: a :class:`shipland.sim.result.SimResult` (not
+#: imported: that module imports this one).
+SimResult = Any
 
 #: Time-series file of each ``--format``.
 TIMESERIES_FILES = {"npz": "timeseries.npz", "netcdf": "timeseries.nc"}
@@ -222,8 +224,10 @@ def _read_text(path: Path, folder: Path) -> str:
         raise ConfigError(f"{path}: cannot be read ({exc})") from None
 
 
-def load_run(directory: str | Path) -> SimResult:
-    """Read a run folder back (see the module's docstring).
+def read_run(directory: str | Path) -> tuple[ScenarioConfig, dict[str, Any],
+                                             dict[str, np.ndarray]]:
+    """Read a run folder back (see the module's docstring); ``SimResult.load`` makes the
+    result of it.
 
     Parameters
     ----------
@@ -232,11 +236,9 @@ def load_run(directory: str | Path) -> SimResult:
 
     Returns
     -------
-    SimResult
-        The configuration of ``config.toml``, the status, message and metrics of
-        ``metrics.json`` and the signals of the time series, as they were written;
-        ``prediction`` is None (the predictor's record is ``metrics["prediction"]``, its
-        forecasts are in ``prediction.json``).
+    config, metrics, signals
+        The configuration of ``config.toml``, the metrics of ``metrics.json`` and the signals
+        of the time series, as they were written.
 
     Raises
     ------
@@ -244,7 +246,6 @@ def load_run(directory: str | Path) -> SimResult:
         A file missing or unreadable, naming it; a ``config.toml`` the schema rejects.
     """
     from shipland.config.loader import validate_scenario
-    from shipland.sim.result import RunStatus, SimResult
 
     folder = Path(directory)
     if not folder.is_dir():
@@ -262,10 +263,4 @@ def load_run(directory: str | Path) -> SimResult:
     if not found:
         raise ConfigError(f"{folder}: no {' or '.join(TIMESERIES_FILES.values())}")
     newest = max(found, key=lambda p: p.stat().st_mtime_ns)
-    signals = read_timeseries(newest)
-    try:
-        status = RunStatus(metrics["status"])
-    except (KeyError, ValueError):
-        raise ConfigError(f"{folder / 'metrics.json'}: no valid status (got "
-                          f"{metrics.get('status')!r})") from None
-    return SimResult(config, status, metrics.get("message", ""), metrics, signals)
+    return config, metrics, read_timeseries(newest)

@@ -140,7 +140,7 @@ def _run_index(text: str) -> int:
 
 @subcommand
 def _register_replay(sub: argparse._SubParsersAction) -> None:
-    from shipland.cli import add_format_option
+    from shipland.commands import add_format_option
 
     p = sub.add_parser(
         "replay", help="run one row of a campaign again, exactly, with every signal and figure",

@@ -62,7 +62,9 @@ _FLOAT_METRICS = (
     "min_h_m2", "worst_image_radius_m", "time_h_negative_s", "peak_thrust_demand_n",
     "peak_torque_demand_nm", "time_saturated_s", "time_qp_active_s", "dt_s", "duration_s",
     "wall_time_s", "time_command_limited_s", "time_barrier_relaxed_s", "max_barrier_slack_mps2",
-    "log_period_s",
+    "log_period_s", "peak_tilt_deg", "thrust_margin", "tilt_margin_deg",
+    *(f"perception_{k}" for k in ("detected_fraction", "corner_error_px_rms", "blind_descent_m",
+                                  "nested_fraction", "deck_attitude_error_deg_rms")),
     "barrier_at_start_h_m2",
     "barrier_at_start_h_dot_plus_k1_h",
     *(f"{k}_{c}" for k in ("landing_point_10s_m", "d_hat_rmse_after_3s", "d_rms_after_3s",
@@ -74,6 +76,7 @@ _FLOAT_METRICS = (
 KNOWN_TYPES: dict[str, pa.DataType] = {
     "index": pa.int64(), "seed_entropy": pa.int64(), "noise_seed": pa.int64(),
     "seed": pa.int64(), "visibility": pa.bool_(), "contact": pa.bool_(),
+    **{f"perception_{k}": pa.int64() for k in ("frames", "loss_episodes", "wave_offs")},
     "barrier_at_start_admissible": pa.bool_(),
     **{k: pa.string() for k in ("status", "message", "error", "scenario", "t0_source", "profile",
                                 "noise", "shipland_version")},

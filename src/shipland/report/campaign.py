@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from shipland.report import html
+import shipland.report.html as html
 from shipland.report.data import histogram, nested, series
 
 #: How bad each status is, worst first (the order of the worst-runs list).

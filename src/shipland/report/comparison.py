@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from shipland.report import html
+import shipland.report.html as html
 from shipland.report.data import load_config, load_run_signals, nested, timeseries_path
 from shipland.report.run import REPLAY_SIGNALS, camera_view, replay_data
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from shipland.report import html
+import shipland.report.html as html
 from shipland.report.data import (
     REPLAY_RATE_HZ,
     decimation_indices,

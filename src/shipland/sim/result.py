@@ -116,10 +116,18 @@ class SimResult:
     def load(cls, directory: str | Path) -> SimResult:
         """Read a run folder written by :meth:`save` (or ``shipland run``): the same
         configuration, metrics and signals, bit for bit, so its figures can be made again
-        (:func:`shipland.analysis.timeseries.load_run`)."""
-        from shipland.analysis.timeseries import load_run
+        (:func:`shipland.analysis.timeseries.read_run`); ``prediction`` is None (the
+        predictor's record is ``metrics["prediction"]``, its forecasts ``prediction.json``)."""
+        from shipland.analysis.timeseries import read_run
+        from shipland.config import ConfigError
 
-        return load_run(directory)
+        config, metrics, signals = read_run(directory)
+        try:
+            status = RunStatus(metrics["status"])
+        except (KeyError, ValueError):
+            raise ConfigError(f"{Path(directory) / 'metrics.json'}: no valid status (got "
+                              f"{metrics.get('status')!r})") from None
+        return cls(config, status, metrics.get("message", ""), metrics, signals)
 
     def save_metrics(self, path: str | Path) -> Path:
         """Write ``metrics.json`` (strict JSON: a metric the run could not give is null)."""
