@@ -111,13 +111,15 @@ def test_cli_replay_writes_a_run_folder_with_figures(campaign, tmp_path, capsys)
     assert main(["replay", str(campaign.out_dir), "1", "--out", str(out)]) == 0
     assert f"written to        {out}" in capsys.readouterr().out
     assert len(list(out.glob("fig*.png"))) >= 10
+    assert (out / "report.html").read_text().startswith("<!DOCTYPE html>")  # its own report
     loaded = SimResult.load(out)
     assert_metrics_equal_row(loaded.metrics, _row(campaign.table, 1))
 
 
 def test_cli_replay_default_folder_and_bad_index(campaign, capsys):
-    assert main(["replay", str(campaign.out_dir), "0", "--no-plots"]) == 0
+    assert main(["replay", str(campaign.out_dir), "0", "--no-plots", "--no-report"]) == 0
     assert (campaign.out_dir / "replay-0" / "metrics.json").is_file()
+    assert not (campaign.out_dir / "replay-0" / "report.html").exists()
     capsys.readouterr()
     assert main(["replay", str(campaign.out_dir), str(RUNS)]) == 2
     err = capsys.readouterr().err

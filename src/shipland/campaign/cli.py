@@ -154,6 +154,8 @@ def _register_replay(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="OUT",
                    help="run folder to write (default DIR/replay-INDEX)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-report", action="store_true",
+                   help="do not write report.html (see 'shipland report')")
     add_format_option(p)
     p.set_defaults(func=_cmd_replay)
 
@@ -176,5 +178,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     print_metrics_summary(result.metrics)
     if not args.no_plots:
         print(f"figures           {len(save_run_figures(result, out))} PNG files")
+    if not args.no_report:
+        from shipland.report.cli import report_after
+
+        report_after(out)
     print(f"written to        {out}")
     return 0
