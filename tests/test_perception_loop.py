@@ -185,5 +185,13 @@ def test_a_rendered_run_writes_its_contact_sheet(tmp_path):
     assert main(args) == 0
     sheet = out / "contact_sheet.png"
     assert sheet.read_bytes()[:4] == b"\x89PNG"
+    import cv2
+
+    video = cv2.VideoCapture(str(out / "camera.mp4"))
+    frames = 0
+    while video.read()[0]:
+        frames += 1
+    assert frames == 91  # every frame of 3 s at 30 Hz, both ends
+    assert video.get(cv2.CAP_PROP_FRAME_WIDTH) == 320
     import json
     assert json.loads((out / "metrics.json").read_text())["perception"]["frames"] == 91

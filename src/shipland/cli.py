@@ -115,17 +115,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.format == "netcdf":
         require("xarray", "analysis", "--format netcdf")
     out = output_dir(args, "run")
-    result = simulate(cfg)
+    result = simulate(cfg, keep_frames=cfg.camera.perception == "rendered" and not args.no_plots)
     result.save(out, timeseries_format=args.format)
     print_metrics_summary(result.metrics)
     if not args.no_plots:
         paths = save_run_figures(result, out)
         print(f"figures           {len(paths)} PNG files")
         if result.frames:  # a rendered camera: frames through the descent
-            from shipland.vision.cli import write_contact_sheet
+            from shipland.vision.cli import write_contact_sheet, write_video
 
             write_contact_sheet(result.frames, out / "contact_sheet.png")
-            print(f"camera frames     {len(result.frames)} in contact_sheet.png")
+            video = result.video_frames or []
+            if video:
+                write_video(video, out / "camera.mp4", cfg.camera.frame_rate_hz)
+            print(f"camera frames     {len(result.frames)} in contact_sheet.png, "
+                  f"{len(video)} in camera.mp4")
     if not args.no_report:
         from shipland.report.cli import report_after
 

@@ -58,6 +58,9 @@ class SimResult:
     #: sheet as (time s, image, detected corners px or None)
     perception: dict[str, np.ndarray] | None = field(default=None, repr=False)
     frames: list | None = field(default=None, repr=False)
+    #: every frame at half size when ``simulate(..., keep_frames=True)``: (time s, image,
+    #: detected corners px at half size or None)
+    video_frames: list | None = field(default=None, repr=False)
 
     units = SIGNAL_UNITS
     descriptions = SIGNAL_DESCRIPTIONS

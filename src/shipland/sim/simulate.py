@@ -157,6 +157,7 @@ def simulate(
     overrides: dict[str, Any] | None = None,
     stop_at_contact: bool | None = None,
     full_prediction: bool = True,
+    keep_frames: bool = False,
 ) -> SimResult:
     """Simulate one landing phase of a scenario.
 
@@ -175,6 +176,9 @@ def simulate(
         forecasts that ``shipland run`` writes and plots). False fits pitch only where the roll
         window passes, as (21) needs both: the same ``t0`` and landing for about half the
         predictor's work (campaigns); the skipped cycles have no pitch fields.
+    keep_frames : bool
+        With a rendered camera, keep every frame at half size (``SimResult.video_frames``, for
+        the video of ``shipland run``); otherwise only the contact sheet's twelve.
 
     Returns
     -------
@@ -207,6 +211,7 @@ def simulate(
         x0 = initial_state(cfg, params, noise[0])
         if cfg.camera.perception == "rendered":
             camera, n_logged, code = _integrate_rendered(cfg, params, x0, noise, n_steps,
+                                                         keep_frames,
                                                          stop_at_contact, log, log_every)
         else:
             n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps,
@@ -264,18 +269,20 @@ def simulate(
     if camera is not None:
         result.perception = camera.log.as_arrays()
         result.frames = camera.sheet
+        result.video_frames = camera.video or None
     return result
 
 
 def _integrate_rendered(cfg: ScenarioConfig, params: LoopParams, x0: np.ndarray,
-                        noise: np.ndarray, n_steps: int, stop_at_contact: bool, log: np.ndarray,
+                        noise: np.ndarray, n_steps: int, keep_frames: bool,
+                        stop_at_contact: bool, log: np.ndarray,
                         log_every: int):
     """The run with a rendered camera: the compiled loop pauses at every frame, which
     :class:`shipland.vision.perception.RenderedCamera` renders and detects, and goes on with it
     queued for its release. Returns ``(camera, n_logged, code)``."""
     from shipland.vision.perception import RenderedCamera
 
-    camera = RenderedCamera(cfg, params)
+    camera = RenderedCamera(cfg, params, keep_frames=keep_frames)
     carry = make_carry(x0, params)
     dt = cfg.simulation.dt_s
     cam = params.camera

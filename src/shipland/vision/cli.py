@@ -135,3 +135,25 @@ def write_contact_sheet(frames: list, path: Path, columns: int = 4) -> Path:
     rows = [np.hstack(tiles[i:i + columns]) for i in range(0, len(tiles), columns)]
     cv2.imwrite(str(path), np.vstack(rows))
     return path
+
+
+def write_video(frames: list, path: Path, fps: float) -> Path:
+    """An MP4 of a rendered run's frames (``SimResult.video_frames``) with the detections drawn,
+    written by OpenCV's video writer at the camera's frame rate."""
+    from shipland.vision.sensor import import_cv2
+
+    cv2 = import_cv2()
+    height, width = frames[0][1].shape
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
+                             (width, height))
+    if not writer.isOpened():
+        raise OSError(f"{path}: OpenCV cannot write an MP4 video here")
+    try:
+        for tau, image, corners in frames:
+            tile = draw_detection(image, corners, None)
+            cv2.putText(tile, f"{tau:5.2f} s", (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                        (0, 220, 255), 1, cv2.LINE_AA)
+            writer.write(tile)
+    finally:
+        writer.release()
+    return path

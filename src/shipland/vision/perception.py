@@ -85,7 +85,7 @@ def _euler_of_deck(r_id: np.ndarray) -> tuple[float, float]:
 class RenderedCamera:
     """The rendered camera of one run (module docstring)."""
 
-    def __init__(self, cfg, params) -> None:
+    def __init__(self, cfg, params, *, keep_frames: bool = False) -> None:
         from shipland.vision.detect import MarkerDetector
         from shipland.vision.render import FrameRenderer, MarkerBoard
         from shipland.vision.sensor import SensorModel
@@ -116,6 +116,8 @@ class RenderedCamera:
         self.ideal = np.empty(CAMERA_FRAME_SIZE)
         self.r_body = np.empty((3, 3))
         self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
+        self.keep_frames = keep_frames
+        self.video: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.sheet_times = np.linspace(0.0, cfg.simulation.duration_s, CONTACT_SHEET_FRAMES,
                                        endpoint=False)
 
@@ -206,6 +208,9 @@ class RenderedCamera:
         frame[FRAME_WAVE_OFF] = 1.0 if self.waving_off else 0.0
         self.previous = detection  # after a miss, the next frame is searched whole
         self._record(tau, detection, dark, error, roll_img, pitch_img, s)
+        if self.keep_frames and image is not None:
+            self.video.append((tau, image[::2, ::2].copy(), None if detection is None
+                               else 0.5 * detection.corners_px))
         if image is not None and len(self.sheet) < CONTACT_SHEET_FRAMES and (
                 tau >= self.sheet_times[len(self.sheet)]):
             self.sheet.append((tau, image, None if detection is None
