@@ -3,9 +3,9 @@ turn, on the same campaign seeds, for Scenarios A (t0 = 95 s) and B (t0 = 130 s)
 
     python examples/ablation.py [--runs 100] [--workers 2]
 
-Prints the Markdown table of the README. Goals of the profile: h >= 0 throughout; touchdown within
-5 cm of the deck centre at <= 0.5 m/s, within 15 s; D_hat RMSE <= 0.3 RMS(D); V_hat RMSE
-<= 0.03 m/s (the last two are judged on the median run).
+Prints the Markdown table of docs/profiles.md (Ablation). Goals of the profile: h >= 0
+throughout; touchdown within 5 cm of the deck centre at <= 0.5 m/s, within 15 s; D_hat RMSE
+<= 0.3 RMS(D); V_hat RMSE <= 0.03 m/s (the last two are judged on the median run).
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """What a camera at 30 frames per second with 30 ms of latency does to the paper's design and to
-ours: the README's table (gimbal camera, paper noise, t0 fixed at 95 s / 130 s, seeds 0 and 1).
+ours: the table of docs/results.md (gimbal camera, paper noise, t0 fixed at 95 s / 130 s, seeds
+0 and 1).
 
     python examples/camera_rate.py [--rate 30] [--latency 0.03]
 """

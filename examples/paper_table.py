@@ -1,5 +1,5 @@
 """Scenarios A and B at the paper's switching times, with and without noise and the visibility
-filter: prints the Markdown table that the README reports.
+filter: prints the Markdown table that docs/results.md reports.
 
     python examples/paper_table.py [--profile paper|improved] [--camera gimbal|strapdown]
     python examples/paper_table.py --touchdown [--profile improved]

@@ -2,7 +2,7 @@
 
 ``paper`` is the schema's defaults: the design as published. ``improved`` changes only what is
 listed here; each entry is an ordinary config field, so any of them can be switched back to
-show its effect (the README's ablation table does exactly that).
+show its effect (the ablation table of docs/profiles.md does exactly that).
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
 # Extra presets of a profile for one camera model. A body-fixed camera turns with the body, so its
 # image moves by about lambda tan(tilt) when the helicopter tilts (2.2 mm at 35 deg, against a
 # 7 mm field of view): the improved profile keeps the tilt within 20 deg (1.2 mm) there, which
-# keeps h_c >= 0 in both scenarios where 35 deg does not (README, "The body-fixed camera").
+# keeps h_c >= 0 in both scenarios where 35 deg does not (docs/results.md, "The body-fixed camera").
 #
 # The QP with a row per point does worse there: at the start and while the body turns, the
 # attitude motion drives h_c_ddot of every point, points deep inside the view included, and
