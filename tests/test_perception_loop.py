@@ -14,7 +14,7 @@ from shipland.sim.integrator import (
     integrate,
     integrate_from,
     make_carry,
-    sampler_push,
+    queue_frame,
 )
 from shipland.sim.layout import SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
@@ -51,10 +51,7 @@ def test_pausing_at_every_frame_and_going_on_is_the_uninterrupted_run_bit_for_bi
         pauses += 1
         k = int(carry.cursor[0])
         camera_frame_into(k * dt, carry.x, noise[k], params, carry.s, frame)  # the ideal frame
-        if k == 0:
-            carry.frame_held[:] = frame
-        sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, k * dt,
-                     params.camera.frame_period_s, params.camera.latency_s, 1e-6 * dt)
+        queue_frame(carry, frame, k, dt, params)
     assert pauses == 61  # 30 frames a second for 2 s, both ends included
     assert (n_paused, code) == (n_whole, code_whole)
     np.testing.assert_array_equal(paused[:n_paused], whole[:n_whole])

@@ -195,6 +195,18 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     return n_logged, code, carry.x
 
 
+@kernel
+def queue_frame(carry, frame, k, dt, p) -> None:
+    """Queue the frame captured at step ``k`` for its release one latency later; the frame of
+    the first step is also held at once (the camera ran before the landing phase began). Used
+    by :func:`integrate_from` and by a caller that makes the frame while the run is paused."""
+    if k == 0:
+        for i in range(frame.shape[0]):
+            carry.frame_held[i] = frame[i]
+    sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, k * dt,
+                 p.camera.frame_period_s, p.camera.latency_s, 1e-6 * dt)
+
+
 @compiled
 def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every,
                    pause_for_frames):
@@ -204,7 +216,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     With ``pause_for_frames`` and a sampled camera, the run stops at each step where a frame is
     due and returns ``RUN_FRAME_DUE``, ``carry.cursor`` at that step, before the step is
     taken: the caller makes the frame (a rendered image and a detector,
-    :mod:`shipland.vision.perception`), queues it with :func:`sampler_push`, and calls again
+    :mod:`shipland.vision.perception`), queues it with :func:`queue_frame`, and calls again
     to go on. Returns ``(n_logged, code)``.
     """
     x = carry.x
@@ -239,10 +251,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
                     carry.gear_prev[0] = gear_prev
                     return row, RUN_FRAME_DUE
                 camera_frame_into(tau, x, held, p, s, frame)
-                if k == 0:  # the camera ran before the landing phase began
-                    frame_held[:] = frame
-                sampler_push(frame_state, frame_queue, frame_release, frame, tau,
-                             p.camera.frame_period_s, p.camera.latency_s, tol_s)
+                queue_frame(carry, frame, k, dt, p)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
         closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
                           torque_held, frame_held)

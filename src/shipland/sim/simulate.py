@@ -33,7 +33,7 @@ from shipland.sim.integrator import (
     integrate,
     integrate_from,
     make_carry,
-    sampler_push,
+    queue_frame,
 )
 from shipland.sim.layout import (
     HELD_SIZE,
@@ -285,19 +285,13 @@ def _integrate_rendered(cfg: ScenarioConfig, params: LoopParams, x0: np.ndarray,
     camera = RenderedCamera(cfg, params, keep_frames=keep_frames)
     carry = make_carry(x0, params)
     dt = cfg.simulation.dt_s
-    cam = params.camera
     while True:
         n_logged, code = integrate_from(carry, noise, params, dt, n_steps, stop_at_contact, log,
                                         log_every, True)
         if code != RUN_FRAME_DUE:
             return camera, n_logged, code
         k = int(carry.cursor[0])
-        tau = k * dt
-        frame = camera.capture(tau, carry.x, noise[k], carry.s)
-        if k == 0:  # the camera ran before the landing phase began
-            carry.frame_held[:] = frame
-        sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, tau,
-                     cam.frame_period_s, cam.latency_s, 1e-6 * dt)
+        queue_frame(carry, camera.capture(k * dt, carry.x, noise[k], carry.s), k, dt, params)
 
 
 def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> SimResult:

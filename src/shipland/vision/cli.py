@@ -36,8 +36,9 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from shipland.config import ConfigError, load_scenario
     from shipland.metadata import require
     from shipland.sim.simulate import simulate
+    from shipland.vision.perception import corner_error_px
 
-    require("cv2", "vision", "shipland render")
+    cv2 = require("cv2", "vision", "shipland render")
     if not (math.isfinite(args.time) and args.time > 0.0):
         raise ConfigError(f"--time: must be a time after the landing phase began, > 0 s "
                           f"(got {args.time})")
@@ -51,12 +52,11 @@ def _cmd_render(args: argparse.Namespace) -> int:
     row = {name: values[-1] for name, values in result.signals.items()}
     image, detection, truth = frame_at(cfg, row)
     drawn = draw_detection(image, None if detection is None else detection.corners_px, truth)
-    cv2 = require("cv2", "vision", "shipland render")
     if not cv2.imwrite(str(out), drawn):
         raise ConfigError(f"--out {out}: could not write the image")
     found = ("no detection" if detection is None
              else f"detected ({detection.marker} marker), corner error "
-                  f"{np.sqrt(np.mean(np.sum((detection.corners_px - truth) ** 2, 1))):.3f} px")
+                  f"{corner_error_px(detection.corners_px, truth):.3f} px")
     print(f"frame at tau = {float(row['time']):.3f} s: {found}")
     print(f"written to        {out}")
     return 0
@@ -65,19 +65,15 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def frame_at(cfg, row: dict) -> tuple[np.ndarray, object, np.ndarray]:
     """The rendered frame of the logged ``row`` (signals of one instant), the detection in it
     (or None) and the true pixel corners. The pixel noise comes from the run's seed."""
-    from shipland.frames.quaternion import rotation_matrix_into
     from shipland.ship.motion import deck_points_into, deck_rotation_into
     from shipland.sim.params import build_params
     from shipland.vision.detect import MarkerDetector
-    from shipland.vision.perception import vision_stream
+    from shipland.vision.perception import camera_pose, sensor_from_config, vision_stream
     from shipland.vision.render import FrameRenderer, MarkerBoard, true_corners_px
-    from shipland.vision.sensor import SensorModel
 
     params = build_params(cfg, cfg.simulation.t0_s)
     rc = cfg.camera.rendered
-    sensor = SensorModel(width_px=rc.width_px, height_px=rc.height_px,
-                         hfov_deg=rc.horizontal_fov_deg, k1=rc.k1, k2=rc.k2,
-                         exposure_s=0.0, noise_std=rc.pixel_noise)
+    sensor = sensor_from_config(rc, exposure_s=0.0)  # one instant: no motion to blur
     board = MarkerBoard.create(cfg.target.half_side_m)
     r_ship = np.empty((3, 3))
     roll, pitch, yaw = (float(v) for v in row["ship_euler"])
@@ -85,13 +81,7 @@ def frame_at(cfg, row: dict) -> tuple[np.ndarray, object, np.ndarray]:
     corners = np.empty((4, 3))
     deck_points_into(np.ascontiguousarray(row["ship_position"]), r_ship,
                      params.target.corners_ship_m, corners)
-    position = np.asarray(row["position"], dtype=np.float64)
-    if params.camera.strapdown:
-        r_body = np.empty((3, 3))
-        rotation_matrix_into(np.ascontiguousarray(row["quaternion"]), r_body)
-        r_ic, camera_pos = r_body @ params.camera.r_bc, position + r_body @ params.camera.r_c_m
-    else:
-        r_ic, camera_pos = np.eye(3), position
+    r_ic, camera_pos = camera_pose(params.camera, row["position"], row["quaternion"])
     image = FrameRenderer(sensor, board).render(r_ic, camera_pos, corners,
                                                 rng=vision_stream(cfg.simulation.seed))
     detection = MarkerDetector(sensor, board, edge_margin_px=rc.edge_margin_px).detect(image)

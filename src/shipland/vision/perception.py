@@ -76,6 +76,36 @@ class PerceptionLog:
         return {name: np.asarray(values) for name, values in self.__dict__.items()}
 
 
+def sensor_from_config(rendered, exposure_s: float | None = None):
+    """The :class:`~shipland.vision.sensor.SensorModel` of ``camera.rendered`` (its exposure
+    replaced by ``exposure_s`` when given)."""
+    from shipland.vision.sensor import SensorModel
+
+    return SensorModel(width_px=rendered.width_px, height_px=rendered.height_px,
+                       hfov_deg=rendered.horizontal_fov_deg, k1=rendered.k1, k2=rendered.k2,
+                       exposure_s=rendered.exposure_s if exposure_s is None else exposure_s,
+                       noise_std=rendered.pixel_noise)
+
+
+def camera_pose(camera, position_m: np.ndarray,
+                quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Camera axes to inertial ``R_ic`` and the camera's position (m) for the helicopter at
+    ``position_m`` with attitude ``quaternion`` (``LoopParams.camera``: the gimbal holds the
+    virtual plane's axes at the centre of mass; a body-fixed camera has the body's attitude and
+    its mounting)."""
+    position = np.asarray(position_m, dtype=np.float64)
+    if not camera.strapdown:
+        return np.eye(3), position.copy()
+    r_body = np.empty((3, 3))
+    rotation_matrix_into(np.ascontiguousarray(quaternion, dtype=np.float64), r_body)
+    return r_body @ camera.r_bc, position + r_body @ camera.r_c_m
+
+
+def corner_error_px(detected_px: np.ndarray, truth_px: np.ndarray) -> float:
+    """RMS (px) over the four corners of the distance of the detected ones from the truth."""
+    return float(np.sqrt(np.mean(np.sum((detected_px - truth_px) ** 2, axis=1))))
+
+
 def _euler_of_deck(r_id: np.ndarray) -> tuple[float, float]:
     """Roll and pitch (rad) of a deck whose axes are the columns of ``r_id`` (ZYX angles)."""
     return (math.atan2(r_id[2, 1], r_id[2, 2]),
@@ -88,13 +118,10 @@ class RenderedCamera:
     def __init__(self, cfg, params, *, keep_frames: bool = False) -> None:
         from shipland.vision.detect import MarkerDetector
         from shipland.vision.render import FrameRenderer, MarkerBoard
-        from shipland.vision.sensor import SensorModel
 
         rc = cfg.camera.rendered
         self.params = params
-        self.sensor = SensorModel(width_px=rc.width_px, height_px=rc.height_px,
-                                  hfov_deg=rc.horizontal_fov_deg, k1=rc.k1, k2=rc.k2,
-                                  exposure_s=rc.exposure_s, noise_std=rc.pixel_noise)
+        self.sensor = sensor_from_config(rc)
         self.board = MarkerBoard.create(cfg.target.half_side_m)
         self.renderer = FrameRenderer(self.sensor, self.board)
         self.detector = MarkerDetector(self.sensor, self.board, edge_margin_px=rc.edge_margin_px,
@@ -114,26 +141,11 @@ class RenderedCamera:
         self.last_q = np.zeros(3)  # features of the last detection (m)
         self.last_v = np.zeros(3)  # and the observer's relative velocity then (m/s)
         self.ideal = np.empty(CAMERA_FRAME_SIZE)
-        self.r_body = np.empty((3, 3))
         self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.keep_frames = keep_frames
         self.video: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.sheet_times = np.linspace(0.0, cfg.simulation.duration_s, CONTACT_SHEET_FRAMES,
                                        endpoint=False)
-
-    def _pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Camera axes to inertial ``R_ic``, its position (m), its velocity (m/s, inertial) and
-        its angular rate (rad/s, camera axes)."""
-        p = self.params.camera
-        position = x[X_POSITION:X_POSITION + 3]
-        velocity = x[X_VELOCITY:X_VELOCITY + 3]
-        if not p.strapdown:  # a gimbal holds the virtual plane's axes
-            return np.eye(3), position.copy(), velocity.copy(), np.zeros(3)
-        rotation_matrix_into(np.ascontiguousarray(x[X_QUATERNION:X_QUATERNION + 4]),
-                             self.r_body)
-        r_ic = self.r_body @ p.r_bc
-        return (r_ic, position + self.r_body @ p.r_c_m, velocity,
-                p.r_bc.T @ x[X_OMEGA:X_OMEGA + 3])
 
     def capture(self, tau: float, x: np.ndarray, held: np.ndarray, s) -> np.ndarray:
         """The frame (``sim.blocks.CAMERA_FRAME_SIZE``) captured at ``tau`` (s) in state ``x``
@@ -146,7 +158,12 @@ class RenderedCamera:
         if not self.log.time_s:  # the initial state was made from the ideal measurement
             self.last_q = self.ideal[0:3].copy()
         corners = s.corners.copy()
-        r_ic, position, velocity, omega = self._pose(x)
+        r_ic, position = camera_pose(p.camera, x[X_POSITION:X_POSITION + 3],
+                                     x[X_QUATERNION:X_QUATERNION + 4])
+        velocity = x[X_VELOCITY:X_VELOCITY + 3].copy()
+        # a gimbal holds the virtual plane's axes; a body-fixed camera turns with the body
+        omega = (p.camera.r_bc.T @ x[X_OMEGA:X_OMEGA + 3] if p.camera.strapdown
+                 else np.zeros(3))
         dark = self.blackout is not None and self.blackout[0] <= tau < self.blackout[1]
         detection = None
         image = None
@@ -179,7 +196,7 @@ class RenderedCamera:
             self.last_q = q
             self.last_v = s.v_a_hat.copy()
             truth = true_corners_px(self.sensor, r_ic, position, corners)
-            error = float(np.sqrt(np.mean(np.sum((detection.corners_px - truth) ** 2, axis=1))))
+            error = corner_error_px(detection.corners_px, truth)
             r_cd, _ = deck_attitude_from_corners(self.sensor, detection.corners_px,
                                                  p.target.corners_ship_m[0, 0])
             if p.camera.strapdown:

@@ -38,10 +38,10 @@ from typing import NamedTuple
 import numpy as np
 
 from shipland.jit import kernel
+from shipland.ship.deck import KNOT_MPS
 from shipland.wind.airwake import airwake_factors
 from shipland.wind.turbulence import DrydenParameters, dryden_series, low_altitude_parameters
 
-KNOT_MPS = 1852.0 / 3600.0
 #: Columns of the turbulence grid: u, v, w (m/s), p, q, r (rad/s), wind axes.
 TURBULENCE_COLUMNS = 6
 #: Airspeed floor (m/s) of the frozen-turbulence time scaling.
