@@ -1,8 +1,9 @@
-"""What a camera at 30 frames per second with 30 ms of latency does to the paper's design and to
-ours: the table of docs/results.md (gimbal camera, paper noise, t0 fixed at 95 s / 130 s, seeds
-0 and 1).
+"""What a camera at 30 frames per second with 30 and 50 ms of latency does to the paper's design
+and to ours: the table of docs/results.md (gimbal camera, paper noise, t0 fixed at 95 s / 130 s,
+seed 0). The improved profile compensates the latency (``camera.latency_compensation``); its
+rows without the compensation show what that does.
 
-    python examples/camera_rate.py [--rate 30] [--latency 0.03]
+    python examples/camera_rate.py [--rate 30] [--latency 0.03 0.05] [--seeds 0]
 """
 
 from __future__ import annotations
@@ -19,28 +20,34 @@ def _fmt(value, digits=2):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rate", type=float, default=30.0, help="frames per second")
-    parser.add_argument("--latency", type=float, default=0.03, help="latency (s)")
+    parser.add_argument("--latency", type=float, nargs="+", default=[0.03, 0.05],
+                        help="latencies (s)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="noise seeds")
     args = parser.parse_args()
-    camera = f"{args.rate:g} Hz, {1e3 * args.latency:g} ms"
     print("| scenario | profile | camera | seed | status | time to 5 cm (s) | touchdown (s) | "
           "contact error (cm) | min h (mm^2) | time h < 0 (s) | D_hat RMSE / RMS(D), x y z | "
           "V_hat RMSE (m/s), x y z |")
     print("|" + "---|" * 12)
     for scenario, t0 in (("A", 95.0), ("B", 130.0)):
         for profile in ("paper", "improved"):
-            for sampled in (False, True):
-                for seed in (0, 1):
+            cameras: list[tuple[str, dict]] = [("every step", {})]
+            for latency in args.latency:
+                label = f"{args.rate:g} Hz, {1e3 * latency:g} ms"
+                sampled = {"camera.frame_rate_hz": args.rate, "camera.latency_s": latency}
+                cameras.append((label, sampled))
+                if profile == "improved" and latency > 0.0:
+                    cameras.append((label + ", uncompensated",
+                                    {**sampled, "camera.latency_compensation": False}))
+            for label, camera in cameras:
+                for seed in args.seeds:
                     over = {"simulation.t0_s": t0, "simulation.profile": profile,
-                            "simulation.seed": seed}
-                    if sampled:
-                        over.update({"camera.frame_rate_hz": args.rate,
-                                     "camera.latency_s": args.latency})
+                            "simulation.seed": seed, **camera}
                     m = simulate(scenario, overrides=over).metrics
                     contact = m["contact"] or {}
                     ratios = [e / d for e, d in zip(m["d_hat_rmse_after_3s"], m["d_rms_after_3s"],
                                                     strict=True)]
                     error = contact.get("position_error_m")
-                    print(f"| {scenario} | {profile} | {camera if sampled else 'every step'} | "
+                    print(f"| {scenario} | {profile} | {label} | "
                           f"{seed} | {m['status']} | {_fmt(m['time_to_5cm_s'])} | "
                           f"{_fmt(contact.get('time_s'))} | "
                           f"{_fmt(None if error is None else 100 * error, 1)} | "
@@ -48,7 +55,6 @@ def main() -> None:
                           f"{' '.join(_fmt(r) for r in ratios)} | "
                           f"{' '.join(_fmt(v, 3) for v in m['v_hat_rmse_after_1s'])} |",
                           flush=True)
-
 
 if __name__ == "__main__":
     main()

@@ -96,10 +96,12 @@ def test_the_same_seed_renders_the_same_run(rendered_and_ideal):
     assert again.frames[0][1].tobytes() == rendered.frames[0][1].tobytes()
 
 
-def test_a_half_second_blackout_mid_descent_is_reacquired():
+@pytest.mark.parametrize("scenario, t0", [("A", 95.0), ("B", 130.0)])
+def test_a_half_second_blackout_mid_descent_is_reacquired(scenario, t0):
     pytest.importorskip("cv2")
-    result = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered",
-                                      "camera.rendered.blackout": [4.0, 4.5]})
+    result = simulate(scenario, overrides={**IN_VIEW, "simulation.t0_s": t0,
+                                           "camera.perception": "rendered",
+                                           "camera.rendered.blackout": [4.0, 4.5]})
     log = result.perception
     dark = log["blackout"]
     assert dark.sum() == 15 and not log["detected"][dark].any()  # 0.5 s at 30 Hz
@@ -109,22 +111,39 @@ def test_a_half_second_blackout_mid_descent_is_reacquired():
     assert result.status == "landed"
 
 
-def test_a_long_blackout_waves_off_and_climbs_instead_of_descending_blind():
+def test_a_long_blackout_waves_off_climbs_on_dead_reckoning_and_reacquires():
+    """2 s without the target in A: the wave-off starts 1 s after the last detection, the
+    set-point climbs, the loop dead-reckons on the observer meanwhile (the helicopter stays over
+    the deck instead of drifting with the disturbance), the target is found again when the
+    camera sees again, the wave-off ends and the helicopter lands. (In B, with twice the
+    disturbance, the re-acquisition's jump of the features saturates D_hat and the target is
+    lost again in two of three seeds: docs/results.md.)"""
     pytest.importorskip("cv2")
     result = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered",
                                       "camera.rendered.blackout": [3.0, 5.0],
-                                      "simulation.duration_s": 6.0})
+                                      "simulation.duration_s": 20.0})
     m = result.metrics["perception"]
     log = result.perception
     assert m["wave_offs"] == 1
     waving = log["time_s"][log["wave_off"]]
     assert waving[0] == pytest.approx(3.0 + 1.0, abs=0.05)  # 1 s after the last detection
+    assert waving[-1] < 5.0 + 0.2  # ended by the first frames after the blackout
+    assert log["detected"][log["time_s"] >= 5.0][:3].all()  # found again at once
     t = result.time
-    after = t >= waving[0] + 0.05  # the latency: the frame that asks for it is released
-    assert np.all(result["q_d"][after, 2] == 6.0)  # the set-point climbs
-    climb_rate = result["ship_velocity"][:, 2] - result["velocity"][:, 2]
-    assert climb_rate[t >= waving[0] + 1.0].min() > 0.0  # within a second it goes up
+    climbing = (t >= waving[0] + 0.05) & (t <= waving[-1])  # 0.03 s latency, then held
+    set_point_rate = np.diff(result["q_d"][climbing, 2]) / np.diff(t[climbing])
+    np.testing.assert_allclose(set_point_rate, 1.0, rtol=1e-6)  # the set-point climbs at 1 m/s
+    height = result["ship_position"][:, 2] - result["position"][:, 2]
+    lowest = height[(t >= 3.0) & (t <= waving[-1])].min()
+    assert height[t <= waving[-1]][-1] > lowest + 0.2  # and so does the helicopter
     assert m["blind_descent_m"] < 0.6  # what its descent rate carries it on
+    # dead reckoning: over the blind 2 s the helicopter drifts by decimetres (0.4 m), not the
+    # 2-4 m that the disturbance carries it on propagated features; the target stays in view
+    blind = (t >= 3.0) & (t <= 5.05)
+    lateral = np.hypot(result["feature_error"][blind, 0], result["feature_error"][blind, 1])
+    assert lateral.max() < 0.6
+    assert result.status == "landed", result.message
+    assert result.metrics["contact"]["position_error_m"] < 0.05
 
 
 def test_rendered_perception_needs_a_frame_rate():

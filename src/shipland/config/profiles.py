@@ -37,6 +37,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "controller.translational.command_compensation": True,
         # features low-passed before the controller and the observer
         "camera.feature_filter_time_constant_s": 0.012,
+        "camera.latency_compensation": True,
         # observer: faster, fed the thrust along the measured body axis, and with the feature
         # low-pass in its model (reading the low-passed features as q lags V_a_hat by about
         # tau times the acceleration); lambda1 = 50 puts its poles at -50 +- 1j and -1/tau
@@ -84,7 +85,11 @@ HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
 # this camera keeps it.
 CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
     ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0,
-                                "controller.safety.rows": "worst_point"},
+                                "controller.safety.rows": "worst_point",
+                                # the body-fixed camera lands better on the late frames as they
+                                # are (A at 50 ms: 1.7 cm at 11.6 s, against 2.5 m at 17.6 s
+                                # compensated; docs/results.md)
+                                "camera.latency_compensation": False},
 }
 
 

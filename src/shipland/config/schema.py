@@ -131,6 +131,10 @@ class RenderedCameraConfig(_Model):
     wave_off_height_m: PositiveFloat = Field(
         default=6.0, description="feature height q_d z (about the height above the deck) of the "
                                  "climb of a wave-off")
+    wave_off_climb_rate_mps: PositiveFloat = Field(
+        default=1.0, description="rate at which the set-point of a wave-off climbs to "
+                                 "wave_off_height_m (with the gated descent; without it, the "
+                                 "set-point steps there)")
     reacquire_frames: Annotated[int, Field(ge=1, le=100)] = Field(
         default=3, description="consecutive detections that end a wave-off")
     blackout: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
@@ -179,6 +183,13 @@ class CameraConfig(_Model):
         default=0.0,
         description="time from a frame's capture to its use by the controller and the filter "
                     "(needs frame_rate_hz)",
+    )
+    latency_compensation: bool = Field(
+        default=False,
+        description="run the velocity observer on the frames' capture time, with the inputs of "
+                    "then, and predict the features and the velocity over the latency from the "
+                    "inputs since (a Smith predictor); off: the controller and the observer use "
+                    "each frame as if it were of now. Acts only with a latency",
     )
     perception: Literal["ideal", "rendered"] = Field(
         default="ideal",

@@ -49,6 +49,7 @@ from shipland.control.chebyshev import (
     weight_integral_rate_into,
 )
 from shipland.control.descent import descent_acceleration, descent_rate
+from shipland.control.latency import predict_over_latency_into
 from shipland.control.limits import relax_toward_nominal_into
 from shipland.control.observer import (
     filtered_observer_rates_into,
@@ -156,13 +157,13 @@ from shipland.wind.field import wind_at_into
 
 #: A camera frame: the measured features q (3, m) and the image points the visibility filter
 #: sees, u (4) then n (4) (m; the real image of a body-fixed camera, else the virtual plane),
-#: and the wave-off flag (1: the perception lost the target and the set-point climbs; only a
-#: rendered camera sets it, :mod:`shipland.vision.perception`).
-CAMERA_FRAME_SIZE = 12
+#: the wave-off flag (1: the perception lost the target and the set-point climbs) and the blind
+#: flag (1: no detection in this frame; the features are then the observer's own estimate
+#: ``q_hat``, propagated by its model, and the image points those of the last detection). Only a
+#: rendered camera sets the flags (:mod:`shipland.vision.perception`).
+CAMERA_FRAME_SIZE = 13
 FRAME_WAVE_OFF = 11
-#: Time constant (s) with which a wave-off pulls the gated descent's reference up to the
-#: wave-off height, so that the descent starts again from there.
-WAVE_OFF_TIME_CONSTANT_S = 1.0
+FRAME_BLIND = 12
 
 _make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
 _make_slack_work = compiled(make_slack_work)
@@ -248,6 +249,14 @@ class Scratch(NamedTuple):
     gust: np.ndarray  # (3,) its turbulent part
     rate_gust: np.ndarray  # (3,) angular-rate gust (rad/s, inertial)
     wave_off: np.ndarray  # (1,) 1 while the held frame asks for a wave-off
+    u_delayed: np.ndarray  # (3,) observer inputs of one latency ago (latency compensation)
+    d_delayed: np.ndarray  # (3,)
+    latency_dq: np.ndarray  # (3,) predicted displacement terms over the latency
+    latency_dv: np.ndarray  # (3,)
+    q_observer: np.ndarray  # (3,) features the observer is fed (of the frames' time)
+    v_observer: np.ndarray  # (3,) its velocity estimate (of the frames' time)
+    blind: np.ndarray  # (1,) 1 while the held frame has no detection
+    d_seen: np.ndarray  # (3,) D_hat of the observer's model when the target was last seen
 
 
 @compiled
@@ -275,7 +284,8 @@ def make_scratch() -> Scratch:
         np.empty(MAX_SOFT_ROWS), _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
         _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
-        np.zeros(1),
+        np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
+        np.zeros(3), np.zeros(1), np.zeros(3),
     )
 
 
@@ -388,17 +398,25 @@ def camera_frame_into(tau, x, held, p, s, frame) -> None:
     put(frame, 3, s.seen_u)
     put(frame, 7, s.seen_n)
     frame[FRAME_WAVE_OFF] = 0.0
+    frame[FRAME_BLIND] = 0.0
 
 
 @inline_kernel
-def hold_frame(frame, s) -> None:
-    """What the camera delivered last (``sim.integrator``) replaces the measurement of now."""
-    for i in range(3):
-        s.q_meas[i] = frame[i]
+def hold_frame(frame, x, s) -> None:
+    """What the camera delivered last (``sim.integrator``) replaces the measurement of now; a
+    frame without a detection gives the observer's estimate ``q_hat`` (dead reckoning on the
+    observer's model, with no innovation to pull it toward stale features)."""
+    if frame[FRAME_BLIND] > 0.0:
+        for i in range(3):
+            s.q_meas[i] = x[X_Q_HAT + i]
+    else:
+        for i in range(3):
+            s.q_meas[i] = frame[i]
     for i in range(4):
         s.seen_u[i] = frame[3 + i]
         s.seen_n[i] = frame[7 + i]
     s.wave_off[0] = frame[FRAME_WAVE_OFF]
+    s.blind[0] = frame[FRAME_BLIND]
 
 
 @inline_kernel
@@ -421,16 +439,20 @@ def feature_filter_block(x, xdot, p, s) -> None:
 def set_point_block(x, xdot, p, s) -> float:
     """Set-point ``q_d`` (``s.q_d_now``, m): fixed (paper) or the gated descent of its height
     (state ``descent_ref``, :mod:`shipland.control.descent`); while a rendered camera waves off
-    (``s.wave_off``), its height is ``camera.wave_off_height_m`` and the descent's reference
-    follows it up. Returns the set-point's vertical acceleration to feed forward (m/s^2; 0
-    without ``descent.feed_forward``)."""
+    (``s.wave_off``), the reference climbs at ``camera.rendered.wave_off_climb_rate_mps`` to
+    ``camera.rendered.wave_off_height_m`` (a step to it without the gated descent), and the
+    descent starts again from where it is when the target is found. Returns the set-point's
+    vertical acceleration to feed forward (m/s^2; 0 without ``descent.feed_forward``)."""
     s.q_d_now[0] = p.target.q_d[0]
     s.q_d_now[1] = p.target.q_d[1]
     set_point_accel = 0.0
-    if s.wave_off[0] > 0.0:  # the camera lost the target: climb to the wave-off height
+    if s.wave_off[0] > 0.0 and p.descent.enabled:  # the target is lost: climb at a rate
+        s.q_d_now[2] = x[X_DESCENT_REF]
+        xdot[X_DESCENT_REF] = (p.camera.wave_off_climb_mps
+                               if x[X_DESCENT_REF] < p.camera.wave_off_height_m else 0.0)
+    elif s.wave_off[0] > 0.0:  # no descent reference to ramp: the set-point steps up
         s.q_d_now[2] = p.camera.wave_off_height_m
-        xdot[X_DESCENT_REF] = ((p.camera.wave_off_height_m - x[X_DESCENT_REF])
-                               / WAVE_OFF_TIME_CONSTANT_S if p.descent.enabled else 0.0)
+        xdot[X_DESCENT_REF] = 0.0
     elif p.descent.enabled:
         s.q_d_now[2] = x[X_DESCENT_REF]
         rate = descent_rate(
@@ -502,6 +524,21 @@ def observer_block(x, p, s) -> None:
     else:
         q_observed = s.q_ctrl if p.observer.filtered_features else s.q_meas
         velocity_estimate_into(q_observed, q_hat, v_o, p.observer.lambda1, s.v_a_hat, s.q_tilde)
+
+
+@inline_kernel
+def latency_block(p, s) -> None:
+    """Latency compensation (:mod:`shipland.control.latency`): the observer has estimated the
+    frames' time; the features the controller uses (``s.q_ctrl``) and the velocity the filter
+    uses (``s.v_a_hat``) are carried over the latency to now. What the observer was fed and
+    estimated is kept in ``s.q_observer``, ``s.v_observer``. Nothing without
+    ``camera.latency_compensation`` and a latency."""
+    if not p.camera.compensate_latency:
+        return
+    put(s.q_observer, 0, s.q_ctrl)
+    put(s.v_observer, 0, s.v_a_hat)
+    predict_over_latency_into(s.q_observer, s.v_observer, p.camera.compensated_latency_s,
+                              s.latency_dq, s.latency_dv, s.q_ctrl, s.v_a_hat)
 
 
 @inline_kernel
@@ -666,14 +703,22 @@ def observer_rates_block(x, xdot, p, s) -> None:
             s.u_observer[i] = thrust / p.helicopter.mass_kg * s.r[i, 2]
     else:
         put(s.u_observer, 0, s.u_applied)
+    u_model, d_model, q_fed = s.u_observer, s.d_hat, s.q_ctrl
+    if p.camera.compensate_latency:  # the observer runs on the frames' time
+        u_model, d_model, q_fed = s.u_delayed, s.d_delayed, s.q_observer
+    if s.blind[0] > 0.0:  # dead reckoning: D_hat as it was when the target was last seen (the
+        d_model = s.d_seen  # estimator, fed the observer's own features, has nothing to learn)
+    elif p.camera.sampled:
+        put(s.d_seen, 0, d_model)
     if p.observer.models_filter:
         filtered_observer_rates_into(
-            s.q_ctrl, q_f_hat, q_hat, v_o, s.u_observer, s.d_hat, p.helicopter.gravity,
+            q_fed, q_f_hat, q_hat, v_o, u_model, d_model, p.helicopter.gravity,
             p.camera.feature_filter_tau_s, p.observer.gains[0], p.observer.gains[1],
             p.observer.gains[2], xdot[X_Q_F_HAT:X_Q_F_HAT + 3], xdot[X_Q_HAT:X_Q_HAT + 3],
             xdot[X_V_O:X_V_O + 3])
     else:
-        observer_rates_into(s.q_tilde, s.v_a_hat, s.u_observer, s.d_hat, p.helicopter.gravity,
+        observer_rates_into(s.q_tilde, s.v_observer if p.camera.compensate_latency
+                            else s.v_a_hat, u_model, d_model, p.helicopter.gravity,
                             p.observer.lambda1,
                             p.observer.lambda2, xdot[X_Q_HAT:X_Q_HAT + 3], xdot[X_V_O:X_V_O + 3])
         for i in range(3):

@@ -20,6 +20,7 @@ from shipland.sim.blocks import (
     exogenous_into,
     feature_filter_block,
     hold_frame,
+    latency_block,
     observer_block,
     observer_rates_block,
     plant_block,
@@ -82,11 +83,12 @@ def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, log_no
         exogenous_into(tau, p, s)
     camera_into(x, held, p, s)  # camera and features (12), (14); the measured attitude
     if p.camera.sampled:
-        hold_frame(frame, s)
+        hold_frame(frame, x, s)
     feature_filter_block(x, xdot, p, s)
+    observer_block(x, p, s)  # (65): its output depends on its state and the features alone
+    latency_block(p, s)  # features and velocity carried over the camera's latency
     set_point_accel = set_point_block(x, xdot, p, s)
     translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel)  # (22)-(33)
-    observer_block(x, p, s)  # (65)
     visibility_block(x, p, s, torque_held)  # (60)-(66), limits
     attitude_block(x, p, s)  # (46)-(52)
     wind_block(tau, x, p, s)  # the air's d_t, d_tau (disturbance.model = wind)

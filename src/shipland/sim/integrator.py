@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
+from shipland.control.latency import latency_window_into, make_input_ring, record_input
 from shipland.dynamics.contact import touched_down
 from shipland.jit import compiled, kernel
 from shipland.sim.blocks import CAMERA_FRAME_SIZE, Scratch, camera_frame_into, make_scratch
@@ -102,6 +103,12 @@ def sampler_release_into(state: np.ndarray, queue: np.ndarray, release_s: np.nda
     return changed
 
 
+def latency_in_steps(latency_s: float, dt_s: float) -> int:
+    """Steps from a frame's capture to its release: the first step at or after ``latency_s``
+    (s) later, as :func:`sampler_release_into` releases it with steps of ``dt_s`` (s)."""
+    return int(np.ceil(latency_s / dt_s - 1e-6))
+
+
 def sampler_capacity(period_s: float, latency_s: float) -> int:
     """Frames that can wait at once: those captured within one latency, and one more."""
     return int(np.floor(latency_s / period_s)) + 2
@@ -140,6 +147,7 @@ class LoopCarry(NamedTuple):
     cursor: np.ndarray  # (2,) int64: next step, next log row
     gear_prev: np.ndarray  # (1,)
     s: Scratch
+    input_ring: np.ndarray  # (L + 1, 6) the observer's inputs of the last steps (latency)
 
 
 @compiled
@@ -153,7 +161,7 @@ def make_carry(x0, p) -> LoopCarry:
         np.zeros((p.camera.frame_queue_size, CAMERA_FRAME_SIZE)),
         np.zeros(p.camera.frame_queue_size), np.zeros(3), np.zeros(2, dtype=np.int64),
         np.full(1, -np.inf),  # contact needs a crossing from above, as the contact record does
-        make_scratch(),
+        make_scratch(), make_input_ring(p.camera.latency_steps, p.helicopter.gravity),
     )
 
 
@@ -237,6 +245,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     frame_queue = carry.frame_queue
     frame_release = carry.frame_release
     frame_state = carry.frame_state
+    input_ring = carry.input_ring
     tol_s = 1e-6 * dt
     gear_prev = carry.gear_prev[0]
     row = carry.cursor[1]
@@ -253,6 +262,9 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
                 camera_frame_into(tau, x, held, p, s, frame)
                 queue_frame(carry, frame, k, dt, p)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
+        if p.camera.compensate_latency:  # the observer's inputs of then, the prediction since
+            latency_window_into(input_ring, k, dt, p.helicopter.gravity, s.u_delayed,
+                                s.d_delayed, s.latency_dq, s.latency_dv)
         closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
                           torque_held, frame_held)
         y = s.row  # the signals of this step
@@ -267,6 +279,8 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
                                   torque_held, frame_held)
         for i in range(3):
             torque_held[i] = y[Y_TORQUE + i]
+        if p.camera.compensate_latency:
+            record_input(input_ring, k, s.u_observer, s.d_hat)
         # outcomes, judged on the state just logged
         code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
         gear_prev = y[Y_GEAR_HEIGHT]

@@ -19,7 +19,7 @@ from shipland.control.limits import inner_ball, thrust_tilt_rows_into
 from shipland.control.observer import filtered_observer_gains
 from shipland.ship.deck import GRID_COLUMNS, deck_grid
 from shipland.ship.motion import sinusoid_tables, square_corners
-from shipland.sim.integrator import sampler_capacity
+from shipland.sim.integrator import latency_in_steps, sampler_capacity
 from shipland.vision.camera import desired_area
 from shipland.vision.strapdown import camera_tilt_rotation
 from shipland.wind.field import WindParams, wind_params
@@ -61,7 +61,11 @@ class CameraParams(NamedTuple):
     frame_period_s: float  # 1 / camera.frame_rate_hz (0 when not sampled)
     latency_s: float
     frame_queue_size: int  # frames that can wait for their release at once
+    compensate_latency: bool  # camera.latency_compensation with a latency of a step or more
+    latency_steps: int  # the latency in steps: a frame is used this many steps after capture
+    compensated_latency_s: float  # latency_steps * dt (s)
     wave_off_height_m: float  # feature height q_d z of a wave-off (rendered perception)
+    wave_off_climb_mps: float  # rate of its set-point's climb (m/s)
 
 
 class TargetParams(NamedTuple):
@@ -244,6 +248,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
     """
     heli, cam, dist, ctl = cfg.helicopter, cfg.camera, cfg.disturbance, cfg.controller
     frame_period_s = 0.0 if cam.frame_rate_hz is None else 1.0 / cam.frame_rate_hz
+    latency_steps = latency_in_steps(cam.latency_s, cfg.simulation.dt_s)
     amps, freqs, phases = sinusoid_tables(cfg.ship)
     gridded = cfg.ship.model in ("spectral", "recorded")
     if gridded:
@@ -281,7 +286,11 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             frame_period_s=frame_period_s,
             latency_s=cam.latency_s,
             frame_queue_size=sampler_capacity(frame_period_s or 1.0, cam.latency_s),
+            compensate_latency=cam.latency_compensation and latency_steps > 0,
+            latency_steps=latency_steps,
+            compensated_latency_s=latency_steps * cfg.simulation.dt_s,
             wave_off_height_m=cam.rendered.wave_off_height_m,
+            wave_off_climb_mps=cam.rendered.wave_off_climb_rate_mps,
         ),
         target=TargetParams(
             q_d=np.array([0.0, 0.0, cam.desired_depth_m]),

@@ -19,11 +19,11 @@ The compiled integrator pauses at each capture (:func:`shipland.sim.integrator.i
 4. forms the features: on the virtual plane directly (gimbal), or derotated through the measured
    attitude (body-fixed, Remark 6), as the ideal camera does.
 
-**Losing the target.** A frame without a detection is a normal output: the controller receives
-the features of the last detection propagated at the observer's relative velocity of that
-moment (``q_dot = -V_a_hat``, (65): the features are the target's position from the camera;
-the estimate of now would close a loop through the observer, which then diverges) and the
-visibility filter keeps the image points of the last detection. After
+**Losing the target.** A frame without a detection is a normal output: it is marked blind
+(``sim.blocks.FRAME_BLIND``), and while it is held the loop measures the observer's own estimate
+``q_hat`` (dead reckoning: the observer's model (65), driven by the applied thrust and
+``D_hat``, with no innovation to pull it toward stale features); the visibility filter keeps
+the image points of the last detection. After
 ``camera.rendered.wave_off_after_s`` without a detection the frame asks for a wave-off: the
 set-point climbs to ``camera.rendered.wave_off_height_m`` instead of descending blind, until
 ``reacquire_frames`` consecutive detections end it. The initial state of a run is made from the
@@ -43,7 +43,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shipland.frames.quaternion import rotation_matrix_into
-from shipland.sim.blocks import CAMERA_FRAME_SIZE, FRAME_WAVE_OFF, _derotate_into, camera_frame_into
+from shipland.sim.blocks import (
+    CAMERA_FRAME_SIZE,
+    FRAME_BLIND,
+    FRAME_WAVE_OFF,
+    _derotate_into,
+    camera_frame_into,
+)
 from shipland.sim.layout import X_OMEGA, X_POSITION, X_QUATERNION, X_VELOCITY
 from shipland.vision.camera import image_features_into
 
@@ -139,7 +145,6 @@ class RenderedCamera:
         self.loss_episodes = 0
         self.seen = np.zeros(8)  # image points of the last detection (u then n, m)
         self.last_q = np.zeros(3)  # features of the last detection (m)
-        self.last_v = np.zeros(3)  # and the observer's relative velocity then (m/s)
         self.ideal = np.empty(CAMERA_FRAME_SIZE)
         self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.keep_frames = keep_frames
@@ -193,8 +198,8 @@ class RenderedCamera:
                                     p.camera.desired_area_m2, q)
             self.seen[:4], self.seen[4:] = u, n
             frame[0:3] = q
+            frame[FRAME_BLIND] = 0.0
             self.last_q = q
-            self.last_v = s.v_a_hat.copy()
             truth = true_corners_px(self.sensor, r_ic, position, corners)
             error = corner_error_px(detection.corners_px, truth)
             r_cd, _ = deck_attitude_from_corners(self.sensor, detection.corners_px,
@@ -209,10 +214,10 @@ class RenderedCamera:
             if self.waving_off and self.consecutive >= self.reacquire_frames:
                 self.waving_off = False
         else:
-            # propagate the last features with the observer's relative velocity at that
-            # detection: q is the target's position from the camera (m, virtual axes), so
-            # q_dot = -V_a (the velocity of now would close a loop through the observer)
-            frame[0:3] = self.last_q - (tau - self.last_detection_s) * self.last_v
+            # blind: the loop dead-reckons on the observer while this frame is held; the
+            # features of the last detection stand in the frame for the record only
+            frame[0:3] = self.last_q
+            frame[FRAME_BLIND] = 1.0
             if self.consecutive > 0 or not self.log.time_s:
                 self.loss_episodes += 1
             self.consecutive = 0
