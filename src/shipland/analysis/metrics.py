@@ -103,13 +103,22 @@ def barrier_at_start(signals: dict[str, np.ndarray], fov_radius_m: float, barrie
             "admissible": bool(h0 >= 0.0 and h_dot_plus >= 0.0)}
 
 
+def row_norms(vectors: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row of an ``(n, 3)`` array: ``np.linalg.norm(v, axis=1)`` bit for
+    bit (the same sum, in the same order), column by column, which is several times faster on
+    the strided columns of the log."""
+    x, y, z = vectors[:, 0], vectors[:, 1], vectors[:, 2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
 def command_tilt_deg(u_applied: np.ndarray) -> float:
     """Largest angle (deg) of the passed-on command ``U_con`` (m/s^2, NED: hover is ``g e3``)
-    from the vertical over the rows; NaN rows (none in a finished run) are ignored."""
-    norm = np.linalg.norm(u_applied, axis=1)
+    from the vertical over the rows; NaN rows (none in a finished run) are ignored. The arccos
+    falls with the cosine, so it is taken of the smallest cosine only."""
+    norm = row_norms(u_applied)
     cos = np.clip(u_applied[:, 2] / np.where(norm > 0.0, norm, np.nan), -1.0, 1.0)
-    angles = np.degrees(np.arccos(cos))
-    return float(np.nanmax(angles)) if np.isfinite(angles).any() else float("nan")
+    finite = cos[np.isfinite(cos)]
+    return float(np.degrees(np.arccos(finite.min()))) if finite.size else float("nan")
 
 
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
@@ -141,7 +150,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     """
     time = signals["time"]
     err = signals["feature_error"]
-    err_norm = np.linalg.norm(err, axis=1)
+    err_norm = row_norms(err)
     inside = np.nonzero(err_norm < CONVERGED_RADIUS_M)[0]
     at10 = _value_at(err, time, 10.0)
     after10 = time >= 10.0
