@@ -11,10 +11,12 @@ block                       equations                                   state it
 ``camera_into``             (12), (14); the measured attitude           (none; frames held by
                                                                         the integrator)
 ``feature_filter_block``    low-pass on the features (improved)         ``feature_filtered``
+``observer_block``          velocity estimate of (65)                   ``q_hat, v_o, q_f_hat``
+``latency_block``           the camera's latency compensated            (none; the input ring
+                            (:mod:`shipland.control.latency`)           is the integrator's)
 ``set_point_block``         gated descent of q_d (improved)             ``descent_ref``
 ``translational_block``     (22)-(28), Chebyshev estimator (29)-(33)    ``zeta1, zeta1_dot,
                                                                         zeta2, rho, w_m, w_n``
-``observer_block``          velocity estimate of (65)                   ``q_hat, v_o, q_f_hat``
 ``visibility_block``        (60)-(66), the limits                       (none)
 ``attitude_block``          (46)-(53)                                   ``filter_x1, filter_x2,
                                                                         d_tau_hat``
