@@ -617,6 +617,15 @@ class PredictionConfig(_Model):
                     "5 s to 300 s)",
     )
     criterion: Literal["aic", "paper"] = "aic"
+    attitude_source: Literal["sensor", "image"] = Field(
+        default="sensor",
+        description="roll and pitch samples the predictor fits. sensor: the ship's motion "
+                    "sensor (the truth plus noise.attitude_amplitude_rad). image: the deck "
+                    "attitude from a rendered frame at every sample, Remark 2 (the vision extra, "
+                    "OpenCV; not camera.perception = rendered): the helicopter holds station at "
+                    "helicopter.initial_position_m over the deck, which must be in view "
+                    "(shipland/vision/deck_attitude.py)",
+    )
 
     @model_validator(mode="after")
     def _whole_samples(self) -> PredictionConfig:

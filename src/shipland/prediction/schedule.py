@@ -1,10 +1,17 @@
 """The predictor's schedule for a scenario: measured ship roll and pitch samples, then the landing
 window search of (16)-(21) (docs/paper-corrections.md §5). This is how ``simulate`` obtains
-``t0`` by default."""
+``t0`` by default.
+
+The samples come from the ship's motion sensor (``prediction.attitude_source = "sensor"``: the
+true attitude plus the noise of docs/paper-corrections.md §4) or from the camera
+(``"image"``: the deck attitude estimated from rendered frames, Remark 2;
+:mod:`shipland.vision.deck_attitude`)."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -27,21 +34,49 @@ def ship_measurement_noise(cfg: ScenarioConfig, n: int, *, heave_rate: bool = Fa
                                    cfg.noise.heave_rate_amplitude_mps, n)
 
 
-def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
-    """Samples ``t = j Ts`` (s) for ``t <= end_s`` of the true and the measured (noisy) ship roll
-    and pitch (rad). The noise is the attitude noise of docs/paper-corrections.md §4 from the run's
-    ``ship`` stream, so the same seed gives the same samples.
+def attitude_samples(cfg: ScenarioConfig, end_s: float) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any] | None]:
+    """Samples ``t = j Ts`` (s) for ``t <= end_s`` of the true and the measured ship roll and
+    pitch (rad), and where the measured ones came from.
+
+    ``prediction.attitude_source = "sensor"``: the ship's motion sensor, the truth plus the
+    attitude noise of docs/paper-corrections.md §4 from the run's ``ship`` stream. ``"image"``:
+    the deck attitude estimated from a rendered frame at every sample
+    (:func:`shipland.vision.deck_attitude.image_deck_attitude`, its own random stream). Either
+    way the same seed gives the same samples.
 
     Returns
     -------
-    time_s, roll_true, pitch_true, roll_measured, pitch_measured : ndarray
+    time_s, roll_true, pitch_true, roll_measured, pitch_measured : ndarray, shape (S,)
+        Times (s) and angles (rad).
+    source : dict or None
+        None for the sensor; for the image, the summary of
+        :meth:`shipland.vision.deck_attitude.ImageAttitude.summary` (frames, missing
+        detections, error against the truth).
     """
     ts = cfg.prediction.sample_period_s
     n = int(math.floor(end_s / ts + 1e-9)) + 1
     time_s = np.arange(n) * ts
     roll, pitch = scenario_roll_pitch(cfg, time_s)
+    if cfg.prediction.attitude_source == "image":
+        from shipland.vision.deck_attitude import image_deck_attitude
+
+        image = image_deck_attitude(cfg, roll, pitch)
+        return time_s, roll, pitch, image.roll_rad, image.pitch_rad, image.summary()
     noise, _ = ship_measurement_noise(cfg, n)
-    return time_s, roll, pitch, roll + noise[0], pitch + noise[1]
+    return time_s, roll, pitch, roll + noise[0], pitch + noise[1], None
+
+
+def measured_ship_attitude(cfg: ScenarioConfig, end_s: float):
+    """The first five of :func:`attitude_samples`: samples ``t = j Ts`` (s) for ``t <= end_s``
+    of the true and the measured ship roll and pitch (rad), the measured ones from the source
+    ``prediction.attitude_source`` names.
+
+    Returns
+    -------
+    time_s, roll_true, pitch_true, roll_measured, pitch_measured : ndarray
+    """
+    return attitude_samples(cfg, end_s)[:5]
 
 
 def measured_heave_rate(cfg: ScenarioConfig, time_s: np.ndarray) -> np.ndarray:
@@ -63,14 +98,16 @@ def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True,
     with what the ship then did (the forecast errors in the result); the fits use only the
     samples before each prediction time. ``decision_only`` skips the fits that cannot change
     ``t0`` (:func:`~shipland.prediction.window.find_landing_window`). With
-    ``prediction.heave_rate_threshold_mps`` the window also limits the deck's heave rate.
+    ``prediction.heave_rate_threshold_mps`` the window also limits the deck's heave rate. The
+    roll and pitch samples are those of :func:`attitude_samples`; from the image, the result's
+    ``attitude`` says how many frames had no detection.
     """
     pc = cfg.prediction
-    time_s, _, _, roll_m, pitch_m = measured_ship_attitude(cfg, pc.search_limit_s + pc.horizon_s)
+    time_s, _, _, roll_m, pitch_m, source = attitude_samples(cfg, pc.search_limit_s + pc.horizon_s)
     heave_rate = None
     if pc.heave_rate_threshold_mps is not None:
         heave_rate = measured_heave_rate(cfg, time_s)
-    return find_landing_window(
+    window = find_landing_window(
         time_s, roll_m, pitch_m,
         sample_period_s=pc.sample_period_s,
         first_prediction_s=pc.first_prediction_s,
@@ -85,3 +122,4 @@ def predict_landing_window(cfg: ScenarioConfig, *, stop_at_first: bool = True,
         heave_rate_mps=heave_rate,
         heave_rate_threshold_mps=pc.heave_rate_threshold_mps,
     )
+    return window if source is None else replace(window, attitude=source)

@@ -122,6 +122,12 @@ class WindowResult:
         ``Ts`` and the window length ``Delta t`` (s).
     criterion : str
         Order-selection criterion used.
+    heave_rate_threshold_mps : float or None
+        The window's heave-rate limit (m/s), None without one.
+    attitude : dict or None
+        Where the roll and pitch samples came from when not the ship's motion sensor
+        (``prediction.attitude_source = "image"``: frames, missing detections, error against
+        the true deck attitude; :mod:`shipland.vision.deck_attitude`); None for the sensor.
     """
 
     t0_s: float | None
@@ -132,6 +138,7 @@ class WindowResult:
     horizon_s: float
     criterion: str
     heave_rate_threshold_mps: float | None = None
+    attitude: dict[str, Any] | None = None
 
     @property
     def found(self) -> bool:
@@ -150,6 +157,7 @@ class WindowResult:
             "last_mean_abs_roll_rad": last.mean_abs_roll_rad if last else None,
             "last_mean_abs_pitch_rad": last.mean_abs_pitch_rad if last else None,
             "criterion": self.criterion,
+            **({} if self.attitude is None else {"attitude": self.attitude}),
         }
 
     def to_dict(self, *, include_forecasts: bool = False) -> dict[str, Any]:
@@ -166,6 +174,7 @@ class WindowResult:
             "sample_period_s": self.sample_period_s,
             "horizon_s": self.horizon_s,
             "criterion": self.criterion,
+            **({} if self.attitude is None else {"attitude": self.attitude}),
             "predictions": [
                 cycle.to_dict(include_forecasts=include_forecasts) for cycle in self.predictions
             ],
