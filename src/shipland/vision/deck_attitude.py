@@ -41,7 +41,9 @@ and landing-phase vision streams are unchanged.
 Seen straight down, a square has two poses that are hard to tell apart (IPPE's pair,
 :func:`~shipland.vision.detect.deck_attitude_from_corners`): from a start above the deck centre
 the image attitude errs by degrees, as large as the ship's roll in a calm sea; seen obliquely
-(the target off the camera's axis, or a tilted camera) it is found to a fraction of a degree.
+(the line of sight at an angle to the deck's normal: a station to the side of the deck) it is
+found to a fraction of a degree. Tilting the camera does not help from above the deck: a
+rotation about the camera's centre changes no ray, so the square is as ambiguous as before.
 """
 
 from __future__ import annotations
@@ -97,9 +99,9 @@ class ImageAttitude:
         The true deck roll and pitch (rad) at the same samples.
     station_m : ndarray, shape (3,)
         The helicopter's position relative to the deck centre (m, NED) during the samples.
-    off_axis_deg : float
-        Angle between the camera's axis and its line of sight to the deck centre (deg): near 0,
-        the deck is seen face-on.
+    view_angle_deg : float
+        Angle between the line of sight to the deck centre and the level deck's normal (deg):
+        near 0 the deck is seen face-on, where its attitude is ambiguous.
     """
 
     roll_rad: np.ndarray
@@ -108,7 +110,7 @@ class ImageAttitude:
     roll_true_rad: np.ndarray
     pitch_true_rad: np.ndarray
     station_m: np.ndarray
-    off_axis_deg: float
+    view_angle_deg: float
 
     @property
     def missing(self) -> int:
@@ -117,7 +119,7 @@ class ImageAttitude:
 
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable summary (``WindowResult.attitude``): ``source``, ``frames``,
-        ``missing``, ``off_axis_deg``; ``error_deg_rms``, the RMS over the detected frames of
+        ``missing``, ``view_angle_deg``; ``error_deg_rms``, the RMS over the detected frames of
         the roll and pitch errors together, ``sqrt(mean(d_roll^2 + d_pitch^2))`` (deg, as the
         rendered loop's ``deck_attitude_error_deg_rms``); ``roll_error_deg_rms`` and
         ``pitch_error_deg_rms`` over every sample the predictor fits, filled ones included
@@ -129,7 +131,7 @@ class ImageAttitude:
             "source": "image",
             "frames": int(self.detected.size),
             "missing": self.missing,
-            "off_axis_deg": self.off_axis_deg,
+            "view_angle_deg": self.view_angle_deg,
             "error_deg_rms": (float(np.sqrt(np.mean(d_roll[seen] ** 2 + d_pitch[seen] ** 2)))
                               if seen.any() else None),
             "roll_error_deg_rms": float(np.sqrt(np.mean(d_roll ** 2))),
@@ -161,8 +163,14 @@ def _camera(cfg: ScenarioConfig, station_m: np.ndarray) -> tuple[np.ndarray, np.
     return camera_pose(mount, station_m, quat_from_euler_zyx(0.0, 0.0, 0.0))
 
 
+def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two vectors (deg)."""
+    cos = float(a @ b) / float(np.linalg.norm(a) * np.linalg.norm(b))
+    return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+
+
 def _check_in_view(cfg: ScenarioConfig, sensor, r_ic: np.ndarray, position: np.ndarray,
-                   corners: np.ndarray, station_m: np.ndarray, off_axis_deg: float) -> None:
+                   corners: np.ndarray, station_m: np.ndarray) -> None:
     """ConfigError, one line, when the level deck's target is not wholly in the frame."""
     from shipland.vision.render import true_corners_px
 
@@ -173,6 +181,7 @@ def _check_in_view(cfg: ScenarioConfig, sensor, r_ic: np.ndarray, position: np.n
               and np.all(px[:, 0] <= w - 1 - margin) and np.all(px[:, 1] <= h - 1 - margin))
     if not inside:
         where = ", ".join(f"{v:g}" for v in np.round(station_m, 3))
+        off_axis_deg = _angle_deg(-position, r_ic[:, 2])
         raise ConfigError(
             f"{PURPOSE}: the camera at helicopter.initial_position_m (station [{where}] m from "
             f"the deck centre) does not see the whole target: it is {off_axis_deg:.0f} deg off "
@@ -220,15 +229,14 @@ def image_deck_attitude(cfg: ScenarioConfig, roll_true_rad: np.ndarray,
     rng = image_attitude_stream(cfg.simulation.seed)
     station = station_offset_m(cfg)
     r_ic, position = _camera(cfg, station)
-    sight = -position / np.linalg.norm(position)  # to the deck centre, the origin
-    off_axis = float(np.degrees(np.arccos(np.clip(sight @ r_ic[:, 2], -1.0, 1.0))))
+    view_angle = _angle_deg(-position, np.array([0.0, 0.0, 1.0]))  # to the centre, the origin
     corners_ship = square_corners(cfg.target.half_side_m)
     centre = np.zeros(3)
     r_id = np.empty((3, 3))
     corners = np.empty((4, 3))
     deck_rotation_into(0.0, 0.0, 0.0, r_id)
     deck_points_into(centre, r_id, corners_ship, corners)
-    _check_in_view(cfg, sensor, r_ic, position, corners, station, off_axis)
+    _check_in_view(cfg, sensor, r_ic, position, corners, station)
 
     roll_true = np.asarray(roll_true_rad, dtype=np.float64)
     pitch_true = np.asarray(pitch_true_rad, dtype=np.float64)
@@ -255,4 +263,4 @@ def image_deck_attitude(cfg: ScenarioConfig, roll_true_rad: np.ndarray,
                           "the target")
     return ImageAttitude(roll_rad=roll, pitch_rad=pitch, detected=detected,
                          roll_true_rad=roll_true, pitch_true_rad=pitch_true, station_m=station,
-                         off_axis_deg=off_axis)
+                         view_angle_deg=view_angle)
