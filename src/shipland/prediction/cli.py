@@ -135,6 +135,11 @@ def _cmd_predict(args: argparse.Namespace) -> int:
         print(f"t_p = {cycle.t_pred_s:6.1f} s  orders roll {cycle.roll_order:3d} pitch "
               f"{cycle.pitch_order:3d}  mean |roll| {math.degrees(cycle.mean_abs_roll_rad):5.2f}"
               f" deg  mean |pitch| {math.degrees(cycle.mean_abs_pitch_rad):5.2f} deg  {verdict}")
+    if window.attitude is not None:
+        a = window.attitude
+        print(f"deck attitude from the image: {a['frames']} frames, {a['missing']} without a "
+              f"detection (held), error RMS {a['error_deg_rms']:.2f} deg, seen "
+              f"{a['view_angle_deg']:.0f} deg from the deck's normal")
     if window.t0_s is None:
         print(f"no landing window before t = {cfg.prediction.search_limit_s:g} s")
     else:
