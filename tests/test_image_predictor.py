@@ -50,9 +50,10 @@ def _rms_deg(image) -> tuple[float, float]:
 @needs_cv2
 @pytest.mark.parametrize("scenario", ["A", "B"])
 def test_image_attitude_tracks_the_true_deck_at_an_oblique_view(scenario):
-    """From the rendered results' start (19 deg off the axis), 40 frames: roll and pitch RMS
-    error under 0.35 deg (measured on 1601 frames, seeds 101-105: 0.12-0.19 deg in A,
-    0.13-0.18 deg in B), every frame detected."""
+    """From the rendered results' start (19.5 deg from the deck's normal), 40 frames from 80 s:
+    roll and pitch RMS error under 0.35 deg (measured on these frames, seeds 101-103:
+    0.15-0.25 deg; on all 1601 samples, seeds 101-105: 0.14-0.18 deg in A, 0.25-0.28 deg in
+    B), every frame detected."""
     image = _image(scenario, OBLIQUE, 101, 40)
     roll_err, pitch_err = _rms_deg(image)
     assert image.missing == 0
@@ -63,8 +64,9 @@ def test_image_attitude_tracks_the_true_deck_at_an_oblique_view(scenario):
 @needs_cv2
 def test_seen_straight_down_the_image_attitude_errs_by_degrees():
     """Straight above the deck centre the two poses of a square seen face-on are hard to tell
-    apart: the error is several times the oblique view's (measured: 1.3-1.6 deg RMS against
-    0.12-0.19 deg in A)."""
+    apart: the error is several times the oblique view's (measured on these frames, seeds
+    101-103: 1.3-2.0 deg RMS against 0.15-0.24 deg; on all 1601 samples, seeds 101-105:
+    1.9-2.1 deg against 0.14-0.18 deg)."""
     down = _image("A", ABOVE, 101, 40)
     oblique = _image("A", OBLIQUE, 101, 40)
     assert down.view_angle_deg == 0.0
@@ -75,7 +77,8 @@ def test_seen_straight_down_the_image_attitude_errs_by_degrees():
 def test_a_tilted_camera_above_the_deck_is_as_ambiguous():
     """A body-fixed camera tilted 15 deg straight above the deck: the target is 15 deg off its
     axis, but the line of sight is still along the deck's normal (a rotation about the camera's
-    centre changes no ray), and the error stays that of the face-on view."""
+    centre changes no ray), and the error stays that of the face-on view (measured: 1.2 and
+    1.6 deg RMS on these frames)."""
     oblique = _image("A", OBLIQUE, 101, 40)
     tilted = _image("A", ABOVE, 101, 40, **{"camera.model": "strapdown", "camera.tilt_deg": 15.0})
     assert tilted.view_angle_deg == 0.0
