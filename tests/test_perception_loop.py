@@ -111,17 +111,18 @@ def test_a_half_second_blackout_mid_descent_is_reacquired(scenario, t0):
     assert result.status == "landed"
 
 
-def test_a_long_blackout_waves_off_climbs_on_dead_reckoning_and_reacquires():
-    """2 s without the target in A: the wave-off starts 1 s after the last detection, the
-    set-point climbs, the loop dead-reckons on the observer meanwhile (the helicopter stays over
-    the deck instead of drifting with the disturbance), the target is found again when the
-    camera sees again, the wave-off ends and the helicopter lands. (In B, with twice the
-    disturbance, the re-acquisition's jump of the features saturates D_hat and the target is
-    lost again in two of three seeds: docs/results.md.)"""
+@pytest.mark.parametrize("scenario, t0", [("A", 95.0), ("B", 130.0)])
+def test_a_long_blackout_waves_off_climbs_on_dead_reckoning_and_reacquires(scenario, t0):
+    """2 s without the target: the wave-off starts 1 s after the last detection, the set-point
+    climbs, the loop dead-reckons on the observer meanwhile (the helicopter stays over the deck
+    instead of drifting with the disturbance), the target is found again when the camera sees
+    again, the features hand over from the estimate to the detection, the wave-off ends and the
+    helicopter lands."""
     pytest.importorskip("cv2")
-    result = simulate("A", overrides={**IN_VIEW, "camera.perception": "rendered",
-                                      "camera.rendered.blackout": [3.0, 5.0],
-                                      "simulation.duration_s": 20.0})
+    result = simulate(scenario, overrides={**IN_VIEW, "simulation.t0_s": t0,
+                                           "camera.perception": "rendered",
+                                           "camera.rendered.blackout": [3.0, 5.0],
+                                           "simulation.duration_s": 20.0})
     m = result.metrics["perception"]
     log = result.perception
     assert m["wave_offs"] == 1
@@ -137,11 +138,11 @@ def test_a_long_blackout_waves_off_climbs_on_dead_reckoning_and_reacquires():
     lowest = height[(t >= 3.0) & (t <= waving[-1])].min()
     assert height[t <= waving[-1]][-1] > lowest + 0.2  # and so does the helicopter
     assert m["blind_descent_m"] < 0.6  # what its descent rate carries it on
-    # dead reckoning: over the blind 2 s the helicopter drifts by decimetres (0.4 m), not the
-    # 2-4 m that the disturbance carries it on propagated features; the target stays in view
+    # dead reckoning: over the blind 2 s the helicopter drifts by decimetres (0.4-0.65 m), not
+    # the 2-4 m that the disturbance carries it on propagated features; the target stays in view
     blind = (t >= 3.0) & (t <= 5.05)
     lateral = np.hypot(result["feature_error"][blind, 0], result["feature_error"][blind, 1])
-    assert lateral.max() < 0.6
+    assert lateral.max() < 0.8
     assert result.status == "landed", result.message
     assert result.metrics["contact"]["position_error_m"] < 0.05
 

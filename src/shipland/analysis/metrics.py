@@ -19,7 +19,8 @@ def _rmse_after(estimate: np.ndarray, truth: np.ndarray, time: np.ndarray, after
     if start >= time.size:
         return None
     err = estimate[start:] - truth[start:]
-    return [float(v) for v in np.sqrt(np.mean(err**2, axis=0))]
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverged run: inf, then JSON null
+        return [float(v) for v in np.sqrt(np.mean(err**2, axis=0))]
 
 
 def _duration(mask: np.ndarray, dt_s: float) -> float:

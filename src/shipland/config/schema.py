@@ -137,6 +137,10 @@ class RenderedCameraConfig(_Model):
                                  "set-point steps there)")
     reacquire_frames: Annotated[int, Field(ge=1, le=100)] = Field(
         default=3, description="consecutive detections that end a wave-off")
+    reacquire_blend_s: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
+        default=1.0, description="after blind frames, the time over which the features hand "
+                                 "over from the dead-reckoned estimate to the detection (0: at "
+                                 "once)")
     blackout: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
         default=None, description="[start, end] (s) of a camera blackout: no image at all")
 

@@ -6,8 +6,8 @@ its order: ship -> camera and features -> translational controller with the Cheb
 attitude controller -> actuator limits and helicopter; then the derivatives of the controller
 states, and one row of logged signals (``sim.layout``). The observer's output (its state and
 the features alone) is formed before the controller, so that a camera's latency can be
-compensated from it (``latency_block``) before the controller reads the features. :mod:`shipland.sim.integrator`
-integrates it (RK4, events, the camera's frame rate).
+compensated from it (``latency_block``) before the controller reads the features.
+:mod:`shipland.sim.integrator` integrates it (RK4, events, the camera's frame rate).
 """
 
 from __future__ import annotations

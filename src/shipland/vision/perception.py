@@ -26,9 +26,13 @@ The compiled integrator pauses at each capture (:func:`shipland.sim.integrator.i
 the image points of the last detection. After
 ``camera.rendered.wave_off_after_s`` without a detection the frame asks for a wave-off: the
 set-point climbs to ``camera.rendered.wave_off_height_m`` instead of descending blind, until
-``reacquire_frames`` consecutive detections end it. The initial state of a run is made from the
-ideal measurement (the camera is taken to have tracked the target before the landing phase);
-without a detection in the first frames the loss timer runs from tau = 0.
+``reacquire_frames`` consecutive detections end it. Found again, the target is where it is, not
+where the dead reckoning put it: the frames hand over from the one to the other over
+``camera.rendered.reacquire_blend_s`` (the difference at the first detection, fading linearly),
+so that the controller and its estimator see a ramp instead of a jump of the features (a jump of
+0.4-0.6 m after 2 s saturates ``D_hat`` and loses B's target again). The initial state of a
+run is made from the ideal measurement (the camera is taken to have tracked the target before
+the landing phase); without a detection in the first frames the loss timer runs from tau = 0.
 
 **Deck attitude from the image** (Remark 2): the homography of the square, solved by
 ``solvePnP`` with ``IPPE_SQUARE`` and turned into inertial axes through the measured attitude,
@@ -50,7 +54,7 @@ from shipland.sim.blocks import (
     _derotate_into,
     camera_frame_into,
 )
-from shipland.sim.layout import X_OMEGA, X_POSITION, X_QUATERNION, X_VELOCITY
+from shipland.sim.layout import X_OMEGA, X_POSITION, X_Q_HAT, X_QUATERNION, X_VELOCITY
 from shipland.vision.camera import image_features_into
 
 #: Frames of the descent kept for the contact sheet of a rendered run.
@@ -135,6 +139,7 @@ class RenderedCamera:
         self.rng = vision_stream(cfg.simulation.seed)
         self.wave_off_after_s = rc.wave_off_after_s
         self.reacquire_frames = rc.reacquire_frames
+        self.blend_s = rc.reacquire_blend_s
         self.blackout = rc.blackout
         self.log = PerceptionLog()
         self.previous = None
@@ -145,6 +150,8 @@ class RenderedCamera:
         self.loss_episodes = 0
         self.seen = np.zeros(8)  # image points of the last detection (u then n, m)
         self.last_q = np.zeros(3)  # features of the last detection (m)
+        self.blend_offset = np.zeros(3)
+        self.blend_start_s = -math.inf
         self.ideal = np.empty(CAMERA_FRAME_SIZE)
         self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.keep_frames = keep_frames
@@ -197,7 +204,13 @@ class RenderedCamera:
                 image_features_into(u, n, lam, p.camera.desired_depth_m,
                                     p.camera.desired_area_m2, q)
             self.seen[:4], self.seen[4:] = u, n
-            frame[0:3] = q
+            if self.consecutive == 0 and self.log.time_s and self.blend_s > 0.0:
+                # found again after blind frames: what the loop dead-reckoned less what it sees
+                self.blend_offset = x[X_Q_HAT:X_Q_HAT + 3] - q
+                self.blend_start_s = tau
+            weight = (max(0.0, 1.0 - (tau - self.blend_start_s) / self.blend_s)
+                      if self.blend_s > 0.0 else 0.0)
+            frame[0:3] = q + weight * self.blend_offset
             frame[FRAME_BLIND] = 0.0
             self.last_q = q
             truth = true_corners_px(self.sensor, r_ic, position, corners)
