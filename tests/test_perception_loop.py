@@ -22,8 +22,7 @@ from shipland.sim.params import build_params
 from shipland.sim.simulate import initial_state, simulate
 
 #: A start from which the 70 deg lens sees the target (Scenario A starts 47 deg off its axis),
-#: a 30 Hz camera with 30 ms latency (at 50 ms the improved profile's lateral loop rings at
-#: +-8 cm with either camera: a margin of the controller, not of the perception).
+#: a 30 Hz camera with 30 ms latency.
 IN_VIEW = {"simulation.t0_s": 95.0, "simulation.profile": "improved",
            "helicopter.initial_position_m": [-1.0, 1.0, -4.0],
            "camera.frame_rate_hz": 30.0, "camera.latency_s": 0.03,
@@ -212,3 +211,24 @@ def test_a_rendered_run_writes_its_contact_sheet(tmp_path):
     assert video.get(cv2.CAP_PROP_FRAME_WIDTH) == 320
     import json
     assert json.loads((out / "metrics.json").read_text())["perception"]["frames"] == 91
+
+
+@pytest.mark.parametrize("scenario, t0", [("A", 95.0), ("B", 130.0)])
+def test_a_rendered_camera_with_50_ms_latency_lands_as_the_ideal_camera(scenario, t0):
+    """30 Hz and 50 ms on what the detector finds: with the latency compensated the touchdown is
+    within a centimetre and a half second of the ideal camera's at every step (A: 2.7 against
+    2.5 cm); uncompensated it lands 21-24 cm off (h < 0 on the way)."""
+    pytest.importorskip("cv2")
+    base = {**IN_VIEW, "simulation.t0_s": t0}
+    del base["camera.frame_rate_hz"], base["camera.latency_s"]
+    ideal = simulate(scenario, overrides=base)
+    late = {**base, "camera.frame_rate_hz": 30.0, "camera.latency_s": 0.05,
+            "camera.perception": "rendered"}
+    rendered = simulate(scenario, overrides=late)
+    uncompensated = simulate(scenario, overrides={**late, "camera.latency_compensation": False})
+    a, b = ideal.metrics["contact"], rendered.metrics["contact"]
+    assert rendered.status == "landed" and rendered.metrics["min_h_m2"] >= 0.0
+    assert abs(a["position_error_m"] - b["position_error_m"]) < 0.01
+    assert b["position_error_m"] < 0.05 and abs(b["vertical_speed_mps"]) < 0.5
+    assert abs(a["time_s"] - b["time_s"]) < 0.5
+    assert uncompensated.metrics["contact"]["position_error_m"] > 0.1
