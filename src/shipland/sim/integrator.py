@@ -238,6 +238,10 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     frame_release = carry.frame_release
     frame_state = carry.frame_state
     tol_s = 1e-6 * dt
+    # closed_loop_rates's log flag as a runtime bool: passed as the constants True and False,
+    # numba would compile a specialization of the whole closed loop for each literal (about a
+    # third of the compile time on an empty cache each), besides the one for a bool
+    log_yes, log_no = np.bool_(True), np.bool_(False)
     gear_prev = carry.gear_prev[0]
     row = carry.cursor[1]
     for k in range(carry.cursor[0], n_steps + 1):
@@ -253,17 +257,17 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
                 camera_frame_into(tau, x, held, p, s, frame)
                 queue_frame(carry, frame, k, dt, p)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
                           torque_held, frame_held)
         y = s.row  # the signals of this step
         if p.estimator.freeze_rule:
             frozen_before[:] = frozen
             if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
                              p.estimator.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, False,
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, log_no,
                                   torque_held, frame_held)
                 release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
                                   torque_held, frame_held)
         for i in range(3):
             torque_held[i] = y[Y_TORQUE + i]
@@ -286,7 +290,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
             for i in range(n_x):
                 stage[i] = x[i] + advance * stages[j - 1, i]
             closed_loop_rates(tau + advance, stage, held, frozen, w_hold, w_offset, p, s,
-                              stages[j], False, torque_held, frame_held)
+                              stages[j], log_no, torque_held, frame_held)
         for i in range(n_x):
             x[i] += dt / 6.0 * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i]
                                  + stages[3, i])
