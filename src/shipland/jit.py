@@ -24,13 +24,14 @@ import shutil
 import sys
 import tempfile
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
 import numba
 from numba import njit
+from numba.core.registry import CPUDispatcher
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 #: Cache folders of other source digests kept beside the current one.
@@ -109,13 +110,42 @@ CACHE_FOLDER = configure_cache()
 #: (Python's rules) would raise ZeroDivisionError out of the loop and lose the run.
 ERROR_MODEL = "numpy"
 
-kernel = njit(cache=True, _nrt=False, error_model=ERROR_MODEL)
+#: Options of every compiled function. No C-callable wrapper (``no_cfunc_wrapper``): it serves
+#: only functions passed around as first-class function objects, which shipland never does, and
+#: for a function that takes the loop's parameters or work arrays (tuples of dozens of arrays) it
+#: costs about as much compile time as the function itself (``benchmarks/bench_compile.py``).
+COMMON_OPTIONS = {"cache": True, "error_model": ERROR_MODEL, "no_cfunc_wrapper": True}
+
+kernel = njit(_nrt=False, **COMMON_OPTIONS)
 #: For compiled functions that allocate (work arrays, the integrator).
-compiled = njit(cache=True, error_model=ERROR_MODEL)
+compiled = njit(**COMMON_OPTIONS)
 #: A kernel that numba inlines into its compiled callers (in its IR): for the blocks of the closed
 #: loop and other thin steps that take the whole parameters and work arrays, which a call would
 #: otherwise pass field by field, every array as several words, on every evaluation.
-inline_kernel = njit(cache=True, _nrt=False, inline="always", error_model=ERROR_MODEL)
+inline_kernel = njit(_nrt=False, inline="always", **COMMON_OPTIONS)
+
+
+class InnerDispatcher(CPUDispatcher):
+    """The dispatcher of an :func:`inner_kernel`: compiled callers call it as any kernel; a call
+    from Python, which would jump to a Python entry point that was never made, raises instead.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        raise TypeError(f"{self.py_func.__qualname__} is compiled without a Python entry point "
+                        "(shipland.jit.inner_kernel): call it from compiled code")
+
+
+def inner_kernel(func: Callable[..., Any]) -> Any:
+    """A :data:`kernel` without a Python entry point (``no_cpython_wrapper``), for a function that
+    only compiled code calls. numba otherwise makes, for every compiled function, a wrapper that
+    unboxes each argument from Python objects; for one that takes the loop's parameters or work
+    arrays (tuples of dozens of arrays) that wrapper costs more compile time than the function
+    (about 2 s each on an empty cache, ``benchmarks/bench_compile.py``). Uncompiled
+    (``NUMBA_DISABLE_JIT=1``) it is the plain Python function."""
+    dispatcher = njit(_nrt=False, no_cpython_wrapper=True, **COMMON_OPTIONS)(func)
+    if isinstance(dispatcher, CPUDispatcher):
+        dispatcher.__class__ = InnerDispatcher
+    return dispatcher
 
 
 @contextmanager

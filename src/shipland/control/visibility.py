@@ -49,7 +49,7 @@ from shipland.control.safety import (
     worst_point,
 )
 from shipland.frames.quaternion import dot3
-from shipland.jit import ERROR_MODEL, kernel
+from shipland.jit import COMMON_OPTIONS, inner_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import (
     QP_INFEASIBLE,
@@ -73,7 +73,7 @@ from shipland.vision.strapdown import (
 
 # A kernel that numba inlines into compiled callers (in its IR): for a thin entry point whose
 # many array arguments would otherwise all be passed on every call.
-_inline_kernel = njit(cache=True, _nrt=False, inline="always", error_model=ERROR_MODEL)
+_inline_kernel = njit(_nrt=False, inline="always", **COMMON_OPTIONS)
 
 MAX_SOFT_ROWS = 8  # four points, two rows each for a rectangular sensor
 MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
@@ -118,7 +118,7 @@ def _satisfied(rows: np.ndarray, bounds: np.ndarray, m: int, u: np.ndarray) -> b
     return True
 
 
-@kernel
+@inner_kernel
 def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds, n_hard,
                     work, out) -> int:
     """Phase 1 of the filters: ``out = u_nominal`` bitwise when no row is violated (no QP is
@@ -168,7 +168,7 @@ def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndar
     return _worst_point_solve(u_nominal, rows, bounds, n_rows, work, out)
 
 
-@kernel
+@inner_kernel
 def _worst_point_solve(u_nominal, rows, bounds, n_rows, work, out) -> tuple[bool, bool]:
     """:func:`worst_point_qp_into` when a row is violated: phase 1's QP."""
     work.n_ball[0] = 0  # no rows known to hold inside a ball
@@ -239,7 +239,7 @@ def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     return status, max(work.x4[3], 0.0)
 
 
-@kernel
+@inner_kernel
 def _slack_phase_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds, n_hard,
                       slack_weight, per_row, qp, rows, bounds, hess, lin, x, work, out) -> int:
     """Phase 2 of the filters, for one slack shared by the soft rows or one slack per soft row
@@ -380,7 +380,7 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     return status, worst
 
 
-@kernel
+@inner_kernel
 def rows_violated(p, s, bound) -> bool:
     """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
     row's scale (checked after every solve)."""
@@ -404,7 +404,7 @@ def _one_row_filter(s, worst, h, h_true_dot, bound):
     return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active, not solved
 
 
-@kernel
+@inner_kernel
 def gimbal_filter(p, s):
     """Visibility filter (60)-(66) of the virtual-plane (gimbal) camera, worst point only.
 
@@ -438,7 +438,7 @@ def gimbal_filter(p, s):
     return _one_row_filter(s, worst, h, h_true_dot, bound)
 
 
-@kernel
+@inner_kernel
 def strapdown_filter(p, s, omega, d_tau_hat, torque_held):
     """Visibility filter of the body-fixed camera on its real image (Remark 6):
     ``h_c = iota^2 - c_u^2 - c_n^2`` of the worst point (or the two sides of a rectangular
@@ -519,7 +519,7 @@ def _row_margin(row, bound, u) -> float:
     return (bound - dot3(row, u)) / norm
 
 
-@kernel
+@inner_kernel
 def soft_rows(p, s, omega) -> int:
     """Barrier rows ``F_i U <= E_i`` of every point for the QP filter (``s.soft_rows``,
     ``s.soft_bounds``): (62)-(66) per point for the gimbal camera, the real-image rows of
@@ -615,7 +615,7 @@ def _in_ball(u, ball) -> bool:
     return d0 * d0 + d1 * d1 + d2 * d2 <= ball[3]
 
 
-@kernel
+@inner_kernel
 def _set_ball(work, ball, n_rows) -> None:
     """Tell the solver that the first ``n_rows`` rows of the problems it solves with ``work``
     hold strictly inside ``ball`` (:class:`shipland.numerics.qp.QPWork`)."""
@@ -624,7 +624,7 @@ def _set_ball(work, ball, n_rows) -> None:
     work.n_ball[0] = n_rows
 
 
-@kernel
+@inner_kernel
 def _qp_filter_solve(u_nominal, rows, bounds, n_soft, hard_rows, hard_bounds, hard_ball,
                      per_row_slack, slack_weight, work, slack_work, out,
                      slacks) -> tuple[bool, bool, float]:

@@ -45,7 +45,7 @@ from typing import NamedTuple
 import numpy as np
 from numba.extending import register_jitable
 
-from shipland.jit import kernel
+from shipland.jit import inner_kernel, kernel
 
 QP_OPTIMAL = 0
 QP_INFEASIBLE = 1
@@ -248,7 +248,7 @@ def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
             residual[i] = _row_dot(rows, i, x, n) - bounds[i]
 
 
-@kernel
+@inner_kernel
 def _first_row(x, m, work) -> int:
     """First row that may be violated at ``x``: ``min(n_ball, m)`` when ``x[:3]`` is inside the
     work's ball (the rows before hold strictly there, so their residuals are negative and they
@@ -263,7 +263,7 @@ def _first_row(x, m, work) -> int:
     return 0
 
 
-@kernel
+@inner_kernel
 def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_norm,
                    work) -> tuple[int, float]:
     """Inactive row with the largest normalised violation beyond the tolerance, and that
@@ -406,7 +406,7 @@ def _dual_step(q, t, lam, r) -> None:
         lam[j] = max(lam[j] - t * r[j], 0.0)
 
 
-@kernel
+@inner_kernel
 def record_solution(q, m, it, work) -> None:
     """Publish the active set and the multipliers in the caller's row scale."""
     work.n_active[0] = q

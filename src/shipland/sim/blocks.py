@@ -79,7 +79,7 @@ from shipland.frames.quaternion import (
     quat_from_euler_zyx_into,
     rotation_matrix_into,
 )
-from shipland.jit import compiled, inline_kernel, kernel
+from shipland.jit import compiled, inline_kernel, inner_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import QPWork, make_qp_work
 from shipland.ship.deck import deck_from_grid_into
@@ -279,7 +279,7 @@ def make_scratch() -> Scratch:
     )
 
 
-@kernel
+@inner_kernel
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
     d = p.disturbance

@@ -23,7 +23,7 @@ import numpy as np
 
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
 from shipland.dynamics.contact import touched_down
-from shipland.jit import compiled, kernel
+from shipland.jit import compiled, inner_kernel, kernel
 from shipland.sim.blocks import CAMERA_FRAME_SIZE, Scratch, camera_frame_into, make_scratch
 from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.layout import (
@@ -304,7 +304,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     return row, RUN_COMPLETED
 
 
-@kernel
+@inner_kernel
 def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
     """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
     signals just computed. A non-finite state with a target point at the camera's depth is put
