@@ -142,9 +142,12 @@ class LoopCarry(NamedTuple):
     s: Scratch
 
 
-@compiled
-def make_carry(x0, p) -> LoopCarry:
-    """A run's carry at its first step, from the initial state ``x0``."""
+def make_carry(x0: np.ndarray, p) -> LoopCarry:
+    """A run's carry at its first step, from the initial state ``x0``.
+
+    Plain Python, as :func:`integrate` (only Python calls them): compiled, each would cost its
+    own compile of everything it calls and several seconds of boxing code for its tuples on an
+    empty cache, to save some tens of microseconds per run."""
     n_x = x0.shape[0]
     return LoopCarry(
         x0.copy(), np.empty((4, n_x)), np.empty(n_x), np.zeros(3), np.zeros(3), np.zeros(3),
@@ -157,8 +160,9 @@ def make_carry(x0, p) -> LoopCarry:
     )
 
 
-@compiled
-def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
+def integrate(x0: np.ndarray, noise: np.ndarray, p, dt: float, n_steps: int,
+              stop_at_contact: bool, log: np.ndarray,
+              log_every: int) -> tuple[int, int, np.ndarray]:
     """Classical RK4 over the whole closed loop with noise held over each step.
 
     Parameters

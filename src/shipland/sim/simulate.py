@@ -207,7 +207,7 @@ def simulate(
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
     camera = None
-    with compile_notice((closed_loop_rates, integrate)):
+    with compile_notice((closed_loop_rates, integrate_from)):
         x0 = initial_state(cfg, params, noise[0])
         if cfg.camera.perception == "rendered":
             camera, n_logged, code = _integrate_rendered(cfg, params, x0, noise, n_steps,
