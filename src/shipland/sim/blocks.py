@@ -79,7 +79,7 @@ from shipland.frames.quaternion import (
     quat_from_euler_zyx_into,
     rotation_matrix_into,
 )
-from shipland.jit import compiled, inline_kernel, inner_kernel, kernel
+from shipland.jit import inline_kernel, inner_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import QPWork, make_qp_work
 from shipland.ship.deck import deck_from_grid_into
@@ -164,9 +164,6 @@ FRAME_WAVE_OFF = 11
 #: wave-off height, so that the descent starts again from there.
 WAVE_OFF_TIME_CONSTANT_S = 1.0
 
-_make_qp_work = compiled(make_qp_work)  # make_scratch is compiled
-_make_slack_work = compiled(make_slack_work)
-
 
 class Scratch(NamedTuple):
     """Work arrays of one evaluation of the closed loop, allocated once per run.
@@ -250,9 +247,11 @@ class Scratch(NamedTuple):
     wave_off: np.ndarray  # (1,) 1 while the held frame asks for a wave-off
 
 
-@compiled
 def make_scratch() -> Scratch:
-    """Allocate the work arrays of the blocks (one set per run)."""
+    """Allocate the work arrays of the blocks (one set per run).
+
+    Plain Python: only Python calls it, and compiled it cost a few seconds of an empty-cache
+    compile (most of it the boxing of the tuple for Python) to save microseconds per run."""
     row = np.full(SIGNAL_SIZE, np.nan)  # the logged signals: the blocks write into views of it
     return Scratch(
         row, np.full(1, np.nan), row[Y_SHIP_POSITION:Y_SHIP_POSITION + 9],
@@ -272,8 +271,8 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty(3), np.empty(4), np.empty(3), np.empty((4, 3)),
         np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
         np.empty(3), np.empty(3), np.empty((2, 3)), np.empty(2), np.empty((MAX_SOFT_ROWS, 3)),
-        np.empty(MAX_SOFT_ROWS), _make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
-        _make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
+        np.empty(MAX_SOFT_ROWS), make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
+        make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
         np.zeros(1),
     )
