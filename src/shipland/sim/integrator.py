@@ -199,16 +199,26 @@ def integrate(x0: np.ndarray, noise: np.ndarray, p, dt: float, n_steps: int,
     return n_logged, code, carry.x
 
 
-@kernel
-def queue_frame(carry, frame, k, dt, p) -> None:
+def queue_frame(carry: LoopCarry, frame: np.ndarray, k: int, dt: float, p) -> None:
     """Queue the frame captured at step ``k`` for its release one latency later; the frame of
-    the first step is also held at once (the camera ran before the landing phase began). Used
-    by :func:`integrate_from` and by a caller that makes the frame while the run is paused."""
+    the first step is also held at once (the camera ran before the landing phase began). For a
+    caller that makes the frame while the run is paused; :func:`integrate_from` queues its own
+    frames with the same :func:`queue_frame_into`."""
+    queue_frame_into(carry.frame_held, carry.frame_state, carry.frame_queue, carry.frame_release,
+                     frame, k, dt, p.camera.frame_period_s, p.camera.latency_s)
+
+
+@kernel
+def queue_frame_into(frame_held, frame_state, frame_queue, frame_release, frame, k, dt,
+                     period_s, latency_s) -> None:
+    """:func:`queue_frame` on the carry's arrays of the sampled camera. It takes those arrays
+    alone, not the carry and the parameters: a function that Python calls gets a wrapper that
+    unboxes every argument, for the whole carry several seconds of an empty-cache compile."""
     if k == 0:
         for i in range(frame.shape[0]):
-            carry.frame_held[i] = frame[i]
-    sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, k * dt,
-                 p.camera.frame_period_s, p.camera.latency_s, 1e-6 * dt)
+            frame_held[i] = frame[i]
+    sampler_push(frame_state, frame_queue, frame_release, frame, k * dt, period_s, latency_s,
+                 1e-6 * dt)
 
 
 @compiled
@@ -259,7 +269,8 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
                     carry.gear_prev[0] = gear_prev
                     return row, RUN_FRAME_DUE
                 camera_frame_into(tau, x, held, p, s, frame)
-                queue_frame(carry, frame, k, dt, p)
+                queue_frame_into(frame_held, frame_state, frame_queue, frame_release, frame, k,
+                                 dt, p.camera.frame_period_s, p.camera.latency_s)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
         closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
                           torque_held, frame_held)
