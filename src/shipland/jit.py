@@ -31,6 +31,7 @@ from typing import Any, TextIO
 
 import numba
 from numba import njit
+from numba.core import errors, types
 from numba.core.registry import CPUDispatcher
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -116,16 +117,47 @@ ERROR_MODEL = "numpy"
 #: costs about as much compile time as the function itself (``benchmarks/bench_compile.py``).
 COMMON_OPTIONS = {"cache": True, "error_model": ERROR_MODEL, "no_cfunc_wrapper": True}
 
-kernel = njit(_nrt=False, **COMMON_OPTIONS)
+
+
+class Dispatcher(CPUDispatcher):
+    """numba's dispatcher, except that a compiled caller's constant arguments do not make a
+    specialization of their own: typed from compiled code, numba compiles a function anew for
+    every literal value (``put(out, 3, v)``, ``put(out, 7, v)``, ...), each a full compile of
+    the function and of what it calls, where the machine code after LLVM's inlining is the same.
+    A function that needs the literal to be typed (none does today) still gets it."""
+
+    def get_call_template(self, args: Any, kws: Any) -> Any:
+        plain = tuple(types.unliteral(a) for a in args)
+        plain_kws = {k: types.unliteral(v) for k, v in kws.items()}
+        if plain == tuple(args) and plain_kws == kws:
+            return super().get_call_template(args, kws)
+        try:
+            return super().get_call_template(plain, plain_kws)
+        except errors.TypingError:
+            return super().get_call_template(args, kws)
+
+
+def _jit(cls: type, **options: Any) -> Callable[[Callable[..., Any]], Any]:
+    """``njit(**options)`` whose dispatchers are of class ``cls`` (uncompiled under
+    ``NUMBA_DISABLE_JIT=1``: the plain function)."""
+    def decorate(func: Callable[..., Any]) -> Any:
+        dispatcher = njit(**options)(func)
+        if isinstance(dispatcher, CPUDispatcher):
+            dispatcher.__class__ = cls
+        return dispatcher
+    return decorate
+
+
+kernel = _jit(Dispatcher, _nrt=False, **COMMON_OPTIONS)
 #: For compiled functions that allocate (work arrays, the integrator).
-compiled = njit(**COMMON_OPTIONS)
+compiled = _jit(Dispatcher, **COMMON_OPTIONS)
 #: A kernel that numba inlines into its compiled callers (in its IR): for the blocks of the closed
 #: loop and other thin steps that take the whole parameters and work arrays, which a call would
 #: otherwise pass field by field, every array as several words, on every evaluation.
 inline_kernel = njit(_nrt=False, inline="always", **COMMON_OPTIONS)
 
 
-class InnerDispatcher(CPUDispatcher):
+class InnerDispatcher(Dispatcher):
     """The dispatcher of an :func:`inner_kernel`: compiled callers call it as any kernel; a call
     from Python, which would jump to a Python entry point that was never made, raises instead.
     """
@@ -142,10 +174,7 @@ def inner_kernel(func: Callable[..., Any]) -> Any:
     arrays (tuples of dozens of arrays) that wrapper costs more compile time than the function
     (about 2 s each on an empty cache, ``benchmarks/bench_compile.py``). Uncompiled
     (``NUMBA_DISABLE_JIT=1``) it is the plain Python function."""
-    dispatcher = njit(_nrt=False, no_cpython_wrapper=True, **COMMON_OPTIONS)(func)
-    if isinstance(dispatcher, CPUDispatcher):
-        dispatcher.__class__ = InnerDispatcher
-    return dispatcher
+    return _jit(InnerDispatcher, _nrt=False, no_cpython_wrapper=True, **COMMON_OPTIONS)(func)
 
 
 @contextmanager
