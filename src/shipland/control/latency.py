@@ -34,13 +34,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from shipland.jit import compiled, kernel
+from shipland.jit import kernel
 
 #: Columns of a row of the input ring: the applied input U (0:3), then D_hat (3:6), m/s^2.
 RING_COLUMNS = 6
 
 
-@compiled
 def make_input_ring(latency_steps: int, gravity: float) -> np.ndarray:
     """The ring of observer inputs of a run, ``(L + 1, 6)``, filled with hover (module
     docstring)."""

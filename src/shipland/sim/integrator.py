@@ -24,7 +24,7 @@ import numpy as np
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
 from shipland.control.latency import latency_window_into, make_input_ring, record_input
 from shipland.dynamics.contact import touched_down
-from shipland.jit import compiled, kernel
+from shipland.jit import compiled, inner_kernel, kernel
 from shipland.sim.blocks import CAMERA_FRAME_SIZE, Scratch, camera_frame_into, make_scratch
 from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.layout import (
@@ -150,9 +150,12 @@ class LoopCarry(NamedTuple):
     input_ring: np.ndarray  # (L + 1, 6) the observer's inputs of the last steps (latency)
 
 
-@compiled
-def make_carry(x0, p) -> LoopCarry:
-    """A run's carry at its first step, from the initial state ``x0``."""
+def make_carry(x0: np.ndarray, p) -> LoopCarry:
+    """A run's carry at its first step, from the initial state ``x0``.
+
+    Plain Python, as :func:`integrate` (only Python calls them): compiled, each would cost its
+    own compile of everything it calls and several seconds of boxing code for its tuples on an
+    empty cache, to save some tens of microseconds per run."""
     n_x = x0.shape[0]
     return LoopCarry(
         x0.copy(), np.empty((4, n_x)), np.empty(n_x), np.zeros(3), np.zeros(3), np.zeros(3),
@@ -165,8 +168,9 @@ def make_carry(x0, p) -> LoopCarry:
     )
 
 
-@compiled
-def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
+def integrate(x0: np.ndarray, noise: np.ndarray, p, dt: float, n_steps: int,
+              stop_at_contact: bool, log: np.ndarray,
+              log_every: int) -> tuple[int, int, np.ndarray]:
     """Classical RK4 over the whole closed loop with noise held over each step.
 
     Parameters
@@ -203,16 +207,26 @@ def integrate(x0, noise, p, dt, n_steps, stop_at_contact, log, log_every):
     return n_logged, code, carry.x
 
 
-@kernel
-def queue_frame(carry, frame, k, dt, p) -> None:
+def queue_frame(carry: LoopCarry, frame: np.ndarray, k: int, dt: float, p) -> None:
     """Queue the frame captured at step ``k`` for its release one latency later; the frame of
-    the first step is also held at once (the camera ran before the landing phase began). Used
-    by :func:`integrate_from` and by a caller that makes the frame while the run is paused."""
+    the first step is also held at once (the camera ran before the landing phase began). For a
+    caller that makes the frame while the run is paused; :func:`integrate_from` queues its own
+    frames with the same :func:`queue_frame_into`."""
+    queue_frame_into(carry.frame_held, carry.frame_state, carry.frame_queue, carry.frame_release,
+                     frame, k, dt, p.camera.frame_period_s, p.camera.latency_s)
+
+
+@kernel
+def queue_frame_into(frame_held, frame_state, frame_queue, frame_release, frame, k, dt,
+                     period_s, latency_s) -> None:
+    """:func:`queue_frame` on the carry's arrays of the sampled camera. It takes those arrays
+    alone, not the carry and the parameters: a function that Python calls gets a wrapper that
+    unboxes every argument, for the whole carry several seconds of an empty-cache compile."""
     if k == 0:
         for i in range(frame.shape[0]):
-            carry.frame_held[i] = frame[i]
-    sampler_push(carry.frame_state, carry.frame_queue, carry.frame_release, frame, k * dt,
-                 p.camera.frame_period_s, p.camera.latency_s, 1e-6 * dt)
+            frame_held[i] = frame[i]
+    sampler_push(frame_state, frame_queue, frame_release, frame, k * dt, period_s, latency_s,
+                 1e-6 * dt)
 
 
 @compiled
@@ -247,6 +261,10 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     frame_state = carry.frame_state
     input_ring = carry.input_ring
     tol_s = 1e-6 * dt
+    # closed_loop_rates's log flag as a runtime bool: passed as the constants True and False,
+    # numba would compile a specialization of the whole closed loop for each literal (about a
+    # third of the compile time on an empty cache each), besides the one for a bool
+    log_yes, log_no = np.bool_(True), np.bool_(False)
     gear_prev = carry.gear_prev[0]
     row = carry.cursor[1]
     for k in range(carry.cursor[0], n_steps + 1):
@@ -260,22 +278,23 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
                     carry.gear_prev[0] = gear_prev
                     return row, RUN_FRAME_DUE
                 camera_frame_into(tau, x, held, p, s, frame)
-                queue_frame(carry, frame, k, dt, p)
+                queue_frame_into(frame_held, frame_state, frame_queue, frame_release, frame, k,
+                                 dt, p.camera.frame_period_s, p.camera.latency_s)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)
         if p.camera.compensate_latency:  # the observer's inputs of then, the prediction since
             latency_window_into(input_ring, k, dt, p.helicopter.gravity, s.u_delayed,
                                 s.d_delayed, s.latency_dq, s.latency_dv)
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
                           torque_held, frame_held)
         y = s.row  # the signals of this step
         if p.estimator.freeze_rule:
             frozen_before[:] = frozen
             if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
                              p.estimator.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, False,
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, log_no,
                                   torque_held, frame_held)
                 release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, True,
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
                                   torque_held, frame_held)
         for i in range(3):
             torque_held[i] = y[Y_TORQUE + i]
@@ -300,7 +319,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
             for i in range(n_x):
                 stage[i] = x[i] + advance * stages[j - 1, i]
             closed_loop_rates(tau + advance, stage, held, frozen, w_hold, w_offset, p, s,
-                              stages[j], False, torque_held, frame_held)
+                              stages[j], log_no, torque_held, frame_held)
         for i in range(n_x):
             x[i] += dt / 6.0 * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i]
                                  + stages[3, i])
@@ -314,7 +333,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     return row, RUN_COMPLETED
 
 
-@kernel
+@inner_kernel
 def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
     """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
     signals just computed. A non-finite state with a target point at the camera's depth is put
