@@ -17,7 +17,8 @@ import numpy as np
 DIGEST_PATH = Path(__file__).parent / "data" / "signal_digests.json"
 
 #: name -> (scenario, overrides): the paper profile on A and B at the paper's t0, the improved
-#: profile on both, and the improved profile with a body-fixed camera.
+#: profile on both, the improved profile with a body-fixed camera, the literal freeze rule of
+#: (30) (the integrator's re-evaluations), and a 30 Hz camera with 50 ms of latency compensated.
 REFERENCE_RUNS: dict[str, tuple[str, dict]] = {
     "paper-A-t95": ("A", {"simulation.t0_s": 95.0}),
     "paper-B-t130": ("B", {"simulation.t0_s": 130.0}),
@@ -25,6 +26,10 @@ REFERENCE_RUNS: dict[str, tuple[str, dict]] = {
     "improved-B-t130": ("B", {"simulation.t0_s": 130.0, "simulation.profile": "improved"}),
     "improved-strapdown-A-t95": ("A", {"simulation.t0_s": 95.0, "simulation.profile": "improved",
                                        "camera.model": "strapdown"}),
+    "paper-freeze-A-t95": ("A", {"simulation.t0_s": 95.0,
+                                 "controller.estimator.freeze_rule": True}),
+    "improved-latency-A-t95": ("A", {"simulation.t0_s": 95.0, "simulation.profile": "improved",
+                                     "camera.frame_rate_hz": 30.0, "camera.latency_s": 0.05}),
 }
 
 
