@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 from shipland.config import load_scenario
-from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into, make_scratch
-from shipland.sim.closed_loop import closed_loop_rates
-from shipland.sim.layout import LOG_FROM_STATE, SIGNAL_SIZE, SIGNAL_SLICES, STATE_SIZE
+from shipland.sim.integrator import integrate_from, make_carry
+from shipland.sim.layout import LOG_FROM_STATE, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.params import build_params
 from shipland.sim.simulate import initial_state
 
@@ -25,18 +24,16 @@ CASES = {
 
 
 def _row_after_evaluation(overrides, fill):
+    """The row of the first step of a run of no steps, from a row that held ``fill``."""
     cfg = load_scenario("A", {"simulation.t0_s": 95.0, **overrides})
     params = build_params(cfg, 95.0)
-    noise = np.full(5, 1e-3)
-    x = initial_state(cfg, params, noise)
-    s = make_scratch()
-    frame = np.empty(CAMERA_FRAME_SIZE)
-    camera_frame_into(0.0, x, noise, params, s, frame)
-    s.row[:] = fill
-    s.exo_time[0] = np.nan  # the exogenous signals are computed afresh, as at a new time
-    closed_loop_rates(0.0, x, noise, np.zeros(3), np.zeros((3, 19)), np.zeros((3, 19)), params,
-                      s, np.empty(STATE_SIZE), True, np.zeros(3), frame)
-    return s.row.copy(), x
+    noise = np.full((1, 5), 1e-3)
+    x = initial_state(cfg, params, noise[0])
+    carry = make_carry(x, params)
+    carry.s.row[:] = fill
+    log = np.empty((2, SIGNAL_SIZE))
+    integrate_from(carry, noise, params, cfg.simulation.dt_s, 0, False, log, 1, False)
+    return log[0].copy(), x
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

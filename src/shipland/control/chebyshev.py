@@ -96,7 +96,7 @@ def disturbance_estimate_into(w_hat, phi, theta_d, d_hat, raw) -> None:
         d_hat[r] = min(max(acc, -theta_d[r]), theta_d[r])
 
 
-@compiled
+@kernel
 def update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
     """Literal freeze branch of (30): freeze row i while ``|(W_hat Phi)_i| >= Theta_i``.
     Returns True when a row froze or was released."""
@@ -104,7 +104,8 @@ def update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
     for r in range(3):
         if frozen[r] == 0.0 and abs(d_hat_raw[r]) >= theta_d[r]:
             frozen[r] = 1.0
-            w_hold[r, :] = w_hat[r, :]
+            for j in range(w_hat.shape[1]):
+                w_hold[r, j] = w_hat[r, j]
             changed = True
         elif frozen[r] > 0.0 and abs(d_hat_raw[r]) < theta_d[r]:
             frozen[r] = 0.0
@@ -112,9 +113,10 @@ def update_freeze(frozen, w_hold, w_hat, d_hat_raw, theta_d) -> bool:
     return changed
 
 
-@compiled
+@kernel
 def release_offsets(frozen_before, frozen, w_hold, w_offset, w_hat_unfrozen) -> None:
     """Offsets that keep ``W_hat`` continuous when a frozen row is released."""
     for r in range(3):
         if frozen_before[r] > 0.0 and frozen[r] == 0.0:
-            w_offset[r, :] += w_hold[r, :] - w_hat_unfrozen[r, :]
+            for j in range(w_offset.shape[1]):
+                w_offset[r, j] += w_hold[r, j] - w_hat_unfrozen[r, j]

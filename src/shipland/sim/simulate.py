@@ -11,17 +11,11 @@ import numpy as np
 
 from shipland.config.loader import ConfigError, load_scenario
 from shipland.config.schema import ScenarioConfig
-from shipland.control.chebyshev import N_BASIS
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.jit import compile_notice
 from shipland.jsonio import finite_or_none
 from shipland.metadata import __version__
-from shipland.sim.blocks import (
-    CAMERA_FRAME_SIZE,
-    camera_frame_into,
-    make_scratch,
-)
-from shipland.sim.closed_loop import closed_loop_rates
+from shipland.sim.blocks import Scratch
 from shipland.sim.integrator import (
     MIN_DEPTH_M,
     RUN_DIVERGED,
@@ -116,10 +110,7 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
     x[STATE_SLICES["omega"]] = heli.initial_angular_velocity_radps
     # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
-    scratch = make_scratch()
-    frame = np.empty(CAMERA_FRAME_SIZE)
-    camera_frame_into(0.0, x, first_noise, params, scratch, frame)
-    q0 = scratch.q_meas.copy()
+    q0 = first_evaluation(x, first_noise, params, cfg.simulation.dt_s).q_meas.copy()
     x[STATE_SLICES["feature_filtered"]] = q0
     q_d0 = params.target.q_d.copy()
     if params.descent.enabled:  # the height set-point starts at the initial height
@@ -132,11 +123,23 @@ def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarr
     # evaluation of the loop gives on this state: the blocks before it do not read the filter's
     # own state (a unit quaternion here until it is replaced).
     x[STATE_SLICES["filter_x1"]] = (1.0, 0.0, 0.0, 0.0)
-    closed_loop_rates(0.0, x, first_noise, np.zeros(3), np.zeros((3, N_BASIS)),
-                      np.zeros((3, N_BASIS)), params, scratch, np.empty(STATE_SIZE), False,
-                      np.zeros(3), frame)
-    x[STATE_SLICES["filter_x1"]] = scratch.q_c
+    x[STATE_SLICES["filter_x1"]] = first_evaluation(x, first_noise, params,
+                                                    cfg.simulation.dt_s).q_c
     return x
+
+
+def first_evaluation(x: np.ndarray, first_noise: np.ndarray, params: LoopParams,
+                     dt_s: float) -> Scratch:
+    """The work arrays after the integrator's first evaluation of the closed loop on ``x`` at
+    tau = 0 (with a sampled camera's first frame), ``x`` left as it is: a run of no steps.
+
+    Going through the integrator keeps the closed loop a compiled-only function (no Python
+    entry point to compile for its tuples of parameters and work arrays)."""
+    carry = make_carry(x, params)
+    log = np.empty((2, SIGNAL_SIZE))
+    integrate_from(carry, np.ascontiguousarray(first_noise[None, :]), params, dt_s, 0, False,
+                   log, 1, False)
+    return carry.s
 
 
 def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
@@ -207,7 +210,7 @@ def simulate(
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
     camera = None
-    with compile_notice((closed_loop_rates, integrate_from)):
+    with compile_notice((integrate_from,)):
         x0 = initial_state(cfg, params, noise[0])
         if cfg.camera.perception == "rendered":
             camera, n_logged, code = _integrate_rendered(cfg, params, x0, noise, n_steps,
