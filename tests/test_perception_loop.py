@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shipland.config.loader import ConfigError, load_scenario
-from shipland.sim.blocks import CAMERA_FRAME_SIZE, camera_frame_into
+from shipland.sim.blocks import CAMERA_FRAME_SIZE
 from shipland.sim.integrator import (
     RUN_FRAME_DUE,
     integrate,
@@ -49,7 +49,7 @@ def test_pausing_at_every_frame_and_going_on_is_the_uninterrupted_run_bit_for_bi
             break
         pauses += 1
         k = int(carry.cursor[0])
-        camera_frame_into(k * dt, carry.x, noise[k], params, carry.s, frame)  # the ideal frame
+        frame[:] = carry.frame  # the ideal frame, which the paused integrator made
         queue_frame(carry, frame, k, dt, params)
     assert pauses == 61  # 30 frames a second for 2 s, both ends included
     assert (n_paused, code) == (n_whole, code_whole)

@@ -388,7 +388,7 @@ def camera_into(x, held, p, s) -> None:
     s.q_meas[1] += held[H_FEATURE_NOISE + 1]
 
 
-@kernel
+@inner_kernel
 def camera_frame_into(tau, x, held, p, s, frame) -> None:
     """The frame a sampled camera captures at ``tau`` (s) in state ``x``: ``q`` measured, then
     the image points it sees (:data:`CAMERA_FRAME_SIZE`)."""

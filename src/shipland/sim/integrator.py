@@ -272,12 +272,12 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
         held = noise[k]
         if p.camera.sampled:
             if sampler_due(frame_state, tau, p.camera.frame_period_s, tol_s):
-                if pause_for_frames:
+                camera_frame_into(tau, x, held, p, s, frame)  # the ideal camera's frame
+                if pause_for_frames:  # the caller makes the frame, and queues it
                     carry.cursor[0] = k
                     carry.cursor[1] = row
                     carry.gear_prev[0] = gear_prev
                     return row, RUN_FRAME_DUE
-                camera_frame_into(tau, x, held, p, s, frame)
                 queue_frame_into(frame_held, frame_state, frame_queue, frame_release, frame, k,
                                  dt, p.camera.frame_period_s, p.camera.latency_s)
             sampler_release_into(frame_state, frame_queue, frame_release, tau, tol_s, frame_held)

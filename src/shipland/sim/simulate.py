@@ -294,7 +294,8 @@ def _integrate_rendered(cfg: ScenarioConfig, params: LoopParams, x0: np.ndarray,
         if code != RUN_FRAME_DUE:
             return camera, n_logged, code
         k = int(carry.cursor[0])
-        queue_frame(carry, camera.capture(k * dt, carry.x, noise[k], carry.s), k, dt, params)
+        queue_frame(carry, camera.capture(k * dt, carry.x, carry.s, carry.frame), k, dt,
+                    params)
 
 
 def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> SimResult:

@@ -52,7 +52,6 @@ from shipland.sim.blocks import (
     FRAME_BLIND,
     FRAME_WAVE_OFF,
     _derotate_into,
-    camera_frame_into,
 )
 from shipland.sim.layout import X_OMEGA, X_POSITION, X_Q_HAT, X_QUATERNION, X_VELOCITY
 from shipland.vision.camera import image_features_into
@@ -152,23 +151,23 @@ class RenderedCamera:
         self.last_q = np.zeros(3)  # features of the last detection (m)
         self.blend_offset = np.zeros(3)
         self.blend_start_s = -math.inf
-        self.ideal = np.empty(CAMERA_FRAME_SIZE)
         self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.keep_frames = keep_frames
         self.video: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.sheet_times = np.linspace(0.0, cfg.simulation.duration_s, CONTACT_SHEET_FRAMES,
                                        endpoint=False)
 
-    def capture(self, tau: float, x: np.ndarray, held: np.ndarray, s) -> np.ndarray:
-        """The frame (``sim.blocks.CAMERA_FRAME_SIZE``) captured at ``tau`` (s) in state ``x``
-        with the step's noise ``held``; ``s`` is the loop's work arrays."""
+    def capture(self, tau: float, x: np.ndarray, s, ideal: np.ndarray) -> np.ndarray:
+        """The frame (``sim.blocks.CAMERA_FRAME_SIZE``) captured at ``tau`` (s) in state ``x``;
+        ``s`` is the loop's work arrays and ``ideal`` the ideal camera's frame, which the paused
+        integrator has made (``integrate_from``; ``s`` then holds the truth of that instant and
+        the measured attitude)."""
         from shipland.vision.detect import deck_attitude_from_corners, undistort_corners
         from shipland.vision.render import blur_displacement_px, true_corners_px
 
         p = self.params
-        camera_frame_into(tau, x, held, p, s, self.ideal)  # truth and the measured attitude
         if not self.log.time_s:  # the initial state was made from the ideal measurement
-            self.last_q = self.ideal[0:3].copy()
+            self.last_q = ideal[0:3].copy()
         corners = s.corners.copy()
         r_ic, position = camera_pose(p.camera, x[X_POSITION:X_POSITION + 3],
                                      x[X_QUATERNION:X_QUATERNION + 4])
@@ -238,7 +237,7 @@ class RenderedCamera:
                 self.waving_off = True
                 self.wave_offs += 1
         if detection is None and not self.log.time_s:  # nothing seen yet: the initial state's
-            self.seen[:4], self.seen[4:] = self.ideal[3:7], self.ideal[7:11]
+            self.seen[:4], self.seen[4:] = ideal[3:7], ideal[7:11]
         frame[3:11] = self.seen
         frame[FRAME_WAVE_OFF] = 1.0 if self.waving_off else 0.0
         self.previous = detection  # after a miss, the next frame is searched whole
