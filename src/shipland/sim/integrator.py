@@ -24,7 +24,7 @@ import numpy as np
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
 from shipland.control.latency import latency_window_into, make_input_ring, record_input
 from shipland.dynamics.contact import touched_down
-from shipland.jit import compiled, inner_kernel, kernel
+from shipland.jit import inner_kernel, kernel
 from shipland.sim.blocks import CAMERA_FRAME_SIZE, Scratch, camera_frame_into, make_scratch
 from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.layout import (
@@ -229,7 +229,7 @@ def queue_frame_into(frame_held, frame_state, frame_queue, frame_release, frame,
                  1e-6 * dt)
 
 
-@compiled
+@kernel
 def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every,
                    pause_for_frames):
     """:func:`integrate` from the step and state held in ``carry`` (:class:`LoopCarry`), which
