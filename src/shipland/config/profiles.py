@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from shipland.config.dotted import has
+
 PROFILES: dict[str, dict[str, Any]] = {
     "paper": {},
     "improved": {
@@ -93,15 +95,6 @@ CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
 }
 
 
-def _has(data: dict[str, Any], dotted: str) -> bool:
-    node: Any = data
-    for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return False
-        node = node[part]
-    return True
-
-
 def preset_for(profile: str, camera: str) -> dict[str, Any]:
     """Every preset entry of a profile with a camera model."""
     return {**PROFILES.get(profile, {}), **CAMERA_PRESETS.get((profile, camera), {})}
@@ -132,4 +125,4 @@ def profile_defaults(data: dict[str, Any]) -> dict[str, Any]:
     profile = simulation.get("profile", "paper")
     camera = camera_section.get("model", "gimbal")
     preset = preset_for(profile, camera)
-    return {key: value for key, value in preset.items() if not _has(data, key)}
+    return {key: value for key, value in preset.items() if not has(data, key)}

@@ -13,7 +13,8 @@ import numpy as np
 import pyarrow as pa
 
 import shipland.report.html as html
-from shipland.report.data import histogram, nested, series
+from shipland.config.dotted import nested
+from shipland.report.data import histogram, series
 
 #: How bad each status is, worst first (the order of the worst-runs list).
 SEVERITY = ("failed", "diverged", "target_lost", "no_window", "timeout", "converged", "landed")

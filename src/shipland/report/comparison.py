@@ -8,23 +8,14 @@ from pathlib import Path
 from typing import Any
 
 import shipland.report.html as html
-from shipland.report.data import load_config, load_run_signals, nested, timeseries_path
+from shipland.config.dotted import nested
+from shipland.report.data import load_config, load_run_signals, timeseries_path
 from shipland.report.run import REPLAY_SIGNALS, camera_view, replay_data
 
 #: Sub-folder of a comparison that holds one profile's run (``profile-paper``, ...).
 PROFILE_PREFIX = "profile-"
 
-OVERLAY_HTML = """
-<div class="controls">
-  <button id="play" type="button">Play</button>
-  <input id="slider" type="range" min="0" max="0" value="0" step="1" aria-label="time">
-  <span id="clock" class="clock">t = 0.00 s</span>
-  <label>speed <select id="speed"><option value="0.5">0.5x</option>
-    <option value="1" selected>1x</option><option value="2">2x</option>
-    <option value="4">4x</option></select></label>
-  <label><input id="follow" type="checkbox" checked> deck-relative</label>
-</div>
-<div class="replay">
+OVERLAY_HTML = "\n" + html.playback_controls((0.5, 1, 2, 4)) + """<div class="replay">
   <figure class="view"><canvas id="view3d" width="720" height="520"></canvas>
     <figcaption>Every profile's landing over the deck (as the first profile meets it; drag
     to turn, wheel to zoom).</figcaption></figure>

@@ -72,16 +72,6 @@ def load_config(path: str | Path) -> tuple[dict[str, Any], str]:
     return tomllib.loads(text), text
 
 
-def nested(config: Mapping[str, Any], dotted: str, default: Any = None) -> Any:
-    """``config["a"]["b"]`` for ``"a.b"``; ``default`` where a level is missing."""
-    value: Any = config
-    for key in dotted.split("."):
-        if not isinstance(value, Mapping) or key not in value:
-            return default
-        value = value[key]
-    return value
-
-
 def decimation_indices(time: np.ndarray, rate_hz: float = REPLAY_RATE_HZ) -> np.ndarray:
     """Row indices that sample ``time`` at about ``rate_hz`` (every k-th row, the last row
     always kept).

@@ -109,6 +109,21 @@ def figures(paths: Iterable[Path], root: Path | None = None) -> str:
     return '<div class="figures">' + "".join(items) + "</div>"
 
 
+def playback_controls(speeds: Sequence[float]) -> str:
+    """The controls of a replay: play, the time slider, the clock, the playback speeds (``1``
+    selected) and the deck-relative switch (the element ids the page's script reads)."""
+    options = "".join(f'<option value="{v:g}"{" selected" if v == 1 else ""}>{v:g}x</option>'
+                      for v in speeds)
+    return ('<div class="controls">\n'
+            '  <button id="play" type="button">Play</button>\n'
+            '  <input id="slider" type="range" min="0" max="0" value="0" step="1" '
+            'aria-label="time">\n'
+            '  <span id="clock" class="clock">t = 0.00 s</span>\n'
+            f'  <label>speed <select id="speed">{options}</select></label>\n'
+            '  <label><input id="follow" type="checkbox" checked> deck-relative</label>\n'
+            '</div>\n')
+
+
 def section(title: str, body: str, ident: str = "", open_: bool = True) -> str:
     """A collapsible section (``<details>``) with a heading."""
     anchor = f' id="{escape(ident)}"' if ident else ""

@@ -10,13 +10,13 @@ from typing import Any
 import numpy as np
 
 import shipland.report.html as html
+from shipland.config.dotted import nested
 from shipland.report.data import (
     REPLAY_RATE_HZ,
     decimation_indices,
     flatten_metrics,
     load_config,
     load_run_signals,
-    nested,
     series,
 )
 
@@ -116,17 +116,7 @@ def run_data(signals: Mapping[str, np.ndarray], config: Mapping[str, Any],
     }
 
 
-REPLAY_HTML = """
-<div class="controls">
-  <button id="play" type="button">Play</button>
-  <input id="slider" type="range" min="0" max="0" value="0" step="1" aria-label="time">
-  <span id="clock" class="clock">t = 0.00 s</span>
-  <label>speed <select id="speed"><option value="0.25">0.25x</option>
-    <option value="0.5">0.5x</option><option value="1" selected>1x</option>
-    <option value="2">2x</option><option value="4">4x</option></select></label>
-  <label><input id="follow" type="checkbox" checked> deck-relative</label>
-</div>
-<div class="replay">
+REPLAY_HTML = "\n" + html.playback_controls((0.25, 0.5, 1, 2, 4)) + """<div class="replay">
   <figure class="view"><canvas id="view3d" width="720" height="520"></canvas>
     <figcaption>3-D replay (drag to turn, wheel to zoom): deck and target square, body axes
     <span class="x">x</span> <span class="y">y</span> <span class="z">z</span>, the camera's
