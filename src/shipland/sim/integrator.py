@@ -284,67 +284,43 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
         if p.camera.compensate_latency:  # the observer's inputs of then, the prediction since
             latency_window_into(input_ring, k, dt, p.helicopter.gravity, s.u_delayed,
                                 s.d_delayed, s.latency_dq, s.latency_dv)
-        # The evaluations of this step, through one call site of the closed loop (each call
-        # site costs compile time: its arguments are the loop's whole parameter and work
-        # tuples): stage 1, logged; with the literal freeze rule, when a row of W_hat froze or
-        # was released, the unfrozen evaluation (into k2, for the offsets that keep W_hat
-        # continuous) and stage 1 again; then the RK4 stages, noise and discrete logic held:
-        # k2, k3 at tau + dt/2, k4 at tau + dt.
-        j = 0
-        refreeze = 0  # 1: the unfrozen evaluation is due; 2: stage 1 again
-        while True:
-            if j == 0:
-                t_eval = tau
-                state = x
-                weights = no_freeze if refreeze == 1 else frozen
-                out = k2 if refreeze == 1 else k1
-                log_flag = log_no if refreeze == 1 else log_yes
-            else:
-                advance = dt if j == 3 else 0.5 * dt
-                for i in range(n_x):
-                    stage[i] = x[i] + advance * stages[j - 1, i]
-                t_eval = tau + advance
-                state = stage
-                weights = frozen
-                out = stages[j]
-                log_flag = log_no
-            closed_loop_rates(t_eval, state, held, weights, w_hold, w_offset, p, s, out,
-                              log_flag, torque_held, frame_held)
-            if j > 0:
-                j += 1
-                if j == 4:
-                    break
-                continue
-            if refreeze == 1:
-                release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                refreeze = 2
-                continue
-            y = s.row  # the signals of this step
-            if refreeze == 0 and p.estimator.freeze_rule:
-                for i in range(3):
-                    frozen_before[i] = frozen[i]
-                if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
-                                 p.estimator.theta_d):
-                    refreeze = 1
-                    continue
+        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
+                          torque_held, frame_held)
+        y = s.row  # the signals of this step
+        if p.estimator.freeze_rule:
             for i in range(3):
-                torque_held[i] = y[Y_TORQUE + i]
-            if p.camera.compensate_latency:
-                record_input(input_ring, k, s.u_observer, s.d_hat)
-            # outcomes, judged on the state just logged
-            code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
-            gear_prev = y[Y_GEAR_HEIGHT]
-            last = code != RUN_COMPLETED or k == n_steps
-            if last or k % log_every == 0:  # the last step is always logged
-                for i in range(y.size):
-                    log[row, i] = y[i]
-                row += 1
-            if last:
-                carry.cursor[0] = k + 1
-                carry.cursor[1] = row
-                carry.gear_prev[0] = gear_prev
-                return row, code
-            j = 1
+                frozen_before[i] = frozen[i]
+            if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
+                             p.estimator.theta_d):
+                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, log_no,
+                                  torque_held, frame_held)
+                release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
+                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
+                                  torque_held, frame_held)
+        for i in range(3):
+            torque_held[i] = y[Y_TORQUE + i]
+        if p.camera.compensate_latency:
+            record_input(input_ring, k, s.u_observer, s.d_hat)
+        # outcomes, judged on the state just logged
+        code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
+        gear_prev = y[Y_GEAR_HEIGHT]
+        last = code != RUN_COMPLETED or k == n_steps
+        if last or k % log_every == 0:  # the last step is always logged
+            for i in range(y.size):
+                log[row, i] = y[i]
+            row += 1
+        if last:
+            carry.cursor[0] = k + 1
+            carry.cursor[1] = row
+            carry.gear_prev[0] = gear_prev
+            return row, code
+        # RK4 stages, noise and discrete logic held: k2, k3 at tau + dt/2, k4 at tau + dt
+        for j in range(1, 4):
+            advance = dt if j == 3 else 0.5 * dt
+            for i in range(n_x):
+                stage[i] = x[i] + advance * stages[j - 1, i]
+            closed_loop_rates(tau + advance, stage, held, frozen, w_hold, w_offset, p, s,
+                              stages[j], log_no, torque_held, frame_held)
         for i in range(n_x):
             x[i] += dt / 6.0 * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i]
                                  + stages[3, i])
