@@ -44,7 +44,7 @@ PYTHON_ONLY = ("analysis", "campaign", "config", "report", "cli.py", "__main__.p
                "commands.py", "metadata.py", "jsonio.py", "sim/simulate.py", "sim/result.py",
                "ship/cli.py", "prediction/cli.py", "vision/cli.py", "vision/perception.py",
                "vision/render.py", "vision/detect.py", "vision/sensor.py",
-               "vision/deck_attitude.py")
+               "vision/deck_attitude.py", "streams.py")
 
 
 def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:

@@ -37,6 +37,7 @@ from shipland.ship.sea import (
     deck_motion,
     sea_components,
 )
+from shipland.streams import run_stream
 
 KNOT_MPS = 1852.0 / 3600.0
 #: Columns of a deck grid: position (3), velocity (3), acceleration (3), euler (3), rates (3).
@@ -46,7 +47,7 @@ GRID_COLUMNS = 15
 def sea_stream(seed: int) -> np.random.Generator:
     """The run's generator of its sea (a fourth child of its seed, beside the noise streams
     of :func:`shipland.sim.noise.run_streams`, which it leaves unchanged)."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+    return run_stream(seed, "sea")
 
 
 def _system(cfg) -> WaveSystem:

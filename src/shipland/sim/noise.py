@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from shipland.sim.layout import H_ATTITUDE_NOISE, H_FEATURE_NOISE, HELD_SIZE
+from shipland.streams import run_stream
 
 
 def uniform_noise(rng: np.random.Generator, mode: str, amplitude: float, shape) -> np.ndarray:
@@ -27,12 +28,7 @@ def uniform_noise(rng: np.random.Generator, mode: str, amplitude: float, shape) 
 
 def run_streams(seed: int) -> dict[str, np.random.Generator]:
     """Independent generators of one run: feature, attitude, ship-attitude samples."""
-    children = np.random.SeedSequence(seed).spawn(3)
-    return {
-        "feature": np.random.default_rng(children[0]),
-        "attitude": np.random.default_rng(children[1]),
-        "ship": np.random.default_rng(children[2]),
-    }
+    return {name: run_stream(seed, name) for name in ("feature", "attitude", "ship")}
 
 
 def step_noise(seed: int, mode: str, n_rows: int, feature_amplitude_m: float,

@@ -64,6 +64,7 @@ from shipland.ship.motion import (
     sinusoid_tables,
     square_corners,
 )
+from shipland.streams import run_stream
 from shipland.vision.perception import _euler_of_deck, camera_pose, sensor_from_config
 from shipland.vision.strapdown import camera_tilt_rotation
 
@@ -74,7 +75,7 @@ PURPOSE = 'prediction.attitude_source = "image"'
 def image_attitude_stream(seed: int) -> np.random.Generator:
     """The generator of the pixel noise of the predictor's frames: a seventh child of the run's
     seed, beside the noise, sea, wind and vision streams, which it leaves unchanged."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(7)[6])
+    return run_stream(seed, "image_attitude")
 
 
 class _Mount(NamedTuple):

@@ -54,6 +54,7 @@ from shipland.sim.blocks import (
     _derotate_into,
 )
 from shipland.sim.layout import X_OMEGA, X_POSITION, X_Q_HAT, X_QUATERNION, X_VELOCITY
+from shipland.streams import run_stream
 from shipland.vision.camera import image_features_into
 
 #: Frames of the descent kept for the contact sheet of a rendered run.
@@ -63,7 +64,7 @@ CONTACT_SHEET_FRAMES = 12
 def vision_stream(seed: int) -> np.random.Generator:
     """The run's generator of its pixel noise: a sixth child of its seed, beside the noise, sea
     and wind streams, which it leaves unchanged."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(6)[5])
+    return run_stream(seed, "vision")
 
 
 @dataclass

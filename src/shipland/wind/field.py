@@ -39,6 +39,7 @@ import numpy as np
 
 from shipland.jit import kernel
 from shipland.ship.deck import KNOT_MPS
+from shipland.streams import run_stream
 from shipland.wind.airwake import airwake_factors
 from shipland.wind.turbulence import DrydenParameters, dryden_series, low_altitude_parameters
 
@@ -71,7 +72,7 @@ class WindParams(NamedTuple):
 def wind_stream(seed: int) -> np.random.Generator:
     """The run's generator of its turbulence: a fifth child of its seed, beside the noise
     streams and the sea's (:func:`shipland.ship.deck.sea_stream`), which it leaves unchanged."""
-    return np.random.default_rng(np.random.SeedSequence(seed).spawn(5)[4])
+    return run_stream(seed, "wind")
 
 
 def ship_mean_motion(scenario) -> tuple[np.ndarray, float]:
