@@ -122,6 +122,37 @@ def test_cholesky_scan_certified_on_noise_and_falls_back_without():
     assert fit_ar(roll).scan_method == "householder"  # rank 8 Gram: not positive definite
 
 
+def test_inverse_norm_estimate_is_lapack_dtrcon():
+    """The compiled 1-norm estimate of R^-1, read in place from the Cholesky factor, against
+    LAPACK dtrcon on a contiguous copy: the same Hager-Higham iteration, so the same estimate
+    (to rounding), on the lag Gram factors the scan uses and on random triangles (where the
+    estimate is a lower bound of the exact norm)."""
+    from scipy.linalg import lapack
+
+    from shipland.prediction.ar import _inverse_norm1_estimate, _lag_gram_upper_kernel
+
+    rng = np.random.default_rng(31)
+    factors = []
+    for seed, n in ((3, 400), (4, 900)):
+        y = noisy_series(n, seed=seed)
+        kmax = n // 3
+        r, info = lapack.dpotrf(_lag_gram_upper_kernel(y, kmax), lower=0, clean=1)
+        assert info == 0
+        factors.append((r, kmax))
+    for m in (1, 2, 7, 60):
+        r = np.asfortranarray(np.triu(rng.normal(size=(m + 1, m + 1))) + 3.0 * np.eye(m + 1))
+        factors.append((r, m))
+    for r, m in factors:
+        block = np.array(r[:m, :m], order="F")
+        rcond, info = lapack.dtrcon(block, norm="1", uplo="U", diag="N")
+        assert info == 0
+        lapack_estimate = 1.0 / (rcond * lapack.dlantr("1", block, uplo="U"))
+        estimate = _inverse_norm1_estimate(r, m)
+        assert estimate == pytest.approx(lapack_estimate, rel=1e-9)
+        exact = np.abs(np.linalg.inv(np.triu(block))).sum(axis=0).max()
+        assert estimate <= exact * (1 + 1e-9)
+
+
 # ----------------------------------------------------------------------------------------------
 # Forecast (20) [fix]
 # ----------------------------------------------------------------------------------------------

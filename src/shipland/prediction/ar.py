@@ -233,6 +233,96 @@ def _rss_householder(y: np.ndarray, kmax: int) -> np.ndarray:
     return _tail_sums(np.array(qr[: kmax + 1, kmax]))
 
 
+@njit(cache=True)
+def _upper_solve_into(r: np.ndarray, m: int, x: np.ndarray) -> None:  # pragma: no cover
+    """``x <- R^-1 x`` for the upper triangle ``R = r[:m, :m]`` (back substitution by columns,
+    contiguous in Fortran order)."""
+    for j in range(m - 1, -1, -1):
+        x[j] /= r[j, j]
+        xj = x[j]
+        for i in range(j):
+            x[i] -= xj * r[i, j]
+
+
+@njit(cache=True)
+def _upper_transpose_solve_into(r: np.ndarray, m: int, x: np.ndarray) -> None:  # pragma: no cover
+    """``x <- R^-T x`` for the upper triangle ``R = r[:m, :m]`` (column dot products)."""
+    for j in range(m):
+        total = x[j]
+        for i in range(j):
+            total -= r[i, j] * x[i]
+        x[j] = total / r[j, j]
+
+
+@njit(cache=True)
+def _sign_vector_into(x: np.ndarray, m: int, signs: np.ndarray) -> bool:  # pragma: no cover
+    """``x <- sign(x)`` (+1 for 0), kept in ``signs``; whether the signs were those already in
+    ``signs``."""
+    same = True
+    for i in range(m):
+        sign = 1.0 if x[i] >= 0.0 else -1.0
+        same = same and sign == signs[i]
+        signs[i] = sign
+        x[i] = sign
+    return same
+
+
+@njit(cache=True)
+def _abs_sum(x: np.ndarray, m: int) -> float:  # pragma: no cover
+    total = 0.0
+    for i in range(m):
+        total += abs(x[i])
+    return total
+
+
+@njit(cache=True)
+def _arg_abs_max(x: np.ndarray, m: int) -> int:  # pragma: no cover
+    best = 0
+    for i in range(1, m):
+        if abs(x[i]) > abs(x[best]):
+            best = i
+    return best
+
+
+@njit(cache=True)
+def _inverse_norm1_estimate(r: np.ndarray, m: int) -> float:  # pragma: no cover - compiled
+    """Estimate of ``||R^-1||_1`` for the upper triangle ``R = r[:m, :m]``, read in place: the
+    Hager-Higham iteration of LAPACK ``dlacn2`` (at most 5 steps, then the alternating-sign
+    vector), which LAPACK ``dtrcon`` runs with triangular solves; ``dtrcon`` gives the same
+    estimate as ``1 / (rcond ||R||_1)`` but needs a contiguous copy of the block. Like every
+    such estimate it is a lower bound of the norm (exact in most cases)."""
+    if m == 1:
+        return abs(1.0 / r[0, 0])
+    x = np.full(m, 1.0 / m)
+    signs = np.zeros(m)
+    _upper_solve_into(r, m, x)
+    estimate = _abs_sum(x, m)
+    _sign_vector_into(x, m, signs)
+    _upper_transpose_solve_into(r, m, x)
+    j = _arg_abs_max(x, m)
+    step = 2
+    while True:
+        x[:] = 0.0
+        x[j] = 1.0
+        _upper_solve_into(r, m, x)
+        previous = estimate
+        estimate = _abs_sum(x, m)
+        if _sign_vector_into(x, m, signs) or estimate <= previous:
+            break  # repeated sign vector (converged), or no increase (cycling)
+        _upper_transpose_solve_into(r, m, x)
+        j_last = j
+        j = _arg_abs_max(x, m)
+        if x[j_last] == abs(x[j]) or step >= 5:
+            break
+        step += 1
+    sign = 1.0
+    for i in range(m):
+        x[i] = sign * (1.0 + i / (m - 1))
+        sign = -sign
+    _upper_solve_into(r, m, x)
+    return max(estimate, 2.0 * _abs_sum(x, m) / (3.0 * m))
+
+
 @dataclass(frozen=True)
 class _CholeskyScan:
     rss: np.ndarray  # orders 0..kmax
@@ -251,13 +341,12 @@ def _rss_cholesky(y: np.ndarray, kmax: int) -> _CholeskyScan | None:
     r_factor, info = lapack.dpotrf(gram, lower=0, clean=1, overwrite_a=1)
     if info != 0:
         return None
-    r_lag = r_factor[:kmax, :kmax]
-    rcond, info = lapack.dtrcon(r_lag, norm="1", uplo="U", diag="N")
-    if info != 0 or not rcond > 0.0:
-        return None
     # Hager-Higham estimate of ||R_lag^-1||_1 (a leading block of R^-1 is the inverse of the
     # leading block of R, so it bounds every order), with a safety factor for the estimate.
-    inv_norm = _ESTIMATE_SAFETY / (rcond * float(lapack.dlantr("1", r_lag, uplo="U")))
+    estimate = _inverse_norm1_estimate(r_factor, kmax)
+    if not (np.isfinite(estimate) and estimate > 0.0):
+        return None
+    inv_norm = _ESTIMATE_SAFETY * estimate
     last = r_factor[:, kmax]
     n_rows = y.size - kmax
     return _CholeskyScan(
