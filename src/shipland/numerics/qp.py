@@ -45,7 +45,7 @@ from typing import NamedTuple
 import numpy as np
 from numba.extending import register_jitable
 
-from shipland.jit import inner_kernel, kernel
+from shipland.jit import inline_kernel, kernel
 
 QP_OPTIMAL = 0
 QP_INFEASIBLE = 1
@@ -91,6 +91,9 @@ class QPWork(NamedTuple):
     n_ball: np.ndarray  # (1,) int64: rows[:n_ball] of the problems solved with this work hold
     # strictly (negative computed residuals) wherever (x[:3] - c)^2 <= r2
     # (shipland.control.limits.inner_ball); 0: none known
+    guess: np.ndarray  # (n_max,) int64: an active set to try first (the safety filter's warm
+    # start, shipland.control.visibility); its first n_guess[0] entries
+    n_guess: np.ndarray  # (1,) int64: 0: no guess
 
 
 @register_jitable  # callable from compiled code (make_slack_work); still plain Python
@@ -113,6 +116,7 @@ def make_qp_work(n_max: int, m_max: int) -> QPWork:
         np.zeros(m_max, f8),
         np.zeros((3, 3), f8), np.zeros(3, f8), np.zeros((m_max, 4), f8), np.zeros(m_max, f8),
         np.zeros((4, 4), f8), np.zeros(4, f8), np.zeros(4, f8), ball, np.zeros(1, i8),
+        np.zeros(n_max, i8), np.zeros(1, i8),
     )
 
 
@@ -143,7 +147,7 @@ def row_norm(rows: np.ndarray, i: int, n: int) -> float:
     return big * np.sqrt(s)
 
 
-@kernel
+@inline_kernel
 def _row_dot(rows: np.ndarray, i: int, x: np.ndarray, n: int) -> float:
     s = 0.0
     for j in range(n):
@@ -151,7 +155,7 @@ def _row_dot(rows: np.ndarray, i: int, x: np.ndarray, n: int) -> float:
     return s
 
 
-@kernel
+@inline_kernel
 def _norm(x: np.ndarray, n: int) -> float:
     s = 0.0
     for j in range(n):
@@ -172,7 +176,7 @@ def max_violation(rows: np.ndarray, bounds: np.ndarray, m: int, x: np.ndarray) -
     return worst
 
 
-@kernel
+@inline_kernel
 def _factor_into(hessian: np.ndarray, n: int, chol: np.ndarray, jmat: np.ndarray) -> bool:
     """``H = L L^T`` (lower triangle of ``H`` read) and ``J = L^-T`` (upper triangular).
     Returns False when ``H`` is not positive definite."""
@@ -203,7 +207,7 @@ def _factor_into(hessian: np.ndarray, n: int, chol: np.ndarray, jmat: np.ndarray
     return True
 
 
-@kernel
+@inline_kernel
 def _unconstrained_into(jmat: np.ndarray, linear: np.ndarray, n: int, tmp: np.ndarray,
                         x: np.ndarray) -> None:
     """``x = -H^-1 f = -J J^T f``."""
@@ -219,7 +223,7 @@ def _unconstrained_into(jmat: np.ndarray, linear: np.ndarray, n: int, tmp: np.nd
         x[i] = -s
 
 
-@kernel
+@inline_kernel
 def _inverse_norm(rows, i, n, inv_norm) -> float:
     """``1 / ||a_i||`` (0 for a zero row), computed on first use and kept in ``inv_norm``."""
     inv = inv_norm[i]
@@ -230,7 +234,7 @@ def _inverse_norm(rows, i, n, inv_norm) -> float:
     return inv
 
 
-@kernel
+@inline_kernel
 def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
     """``residual[i] = rows[i] x - bounds[i]`` for ``first <= i < m``; written out for 3 and 4
     variables (with ``x`` in registers this is several times faster than the loop over ``n``)."""
@@ -248,29 +252,28 @@ def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
             residual[i] = _row_dot(rows, i, x, n) - bounds[i]
 
 
-@inner_kernel
-def _first_row(x, m, work) -> int:
-    """First row that may be violated at ``x``: ``min(n_ball, m)`` when ``x[:3]`` is inside the
-    work's ball (the rows before hold strictly there, so their residuals are negative and they
-    are passed over anyway), else 0."""
-    first = work.n_ball[0]
+@inline_kernel
+def _first_row(x, m, n_ball, ball) -> int:
+    """First row that may be violated at ``x``: ``min(n_ball[0], m)`` when ``x[:3]`` is inside
+    ``ball`` (the rows before hold strictly there, so their residuals are negative and they are
+    passed over anyway), else 0 (:class:`QPWork`'s ``n_ball`` and ``ball``)."""
+    first = n_ball[0]
     if first <= 0:
         return 0
-    ball = work.ball
     e0, e1, e2 = x[0] - ball[0], x[1] - ball[1], x[2] - ball[2]
     if e0 * e0 + e1 * e1 + e2 * e2 <= ball[3]:
         return min(first, m)
     return 0
 
 
-@inner_kernel
+@inline_kernel
 def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_norm,
-                   work) -> tuple[int, float]:
+                   n_ball, ball) -> tuple[int, float]:
     """Inactive row with the largest normalised violation beyond the tolerance, and that
     violation: ``(-1, 0.0)`` when none, ``(i, inf)`` for a zero row with a negative bound.
     Rows with ``a x <= b`` are passed over without computing their norm, and rows the work's
     ball proves to hold (:func:`_first_row`) without computing their residual."""
-    first = _first_row(x, m, work)
+    first = _first_row(x, m, n_ball, ball)
     _residuals_into(rows, bounds, first, m, n, x, residual)
     x_norm = _norm(x, n)
     best = -1
@@ -292,7 +295,7 @@ def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_n
     return best, best_v
 
 
-@kernel
+@inline_kernel
 def _directions(rows, p, inv, n, q, jm, rm, d, z, r) -> tuple[float, float, float]:
     """``d = J^T a_p`` (normalised row), ``z = J2 d2``, ``r = R^-1 d1``. Returns
     ``(||d2||^2, ||d||^2, a_p z)``."""
@@ -322,7 +325,7 @@ def _directions(rows, p, inv, n, q, jm, rm, d, z, r) -> tuple[float, float, floa
     return d2, dd, az * inv
 
 
-@kernel
+@inline_kernel
 def _rotate_columns(mat, n, c0, c1, c, s) -> None:
     """Columns ``c0, c1`` of ``mat[:n]`` <- ``(c col0 + s col1, -s col0 + c col1)``."""
     for i in range(n):
@@ -332,7 +335,7 @@ def _rotate_columns(mat, n, c0, c1, c, s) -> None:
         mat[i, c1] = -s * a + c * b
 
 
-@kernel
+@inline_kernel
 def _add_row(p, n, q, d, jm, rm, active, is_active) -> None:
     """Append row ``p`` as active row ``q``: rotate ``d[q:]`` into ``d[q]`` (and ``J`` along),
     then ``R[:q+1, q] = d[:q+1]``."""
@@ -353,7 +356,7 @@ def _add_row(p, n, q, d, jm, rm, active, is_active) -> None:
     is_active[p] = 1
 
 
-@kernel
+@inline_kernel
 def _drop_row(k, n, q, jm, rm, active, lam, is_active) -> None:
     """Remove active row number ``k`` of ``q``: shift the later columns of ``R`` left and
     restore its triangular form by Givens rotations (applied to ``J`` as well)."""
@@ -381,7 +384,7 @@ def _drop_row(k, n, q, jm, rm, active, lam, is_active) -> None:
         _rotate_columns(jm, n, j, j + 1, c, s)
 
 
-@kernel
+@inline_kernel
 def _blocking_row(q, lam, r) -> tuple[int, float]:
     """Partial step ``t1 = min u_j / r_j`` over the ``r_j`` that count as positive, and its
     row number (``-1, inf`` when none)."""
@@ -399,23 +402,31 @@ def _blocking_row(q, lam, r) -> tuple[int, float]:
     return k, t1
 
 
-@kernel
+@inline_kernel
 def _dual_step(q, t, lam, r) -> None:
     """Active multipliers ``u_j <- max(u_j - t r_j, 0)``."""
     for j in range(q):
         lam[j] = max(lam[j] - t * r[j], 0.0)
 
 
-@inner_kernel
+@inline_kernel
 def record_solution(q, m, it, work) -> None:
     """Publish the active set and the multipliers in the caller's row scale."""
-    work.n_active[0] = q
-    work.iterations[0] = it
+    _record_solution(q, m, it, work.n_active, work.iterations, work.mult, work.active, work.lam,
+                     work.inv_norm)
+
+
+@inline_kernel
+def _record_solution(q, m, it, n_active, iterations, mult, active, lam, inv_norm) -> None:
+    """:func:`record_solution` on the arrays it writes and reads (a call given the whole work
+    tuple passes every one of its arrays)."""
+    n_active[0] = q
+    iterations[0] = it
     for i in range(m):
-        work.mult[i] = 0.0
+        mult[i] = 0.0
     for j in range(q):
-        i = work.active[j]
-        work.mult[i] = work.lam[j] * work.inv_norm[i]
+        i = active[j]
+        mult[i] = lam[j] * inv_norm[i]
 
 
 @kernel
@@ -470,7 +481,7 @@ def solve_qp_into(hessian: np.ndarray, linear: np.ndarray, rows: np.ndarray,
     max_iter = 4 * (m + n) + 10
     while True:
         p, viol = _most_violated(rows, bounds, m, n, x, inv_norm, is_active, work.residual,
-                                 x_unc_norm, work)
+                                 x_unc_norm, work.n_ball, work.ball)
         if p < 0:
             break
         if viol == np.inf:  # zero row with a negative bound
