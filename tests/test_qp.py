@@ -597,6 +597,7 @@ def _row_filter(u_nom, soft, soft_b, hard, hard_b, weight=100.0):
     out = np.full(3, np.nan)
     slacks = np.full(SOFT_MAX + 1, -7.0)
     k = soft.shape[0]
+    ROW_WORK.n_guess[0] = 0  # no warm start from another instance: solved as on a fresh work
     status, worst = filter_with_row_slacks_into(u_nom, soft, soft_b, k, hard, hard_b,
                                                 hard.shape[0], weight, ROW_WORK, SLACK_WORK,
                                                 out, slacks)
@@ -873,3 +874,79 @@ def test_slack_work_from_compiled_code_and_size_checks():
     assert status == QP_OPTIMAL and worst == pytest.approx(2.0, rel=1e-12)
     np.testing.assert_allclose(out, [0.0, 0.0, 2.0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(slacks[:5], 2.0, rtol=1e-12)  # five equal rows, each its own
+
+
+# --------------------------------------------------------------------------- warm start of phase 1
+
+
+def _drifting_problems(rng, count=200):
+    """A sequence of phase-1 problems as the loop sees them after touchdown: the thrust/tilt
+    rows, four soft rows and a nominal that drift slowly, most nominals beyond the thrust cap."""
+    hard, hard_b = _limit_rows(accel=11.5, n_az=16)
+    u0 = np.array([3.0, -2.0, 11.0])
+    inside = np.array([0.0, 0.0, 9.0])  # holds every row throughout: phase 1 is feasible
+    normals = (u0 - inside) / np.linalg.norm(u0 - inside) + 0.7 * rng.normal(size=(4, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    offsets = normals @ inside + rng.uniform(1.0, 2.0, 4)
+    for k in range(count):
+        phase = 2.0 * np.pi * k / count
+        soft = 1e-5 * (normals + 0.05 * np.sin(phase + np.arange(12).reshape(4, 3)))
+        soft_b = 1e-5 * (offsets + 0.1 * np.cos(phase + np.arange(4)))
+        u_nom = u0 + np.array([0.5 * np.sin(phase), 0.5 * np.cos(phase), 0.3 * np.sin(2 * phase)])
+        yield u_nom, soft, soft_b, hard, hard_b
+
+
+def _phase_one(u_nom, soft, soft_b, hard, hard_b, work):
+    out = np.full(3, np.nan)
+    slacks = np.full(4, -7.0)
+    status, worst = filter_with_row_slacks_into(u_nom, soft, soft_b, 4, hard, hard_b,
+                                                hard.shape[0], 1e4, work, SLACK_WORK, out, slacks)
+    assert status == QP_OPTIMAL and worst == 0.0  # phase 1 solved it
+    return out, int(work.iterations[0])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_warm_start_is_the_cold_solution(seed):
+    """Phase 1 from the last active set (one work through the sequence) against the same
+    problems solved cold (a fresh guess each) and against daqp: the guess is taken for most
+    problems (no solver step) and gives the solver's solution to rounding."""
+    rng = np.random.default_rng(9100 + seed)
+    warm_work = make_qp_work(4, 4 + 48 + 1)
+    cold_work = make_qp_work(4, 4 + 48 + 1)
+    warm_steps = []
+    for u_nom, soft, soft_b, hard, hard_b in _drifting_problems(rng):
+        warm, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, warm_work)
+        cold_work.n_guess[0] = 0
+        cold, cold_steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, cold_work)
+        warm_steps.append(steps)
+        if cold_steps == 0:  # the nominal itself was feasible: no QP either way
+            assert warm.tobytes() == cold.tobytes()
+            continue
+        np.testing.assert_allclose(warm, cold, rtol=1e-13, atol=1e-13)
+        a = np.vstack([hard, soft])
+        b = np.r_[hard_b, soft_b]
+        feasible, ref = _daqp(np.eye(3), -u_nom, a, b)
+        assert feasible
+        np.testing.assert_allclose(warm, ref, rtol=1e-9, atol=1e-9)
+    assert np.mean(np.array(warm_steps) == 0) > 0.8  # the guess held for most problems
+
+
+def test_wrong_guess_falls_back_to_the_solver():
+    """A guess that is not the active set (an inactive row; a row whose multiplier would be
+    negative; an index past the rows) is rejected: the solver runs and the result is the cold
+    solve's, bit for bit."""
+    rng = np.random.default_rng(9200)
+    u_nom, soft, soft_b, hard, hard_b = next(_drifting_problems(rng))
+    cold_work = make_qp_work(4, 4 + 48 + 1)
+    cold, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, cold_work)
+    assert steps > 0
+    active = set(cold_work.active[: cold_work.n_active[0]].tolist())
+    inactive = next(i for i in range(48 + 4) if i not in active)
+    # the opposite face of the thrust cap: inactive, its multiplier would be negative
+    for guess in ([inactive], [*active, inactive], [48 + 4 + 3]):
+        work = make_qp_work(4, 4 + 48 + 1)
+        work.guess[: len(guess)] = guess
+        work.n_guess[0] = len(guess)
+        out, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, work)
+        assert steps > 0, guess  # the solver ran
+        assert out.tobytes() == cold.tobytes()

@@ -52,6 +52,9 @@ from shipland.frames.quaternion import dot3
 from shipland.jit import COMMON_OPTIONS, inner_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import (
+    DEP_TOL,
+    FEAS_TOL,
+    PATH_TOL,
     QP_INFEASIBLE,
     QP_NOT_CONVEX,
     QP_OPTIMAL,
@@ -120,17 +123,23 @@ def _satisfied(rows: np.ndarray, bounds: np.ndarray, m: int, u: np.ndarray) -> b
 
 @inner_kernel
 def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds, n_hard,
-                    work, out) -> int:
+                    warm, work, out) -> int:
     """Phase 1 of the filters: ``out = u_nominal`` bitwise when no row is violated (no QP is
-    solved), otherwise the projection of ``u_nominal`` onto the hard and soft rows, copied into
-    ``work.rows4[:n_hard + n_soft, :3]`` (hard first, ``rows4[:n_hard, 3] = 0``) and
-    ``work.bounds4``. Returns the status of that QP (``QP_OPTIMAL`` for the short cut)."""
+    solved), otherwise the projection of ``u_nominal`` onto the hard and soft rows. With
+    ``warm``, the active set of the last optimal phase 1 solved with ``work`` is tried first
+    (:func:`_projection_from_guess_into`); otherwise, or when it is not the solution, the rows
+    are copied into ``work.rows4[:n_hard + n_soft, :3]`` (hard first, ``rows4[:n_hard, 3] =
+    0``) and ``work.bounds4`` and the QP is solved (:func:`solve_qp_into`), its active set kept
+    as the next guess. Returns the status of the QP (``QP_OPTIMAL`` for the short cut)."""
     m = n_soft + n_hard
     if _satisfied(soft_rows, soft_bounds, n_soft, u_nominal) and _satisfied(
             hard_rows, hard_bounds, n_hard, u_nominal):
         for i in range(3):
             out[i] = u_nominal[i]
         record_solution(0, m, 0, work)
+        return QP_OPTIMAL
+    if warm and _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft,
+                                            hard_rows, hard_bounds, n_hard, work, out):
         return QP_OPTIMAL
     rows4, b4 = work.rows4, work.bounds4
     for i in range(n_hard):
@@ -146,7 +155,123 @@ def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_b
         for j in range(3):
             work.hess3[i, j] = 1.0 if i == j else 0.0
         work.lin3[i] = -u_nominal[i]
-    return solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
+    status = solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
+    if warm:
+        q = work.n_active[0] if status == QP_OPTIMAL else 0
+        for j in range(q):
+            work.guess[j] = work.active[j]
+        work.n_guess[0] = q
+    return status
+
+
+@_inline_kernel
+def _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, i):
+    """Row ``i`` of the filters' numbering (hard first, then soft): ``(a_0, a_1, a_2, b)``."""
+    if i < n_hard:
+        return hard_rows[i, 0], hard_rows[i, 1], hard_rows[i, 2], hard_bounds[i]
+    k = i - n_hard
+    return soft_rows[k, 0], soft_rows[k, 1], soft_rows[k, 2], soft_bounds[k]
+
+
+@inner_kernel
+def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
+                                hard_bounds, n_hard, work, out) -> bool:
+    """Phase 1's QP ``min ||u - u_nominal||^2`` under the hard and soft rows, solved from a
+    guessed active set (a warm start): the ``q = work.n_guess[0]`` rows ``G`` of
+    ``work.guess`` (numbered hard first, then soft), for which the optimality conditions are
+    linear. With ``A`` those rows and ``b`` their bounds, ``(A A^T) lam = A u_nominal - b``
+    (Cholesky, in ``work.chol``) and ``u = u_nominal - A^T lam``. The guess is the solution
+    when ``lam >= 0`` and no other row is violated by more than the solver's own tolerance
+    (:func:`shipland.numerics.qp.solve_qp_into`: ``(a u - b) / ||a|| <= FEAS_TOL (|b| / ||a||
+    + ||u||) + PATH_TOL ||u_nominal||``; the hard rows are passed over inside the work's ball,
+    as there); the problem being strictly convex, that solution is the solver's, to rounding.
+    Then ``out = u``, the solution is recorded as the solver records its own (``iterations``
+    0) and True is returned. False (``out`` untouched) for no guess, rows of the guess that
+    depend on each other (a pivot below ``DEP_TOL^2`` of its diagonal), a negative multiplier
+    or a violated row: the caller solves the QP.
+
+    Between evaluations of the loop the active set rarely changes (after touchdown, the thrust
+    cap and a barrier row), and this costs one pass over the rows where the solver takes one
+    per row it adds and one more."""
+    q = work.n_guess[0]
+    m = n_hard + n_soft
+    if q <= 0 or q > 3:
+        return False
+    guess, gram, rhs, lam = work.guess, work.chol, work.dvec, work.rvec
+    for a in range(q):
+        ia = guess[a]
+        if ia < 0 or ia >= m:
+            return False
+        r0, r1, r2, b = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, ia)
+        rhs[a] = r0 * u_nominal[0] + r1 * u_nominal[1] + r2 * u_nominal[2] - b
+        for c in range(a + 1):
+            s0, s1, s2, _ = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard,
+                                        guess[c])
+            gram[a, c] = r0 * s0 + r1 * s1 + r2 * s2
+    # Cholesky of the Gram matrix in its lower triangle, then the two triangular solves
+    for j in range(q):
+        diag = gram[j, j]
+        piv = diag
+        for k in range(j):
+            piv -= gram[j, k] * gram[j, k]
+        if not piv > DEP_TOL * DEP_TOL * diag:
+            return False
+        ljj = np.sqrt(piv)
+        gram[j, j] = ljj
+        for i in range(j + 1, q):
+            t = gram[i, j]
+            for k in range(j):
+                t -= gram[i, k] * gram[j, k]
+            gram[i, j] = t / ljj
+    for i in range(q):
+        t = rhs[i]
+        for k in range(i):
+            t -= gram[i, k] * lam[k]
+        lam[i] = t / gram[i, i]
+    for i in range(q - 1, -1, -1):
+        t = lam[i]
+        for k in range(i + 1, q):
+            t -= gram[k, i] * lam[k]
+        lam[i] = t / gram[i, i]
+        if not lam[i] >= 0.0:
+            return False
+    x0, x1, x2 = u_nominal[0], u_nominal[1], u_nominal[2]
+    for a in range(q):
+        r0, r1, r2, _ = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard,
+                                    guess[a])
+        x0 -= lam[a] * r0
+        x1 -= lam[a] * r1
+        x2 -= lam[a] * r2
+    x_norm = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    u_norm = np.sqrt(dot3(u_nominal, u_nominal))
+    ball = work.ball
+    e0, e1, e2 = x0 - ball[0], x1 - ball[1], x2 - ball[2]
+    first = min(work.n_ball[0], n_hard) if e0 * e0 + e1 * e1 + e2 * e2 <= ball[3] else 0
+    for i in range(first, m):
+        r0, r1, r2, b = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, i)
+        v = r0 * x0 + r1 * x1 + r2 * x2 - b
+        if not v > 0.0:
+            continue
+        in_guess = False
+        for a in range(q):
+            in_guess = in_guess or guess[a] == i
+        if in_guess:
+            continue
+        nrm = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        if not nrm > TINY_ROW:
+            return False  # a zero row with a negative bound: the solver says infeasible
+        if v / nrm > FEAS_TOL * (abs(b) / nrm + x_norm) + PATH_TOL * u_norm:
+            return False
+    out[0], out[1], out[2] = x0, x1, x2
+    for a in range(q):
+        ia = guess[a]
+        r0, r1, r2, _ = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, ia)
+        nrm = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        work.active[a] = ia
+        work.inv_norm[ia] = 1.0 / nrm
+        work.lam[a] = lam[a] * nrm  # the multiplier of the normalised row, as the solver's
+    record_solution(q, m, 0, work)
+    return True
 
 
 @_inline_kernel
@@ -172,7 +297,8 @@ def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndar
 def _worst_point_solve(u_nominal, rows, bounds, n_rows, work, out) -> tuple[bool, bool]:
     """:func:`worst_point_qp_into` when a row is violated: phase 1's QP."""
     work.n_ball[0] = 0  # no rows known to hold inside a ball
-    status = _phase_one_into(u_nominal, rows, bounds, n_rows, rows, bounds, 0, work, out)
+    status = _phase_one_into(u_nominal, rows, bounds, n_rows, rows, bounds, 0, False, work,
+                             out)
     if status != QP_OPTIMAL:
         put(out, 0, u_nominal)
         return False, False
@@ -225,7 +351,7 @@ def filter_with_slack_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     if work.jmat.shape[0] < 4 or work.rows4.shape[0] < m + 1:
         raise ValueError("filter_with_slack_into: work needs n_max >= 4, m_max >= m + 1")
     if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
-                       n_hard, work, out) == QP_OPTIMAL:
+                       n_hard, True, work, out) == QP_OPTIMAL:
         return QP_OPTIMAL, 0.0
     if not slack_weight > 0.0:
         for i in range(3):
@@ -354,7 +480,7 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
             or sw.qp.mult.shape[0] < m2 or slacks.shape[0] < n_soft):
         raise ValueError("filter_with_row_slacks_into: slack_work or slacks too small")
     if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
-                       n_hard, work, out) == QP_OPTIMAL:
+                       n_hard, True, work, out) == QP_OPTIMAL:
         for i in range(n_soft):
             slacks[i] = 0.0
         return QP_OPTIMAL, 0.0
