@@ -29,6 +29,7 @@ from shipland.numerics.qp import (
     active_count,
     make_qp_work,
     max_violation,
+    set_guess,
     solve_qp_into,
 )
 
@@ -597,7 +598,7 @@ def _row_filter(u_nom, soft, soft_b, hard, hard_b, weight=100.0):
     out = np.full(3, np.nan)
     slacks = np.full(SOFT_MAX + 1, -7.0)
     k = soft.shape[0]
-    ROW_WORK.n_guess[0] = 0  # no warm start from another instance: solved as on a fresh work
+    set_guess(ROW_WORK, np.zeros(0, np.int64), 0)  # no warm start from another instance
     status, worst = filter_with_row_slacks_into(u_nom, soft, soft_b, k, hard, hard_b,
                                                 hard.shape[0], weight, ROW_WORK, SLACK_WORK,
                                                 out, slacks)
@@ -916,7 +917,7 @@ def test_warm_start_is_the_cold_solution(seed):
     warm_steps = []
     for u_nom, soft, soft_b, hard, hard_b in _drifting_problems(rng):
         warm, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, warm_work)
-        cold_work.n_guess[0] = 0
+        set_guess(cold_work, np.zeros(0, np.int64), 0)
         cold, cold_steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, cold_work)
         warm_steps.append(steps)
         if cold_steps == 0:  # the nominal itself was feasible: no QP either way
@@ -945,8 +946,7 @@ def test_wrong_guess_falls_back_to_the_solver():
     # the opposite face of the thrust cap: inactive, its multiplier would be negative
     for guess in ([inactive], [*active, inactive], [48 + 4 + 3]):
         work = make_qp_work(4, 4 + 48 + 1)
-        work.guess[: len(guess)] = guess
-        work.n_guess[0] = len(guess)
+        set_guess(work, np.array(guess, dtype=np.int64), len(guess))
         out, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, work)
         assert steps > 0, guess  # the solver ran
         assert out.tobytes() == cold.tobytes()

@@ -61,9 +61,12 @@ from shipland.numerics.qp import (
     TINY_ROW,
     QPWork,
     active_count,
+    guess_row,
+    guess_size,
     make_qp_work,
     record_solution,
     row_norm,
+    set_guess,
     solve_qp_into,
 )
 from shipland.vision.strapdown import (
@@ -157,10 +160,7 @@ def _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_b
         work.lin3[i] = -u_nominal[i]
     status = solve_qp_into(work.hess3, work.lin3, rows4, b4, m, work, out)
     if warm:
-        q = work.n_active[0] if status == QP_OPTIMAL else 0
-        for j in range(q):
-            work.guess[j] = work.active[j]
-        work.n_guess[0] = q
+        set_guess(work, work.active, work.n_active[0] if status == QP_OPTIMAL else 0)
     return status
 
 
@@ -177,8 +177,9 @@ def _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, i):
 def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
                                 hard_bounds, n_hard, work, out) -> bool:
     """Phase 1's QP ``min ||u - u_nominal||^2`` under the hard and soft rows, solved from a
-    guessed active set (a warm start): the ``q = work.n_guess[0]`` rows ``G`` of
-    ``work.guess`` (numbered hard first, then soft), for which the optimality conditions are
+    guessed active set (a warm start): the ``q`` rows kept by
+    :func:`shipland.numerics.qp.set_guess` (numbered hard first, then soft), for which the
+    optimality conditions are
     linear. With ``A`` those rows and ``b`` their bounds, ``(A A^T) lam = A u_nominal - b``
     (Cholesky, in ``work.chol``) and ``u = u_nominal - A^T lam``. The guess is the solution
     when ``lam >= 0`` and no other row is violated by more than the solver's own tolerance
@@ -193,20 +194,20 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
     Between evaluations of the loop the active set rarely changes (after touchdown, the thrust
     cap and a barrier row), and this costs one pass over the rows where the solver takes one
     per row it adds and one more."""
-    q = work.n_guess[0]
+    q = guess_size(work)
     m = n_hard + n_soft
     if q <= 0 or q > 3:
         return False
-    guess, gram, rhs, lam = work.guess, work.chol, work.dvec, work.rvec
+    gram, rhs, lam = work.chol, work.dvec, work.rvec
     for a in range(q):
-        ia = guess[a]
+        ia = guess_row(work, a)
         if ia < 0 or ia >= m:
             return False
         r0, r1, r2, b = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, ia)
         rhs[a] = r0 * u_nominal[0] + r1 * u_nominal[1] + r2 * u_nominal[2] - b
         for c in range(a + 1):
             s0, s1, s2, _ = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard,
-                                        guess[c])
+                                        guess_row(work, c))
             gram[a, c] = r0 * s0 + r1 * s1 + r2 * s2
     # Cholesky of the Gram matrix in its lower triangle, then the two triangular solves
     for j in range(q):
@@ -238,7 +239,7 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
     x0, x1, x2 = u_nominal[0], u_nominal[1], u_nominal[2]
     for a in range(q):
         r0, r1, r2, _ = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard,
-                                    guess[a])
+                                    guess_row(work, a))
         x0 -= lam[a] * r0
         x1 -= lam[a] * r1
         x2 -= lam[a] * r2
@@ -254,7 +255,7 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
             continue
         in_guess = False
         for a in range(q):
-            in_guess = in_guess or guess[a] == i
+            in_guess = in_guess or guess_row(work, a) == i
         if in_guess:
             continue
         nrm = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
@@ -264,7 +265,7 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
             return False
     out[0], out[1], out[2] = x0, x1, x2
     for a in range(q):
-        ia = guess[a]
+        ia = guess_row(work, a)
         r0, r1, r2, _ = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, ia)
         nrm = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
         work.active[a] = ia

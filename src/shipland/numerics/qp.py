@@ -73,7 +73,10 @@ class QPWork(NamedTuple):
     zvec: np.ndarray  # (n_max,) primal direction
     rvec: np.ndarray  # (n_max,) dual direction
     lam: np.ndarray  # (n_max,) multipliers of the active (normalised) rows
-    active: np.ndarray  # (n_max,) int64, indices of the active rows
+    active: np.ndarray  # (2 n_max + 1,) int64: [:n_active] the indices of the active rows;
+    # [n_max] the size q of an active set kept to be tried first and [n_max + 1:][:q] its rows
+    # (the safety filter's warm start, set_guess; a field of its own would enlarge the tuple
+    # that the closed loop passes, which measurably slows every step)
     n_active: np.ndarray  # (1,) int64, number of active rows
     iterations: np.ndarray  # (1,) int64, steps taken by the last solve
     mult: np.ndarray  # (m_max,) multiplier of each row in the caller's scale
@@ -91,9 +94,6 @@ class QPWork(NamedTuple):
     n_ball: np.ndarray  # (1,) int64: rows[:n_ball] of the problems solved with this work hold
     # strictly (negative computed residuals) wherever (x[:3] - c)^2 <= r2
     # (shipland.control.limits.inner_ball); 0: none known
-    guess: np.ndarray  # (n_max,) int64: an active set to try first (the safety filter's warm
-    # start, shipland.control.visibility); its first n_guess[0] entries
-    n_guess: np.ndarray  # (1,) int64: 0: no guess
 
 
 @register_jitable  # callable from compiled code (make_slack_work); still plain Python
@@ -111,13 +111,34 @@ def make_qp_work(n_max: int, m_max: int) -> QPWork:
     return QPWork(
         np.zeros((n_max, n_max), f8), np.zeros((n_max, n_max), f8),
         np.zeros((n_max, n_max), f8), np.zeros(n_max, f8), np.zeros(n_max, f8),
-        np.zeros(n_max, f8), np.zeros(n_max, f8), np.zeros(n_max, i8), np.zeros(1, i8),
+        np.zeros(n_max, f8), np.zeros(n_max, f8), np.zeros(2 * n_max + 1, i8), np.zeros(1, i8),
         np.zeros(1, i8), np.zeros(m_max, f8), np.zeros(m_max, f8), np.zeros(m_max, i8),
         np.zeros(m_max, f8),
         np.zeros((3, 3), f8), np.zeros(3, f8), np.zeros((m_max, 4), f8), np.zeros(m_max, f8),
         np.zeros((4, 4), f8), np.zeros(4, f8), np.zeros(4, f8), ball, np.zeros(1, i8),
-        np.zeros(n_max, i8), np.zeros(1, i8),
     )
+
+
+@register_jitable
+def set_guess(work: QPWork, rows: np.ndarray, count: int) -> None:
+    """Keep ``rows[:count]`` as the active set to try first (``count = 0``: none; plain Python
+    and compiled code alike). Where it is stored: :class:`QPWork`'s ``active``."""
+    base = work.jmat.shape[0]
+    work.active[base] = count
+    for j in range(count):
+        work.active[base + 1 + j] = rows[j]
+
+
+@register_jitable
+def guess_size(work: QPWork) -> int:
+    """The size of the active set kept to be tried first (:func:`set_guess`)."""
+    return work.active[work.jmat.shape[0]]
+
+
+@register_jitable
+def guess_row(work: QPWork, j: int) -> int:
+    """Row ``j`` of the active set kept to be tried first (:func:`set_guess`)."""
+    return work.active[work.jmat.shape[0] + 1 + j]
 
 
 @kernel
