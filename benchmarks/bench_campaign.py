@@ -26,7 +26,7 @@ and the time of 1000 such landings (goal: <= 60 s on 2 cores): measured when N >
 Usage::
 
     python benchmarks/bench_campaign.py [N] [--chunk-size RUNS] [--skip-dask]
-                                        [--paths-only] [--thousand]
+                                        [--paths-only] [--thousand] [--same-t0]
 """
 
 from __future__ import annotations
@@ -88,9 +88,12 @@ def report(t: dict) -> None:
           f"overhead {1e3 * t['overhead_s']:+6.1f} ms/run", flush=True)
 
 
-def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: bool) -> None:
+def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: bool,
+                 same_t0: bool = False) -> None:
     """The predicted-t0 campaign of ``n`` runs on 2 local workers beside the fixed-t0 one (run
-    here unless ``fixed`` is given), and the time of 1000 predicted-t0 landings."""
+    here unless ``fixed`` is given), and the time of 1000 predicted-t0 landings; with
+    ``same_t0`` also a campaign fixed at t0 = 100 s, the window the predictor finds in most runs
+    of A, so that the difference is the predictor's own cost and not that of another landing."""
     if fixed is None:
         fixed = measure("local-2", n, root, workers=2, chunk_size=chunk)
         report(fixed)
@@ -100,6 +103,13 @@ def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: b
           f"{predicted['rate']:.2f} vs {fixed['rate']:.2f} landings/s end-to-end, ratio "
           f"{predicted['rate'] / fixed['rate']:.1%} (running {predicted['running']:.2f} vs "
           f"{fixed['running']:.2f}: {predicted['running'] / fixed['running']:.1%}; goal >= 95 %)")
+    if same_t0:
+        at_100 = measure("t0-100-2", n, root, {**PREDICTED, "simulation.t0_s": 100.0},
+                         workers=2, chunk_size=chunk)
+        report(at_100)
+        print(f"default path vs fixed t0 = 100 s: ratio {predicted['rate'] / at_100['rate']:.1%}"
+              f" end-to-end; the predictor costs {1e3 * (predicted['run_s'] - at_100['run_s']):.1f}"
+              " ms of a run")
     if n >= 1000:
         print(f"1000 default-path landings: {1000 / predicted['rate']:.1f} s "
               f"(measured over {n}; goal <= 60 s)")
@@ -121,6 +131,8 @@ def main() -> None:
                         help="only the default path against fixed t0, on 2 local workers")
     parser.add_argument("--thousand", action="store_true",
                         help="also run 1000 default-path landings when N < 1000")
+    parser.add_argument("--same-t0", action="store_true",
+                        help="also a campaign fixed at the t0 the predictor finds (100 s)")
     args = parser.parse_args()
     n, chunk = args.runs, args.chunk_size
     print(f"N = {n} landings of 20 s (Scenario A, visibility on, dt 1 ms, t0 95 s unless "
@@ -131,7 +143,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         if args.paths_only:
-            default_path(n, chunk, root, None, args.thousand)
+            default_path(n, chunk, root, None, args.thousand, args.same_t0)
             return
         report(measure("serial", min(n, 10), root, workers=0, chunk_size=chunk))
         local1 = measure("local-1", n, root, workers=1, chunk_size=chunk)
@@ -141,7 +153,7 @@ def main() -> None:
         print(f"scaling 1 -> 2 local workers: efficiency end-to-end "
               f"{local2['rate'] / (2 * local1['rate']):.0%}, "
               f"running {local2['running'] / (2 * local1['running']):.0%}")
-        default_path(n, chunk, root, local2, args.thousand)
+        default_path(n, chunk, root, local2, args.thousand, args.same_t0)
         if args.skip_dask:
             return
         from dask.distributed import LocalCluster
