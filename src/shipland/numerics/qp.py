@@ -168,7 +168,7 @@ def row_norm(rows: np.ndarray, i: int, n: int) -> float:
     return big * np.sqrt(s)
 
 
-@inline_kernel
+@kernel
 def _row_dot(rows: np.ndarray, i: int, x: np.ndarray, n: int) -> float:
     s = 0.0
     for j in range(n):
@@ -176,7 +176,7 @@ def _row_dot(rows: np.ndarray, i: int, x: np.ndarray, n: int) -> float:
     return s
 
 
-@inline_kernel
+@kernel
 def _norm(x: np.ndarray, n: int) -> float:
     s = 0.0
     for j in range(n):
@@ -197,7 +197,7 @@ def max_violation(rows: np.ndarray, bounds: np.ndarray, m: int, x: np.ndarray) -
     return worst
 
 
-@inline_kernel
+@kernel
 def _factor_into(hessian: np.ndarray, n: int, chol: np.ndarray, jmat: np.ndarray) -> bool:
     """``H = L L^T`` (lower triangle of ``H`` read) and ``J = L^-T`` (upper triangular).
     Returns False when ``H`` is not positive definite."""
@@ -228,7 +228,7 @@ def _factor_into(hessian: np.ndarray, n: int, chol: np.ndarray, jmat: np.ndarray
     return True
 
 
-@inline_kernel
+@kernel
 def _unconstrained_into(jmat: np.ndarray, linear: np.ndarray, n: int, tmp: np.ndarray,
                         x: np.ndarray) -> None:
     """``x = -H^-1 f = -J J^T f``."""
@@ -244,7 +244,7 @@ def _unconstrained_into(jmat: np.ndarray, linear: np.ndarray, n: int, tmp: np.nd
         x[i] = -s
 
 
-@inline_kernel
+@kernel
 def _inverse_norm(rows, i, n, inv_norm) -> float:
     """``1 / ||a_i||`` (0 for a zero row), computed on first use and kept in ``inv_norm``."""
     inv = inv_norm[i]
@@ -255,7 +255,7 @@ def _inverse_norm(rows, i, n, inv_norm) -> float:
     return inv
 
 
-@inline_kernel
+@kernel
 def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
     """``residual[i] = rows[i] x - bounds[i]`` for ``first <= i < m``; written out for 3 and 4
     variables (with ``x`` in registers this is several times faster than the loop over ``n``)."""
@@ -273,7 +273,7 @@ def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
             residual[i] = _row_dot(rows, i, x, n) - bounds[i]
 
 
-@inline_kernel
+@kernel
 def _first_row(x, m, n_ball, ball) -> int:
     """First row that may be violated at ``x``: ``min(n_ball[0], m)`` when ``x[:3]`` is inside
     ``ball`` (the rows before hold strictly there, so their residuals are negative and they are
@@ -287,7 +287,7 @@ def _first_row(x, m, n_ball, ball) -> int:
     return 0
 
 
-@inline_kernel
+@kernel
 def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_norm,
                    n_ball, ball) -> tuple[int, float]:
     """Inactive row with the largest normalised violation beyond the tolerance, and that
@@ -316,7 +316,7 @@ def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_n
     return best, best_v
 
 
-@inline_kernel
+@kernel
 def _directions(rows, p, inv, n, q, jm, rm, d, z, r) -> tuple[float, float, float]:
     """``d = J^T a_p`` (normalised row), ``z = J2 d2``, ``r = R^-1 d1``. Returns
     ``(||d2||^2, ||d||^2, a_p z)``."""
@@ -346,7 +346,7 @@ def _directions(rows, p, inv, n, q, jm, rm, d, z, r) -> tuple[float, float, floa
     return d2, dd, az * inv
 
 
-@inline_kernel
+@kernel
 def _rotate_columns(mat, n, c0, c1, c, s) -> None:
     """Columns ``c0, c1`` of ``mat[:n]`` <- ``(c col0 + s col1, -s col0 + c col1)``."""
     for i in range(n):
@@ -356,7 +356,7 @@ def _rotate_columns(mat, n, c0, c1, c, s) -> None:
         mat[i, c1] = -s * a + c * b
 
 
-@inline_kernel
+@kernel
 def _add_row(p, n, q, d, jm, rm, active, is_active) -> None:
     """Append row ``p`` as active row ``q``: rotate ``d[q:]`` into ``d[q]`` (and ``J`` along),
     then ``R[:q+1, q] = d[:q+1]``."""
@@ -377,7 +377,7 @@ def _add_row(p, n, q, d, jm, rm, active, is_active) -> None:
     is_active[p] = 1
 
 
-@inline_kernel
+@kernel
 def _drop_row(k, n, q, jm, rm, active, lam, is_active) -> None:
     """Remove active row number ``k`` of ``q``: shift the later columns of ``R`` left and
     restore its triangular form by Givens rotations (applied to ``J`` as well)."""
@@ -405,7 +405,7 @@ def _drop_row(k, n, q, jm, rm, active, lam, is_active) -> None:
         _rotate_columns(jm, n, j, j + 1, c, s)
 
 
-@inline_kernel
+@kernel
 def _blocking_row(q, lam, r) -> tuple[int, float]:
     """Partial step ``t1 = min u_j / r_j`` over the ``r_j`` that count as positive, and its
     row number (``-1, inf`` when none)."""
@@ -423,7 +423,7 @@ def _blocking_row(q, lam, r) -> tuple[int, float]:
     return k, t1
 
 
-@inline_kernel
+@kernel
 def _dual_step(q, t, lam, r) -> None:
     """Active multipliers ``u_j <- max(u_j - t r_j, 0)``."""
     for j in range(q):
@@ -437,7 +437,7 @@ def record_solution(q, m, it, work) -> None:
                      work.inv_norm)
 
 
-@inline_kernel
+@kernel
 def _record_solution(q, m, it, n_active, iterations, mult, active, lam, inv_norm) -> None:
     """:func:`record_solution` on the arrays it writes and reads (a call given the whole work
     tuple passes every one of its arrays)."""
