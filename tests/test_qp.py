@@ -19,6 +19,7 @@ from shipland.control.visibility import (
     SlackWork,
     filter_with_row_slacks_into,
     filter_with_slack_into,
+    filter_work,
     make_slack_work,
 )
 from shipland.numerics.qp import (
@@ -587,7 +588,7 @@ def test_thrust_tilt_rows_offset_and_checks():
 # --------------------------------------------------------------------------- a slack per soft row
 
 SOFT_MAX, HARD_MAX = 8, 48
-ROW_WORK = make_qp_work(4, SOFT_MAX + HARD_MAX + 1)
+ROW_WORK = filter_work(SOFT_MAX, HARD_MAX)  # both phases solve with it
 SLACK_WORK = make_slack_work(SOFT_MAX, HARD_MAX)
 HOVER = np.array([0.0, 0.0, 9.81])
 
@@ -658,7 +659,8 @@ def _soft_rows(rng):
 
 def _assert_phase_two(u_nom, soft, soft_b, hard, hard_b, weight, status, worst, out, slacks):
     """Hard rows hold to 1e-9, each soft row within its slack, KKT of ``(u, s)`` from first
-    principles (with the multipliers the solver published in ``SLACK_WORK.qp``)."""
+    principles (with the multipliers the solver published in ``ROW_WORK``, which phase 2
+    solves with)."""
     k = soft.shape[0]
     assert status == QP_OPTIMAL
     assert np.all(slacks >= 0.0) and worst == slacks.max()
@@ -670,7 +672,7 @@ def _assert_phase_two(u_nom, soft, soft_b, hard, hard_b, weight, status, worst, 
         hard_norm = np.linalg.norm(hard, axis=1)
         assert np.all((hard @ out - hard_b) / hard_norm <= 1e-9 * scale)
     h, f, a, b = _row_slack_problem(u_nom, soft, soft_b, hard, hard_b, weight)
-    _assert_kkt(h, f, a, b, x, work=SLACK_WORK.qp)
+    _assert_kkt(h, f, a, b, x, work=ROW_WORK)
     soft_norm = np.linalg.norm(soft, axis=1)
     live = soft_norm > 0.0
     viol = (soft[live] @ out - soft_b[live]) / soft_norm[live]
@@ -850,27 +852,31 @@ def test_solver_general_path_seven_to_eleven_variables(seed):
 
 def test_slack_work_from_compiled_code_and_size_checks():
     work = njit(make_slack_work)(5, 7)
-    assert isinstance(work, SlackWork) and isinstance(work.qp, QPWork)
+    assert isinstance(work, SlackWork)
     assert work.rows.shape == (17, 8) and work.hess.shape == (8, 8) and work.x.shape == (8,)
-    assert work.qp.jmat.shape == (8, 8) and work.qp.mult.shape == (17,)
-    assert work.qp.active.dtype == np.int64 and work.rows.dtype == np.float64
+    assert work.rows.dtype == np.float64
     plain = make_slack_work(5, 7)
     assert all(p.shape == c.shape and p.dtype == c.dtype
-               for p, c in zip(plain[1:] + tuple(plain.qp), work[1:] + tuple(work.qp), strict=True))
+               for p, c in zip(plain, work, strict=True))
+    qp = filter_work(5, 7)  # both phases: 3 + 5 variables, 7 + 2 * 5 rows (and one more)
+    assert isinstance(qp, QPWork) and qp.jmat.shape == (8, 8) and qp.mult.shape == (18,)
     u, out, slacks = np.array([0.0, 0.0, 5.0]), np.empty(3), np.empty(8)
     soft = np.tile([[0.0, 0.0, 1.0]], (6, 1))
     hard = np.zeros((8, 3))
     hard[0, 2] = -1.0  # U_z >= 2 against the soft U_z <= 0
-    args = (u, soft, np.zeros(6), 6, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(4, 13))
-    with pytest.raises(ValueError):  # 6 soft rows, work for 5
+    args = (u, soft, np.zeros(6), 6, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, filter_work(6, 7))
+    with pytest.raises(ValueError):  # 6 soft rows, slack work for 5
         filter_with_row_slacks_into(*args, work, out, slacks)
-    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 8, 1.0, make_qp_work(4, 13))
-    with pytest.raises(ValueError):  # 8 hard rows, work for 7
-        filter_with_row_slacks_into(*args, work, out, slacks)
-    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(4, 11))
-    with pytest.raises(ValueError):  # phase-1 work too small
+    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 8, 1.0, filter_work(5, 8))
+    with pytest.raises(ValueError):  # 8 hard rows, slack work for 7
         filter_with_row_slacks_into(*args, work, out, slacks)
     args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(4, 12))
+    with pytest.raises(ValueError):  # a solver work too small for phase 2 (4 of 8 variables)
+        filter_with_row_slacks_into(*args, work, out, slacks)
+    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, make_qp_work(8, 16))
+    with pytest.raises(ValueError):  # 16 of 17 rows
+        filter_with_row_slacks_into(*args, work, out, slacks)
+    args = (u, soft, np.zeros(6), 5, hard, np.r_[-2.0, np.ones(7)], 7, 1.0, qp)
     status, worst = filter_with_row_slacks_into(*args, work, out, slacks)
     assert status == QP_OPTIMAL and worst == pytest.approx(2.0, rel=1e-12)
     np.testing.assert_allclose(out, [0.0, 0.0, 2.0], rtol=0, atol=1e-12)
@@ -912,8 +918,8 @@ def test_warm_start_is_the_cold_solution(seed):
     problems solved cold (a fresh guess each) and against daqp: the guess is taken for most
     problems (no solver step) and gives the solver's solution to rounding."""
     rng = np.random.default_rng(9100 + seed)
-    warm_work = make_qp_work(4, 4 + 48 + 1)
-    cold_work = make_qp_work(4, 4 + 48 + 1)
+    warm_work = filter_work(4, 48)
+    cold_work = filter_work(4, 48)
     warm_steps = []
     for u_nom, soft, soft_b, hard, hard_b in _drifting_problems(rng):
         warm, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, warm_work)
@@ -938,14 +944,14 @@ def test_wrong_guess_falls_back_to_the_solver():
     solve's, bit for bit."""
     rng = np.random.default_rng(9200)
     u_nom, soft, soft_b, hard, hard_b = next(_drifting_problems(rng))
-    cold_work = make_qp_work(4, 4 + 48 + 1)
+    cold_work = filter_work(4, 48)
     cold, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, cold_work)
     assert steps > 0
     active = set(cold_work.active[: cold_work.n_active[0]].tolist())
     inactive = next(i for i in range(48 + 4) if i not in active)
     # the opposite face of the thrust cap: inactive, its multiplier would be negative
     for guess in ([inactive], [*active, inactive], [48 + 4 + 3]):
-        work = make_qp_work(4, 4 + 48 + 1)
+        work = filter_work(4, 48)
         set_guess(work, np.array(guess, dtype=np.int64), len(guess))
         out, steps = _phase_one(u_nom, soft, soft_b, hard, hard_b, work)
         assert steps > 0, guess  # the solver ran

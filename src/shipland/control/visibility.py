@@ -86,13 +86,14 @@ MAX_LIMIT_ROWS = 64 * (1 + 8)  # the schema's largest polyhedron
 
 
 class SlackWork(NamedTuple):
-    """Work arrays of the phase-2 QP of :func:`filter_with_row_slacks_into` for up to
-    ``n_soft_max`` soft rows and ``m_hard_max`` hard rows (:func:`make_slack_work`): ``n_max = 3
-    + n_soft_max`` variables ``(u, s_0, ..., s_{n_soft - 1})``, ``m_max = m_hard_max + 2
-    n_soft_max`` rows (hard first, then the soft rows with their slacks, then ``-s_i <= 0``).
-    After a phase-2 solve, ``qp`` holds its active set and multipliers and ``x`` its solution."""
+    """The phase-2 problem of :func:`filter_with_row_slacks_into` for up to ``n_soft_max`` soft
+    rows and ``m_hard_max`` hard rows (:func:`make_slack_work`): ``n_max = 3 + n_soft_max``
+    variables ``(u, s_0, ..., s_{n_soft - 1})``, ``m_max = m_hard_max + 2 n_soft_max`` rows (hard
+    first, then the soft rows with their slacks, then ``-s_i <= 0``). It is solved with the
+    filter's own :class:`~shipland.numerics.qp.QPWork`, which must be made for that size
+    (:func:`filter_work`): one solver work for both phases keeps the closed loop's scratch
+    small, which every step pays for. After a phase-2 solve ``x`` holds its solution."""
 
-    qp: QPWork  # work of solve_qp_into for n_max variables and m_max rows
     hess: np.ndarray  # (n_max, n_max) diag(1, 1, 1, slack_weight, ...)
     lin: np.ndarray  # (n_max,) (-u_nominal, 0, ...)
     rows: np.ndarray  # (m_max, n_max)
@@ -110,9 +111,19 @@ def make_slack_work(n_soft_max: int, m_hard_max: int) -> SlackWork:
     m_max = max(m_hard_max + 2 * n_soft_max, 1)
     f8 = np.float64
     return SlackWork(
-        make_qp_work(n_max, m_max), np.zeros((n_max, n_max), f8), np.zeros(n_max, f8),
+        np.zeros((n_max, n_max), f8), np.zeros(n_max, f8),
         np.zeros((m_max, n_max), f8), np.zeros(m_max, f8), np.zeros(n_max, f8),
     )
+
+
+
+def filter_work(n_soft_max: int = MAX_SOFT_ROWS, m_hard_max: int = MAX_LIMIT_ROWS) -> QPWork:
+    """The QP work of the filters for up to ``n_soft_max`` soft and ``m_hard_max`` hard rows:
+    phase 1, the shared slack's phase 2 and the per-row slacks' phase 2 all solve with it
+    (``3 + n_soft_max`` variables, at least 4; ``m_hard_max + 2 n_soft_max + 1`` rows)."""
+    n_soft_max = max(int(n_soft_max), 0)
+    m_hard_max = max(int(m_hard_max), 0)
+    return make_qp_work(max(3 + n_soft_max, 4), m_hard_max + 2 * n_soft_max + 1)
 
 
 @kernel
@@ -444,13 +455,13 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     soft_rows, soft_bounds : (>= n_soft, 3) and (>= n_soft,), any row scale.
     hard_rows, hard_bounds : (>= n_hard, 3) and (>= n_hard,).
     slack_weight : weight of each ``s_i^2`` against ``||u - u_nominal||^2``, > 0.
-    work : :class:`make_qp_work` with ``n_max >= 3``, ``m_max >= n_soft + n_hard``: phase 1
-        (rows numbered hard first, then soft), and the projection onto the hard rows when they
+    work : :func:`filter_work` (``make_qp_work`` with ``n_max >= 3 + n_soft`` and ``m_max >=
+        n_hard + 2 n_soft`` and ``>= n_soft + n_hard``): phase 1 (rows numbered hard first,
+        then soft), phase 2 (after it, ``work`` holds its active set, rows numbered hard
+        first, then soft, then ``-s_i <= 0``), and the projection onto the hard rows when they
         are inconsistent.
     slack_work : :func:`make_slack_work` with ``n_soft_max >= n_soft`` and ``m_hard_max >=
-        n_hard`` (precisely: ``3 + n_soft`` variables and ``n_hard + 2 n_soft`` rows): phase 2;
-        after it, ``slack_work.qp`` holds its active set (rows numbered hard first, then soft,
-        then ``-s_i <= 0``) and ``slack_work.x`` its ``(u, s)``.
+        n_hard``: phase 2's rows; after it, ``slack_work.x`` holds its ``(u, s)``.
     out : (3,) filtered command.
     slacks : (>= n_soft,) the slack ``s_i`` of each soft row (entries past ``n_soft`` untouched).
 
@@ -477,9 +488,9 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     sw = slack_work
     if work.jmat.shape[0] < 3 or work.rows4.shape[0] < m:
         raise ValueError("filter_with_row_slacks_into: work needs n_max >= 3, m_max >= m")
-    if (sw.rows.shape[0] < m2 or sw.rows.shape[1] < n2 or sw.qp.jmat.shape[0] < n2
-            or sw.qp.mult.shape[0] < m2 or slacks.shape[0] < n_soft):
-        raise ValueError("filter_with_row_slacks_into: slack_work or slacks too small")
+    if (sw.rows.shape[0] < m2 or sw.rows.shape[1] < n2 or work.jmat.shape[0] < n2
+            or work.mult.shape[0] < m2 or slacks.shape[0] < n_soft):
+        raise ValueError("filter_with_row_slacks_into: work, slack_work or slacks too small")
     if _phase_one_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows, hard_bounds,
                        n_hard, True, work, out) == QP_OPTIMAL:
         for i in range(n_soft):
@@ -492,7 +503,7 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
             slacks[i] = np.nan
         return QP_NOT_CONVEX, np.nan
     status = _slack_phase_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
-                               hard_bounds, n_hard, slack_weight, True, sw.qp, sw.rows,
+                               hard_bounds, n_hard, slack_weight, True, work, sw.rows,
                                sw.bounds, sw.hess, sw.lin, sw.x, work, out)
     if status == QP_INFEASIBLE:
         for i in range(n_soft):
@@ -763,7 +774,6 @@ def _qp_filter_solve(u_nominal, rows, bounds, n_soft, hard_rows, hard_bounds, ha
     with the same result)."""
     n_hard = hard_rows.shape[0]
     _set_ball(work, hard_ball, n_hard)
-    _set_ball(slack_work.qp, hard_ball, n_hard)
     if per_row_slack:
         status, slack = filter_with_row_slacks_into(
             u_nominal, rows, bounds, n_soft, hard_rows, hard_bounds, n_hard, slack_weight, work,

@@ -70,6 +70,7 @@ from shipland.control.visibility import (
     MAX_LIMIT_ROWS,
     MAX_SOFT_ROWS,
     SlackWork,
+    filter_work,
     gimbal_filter,
     make_slack_work,
     qp_filter,
@@ -84,7 +85,7 @@ from shipland.frames.quaternion import (
 )
 from shipland.jit import inline_kernel, inner_kernel, kernel
 from shipland.numerics.arrays import put
-from shipland.numerics.qp import QPWork, make_qp_work
+from shipland.numerics.qp import QPWork
 from shipland.ship.deck import deck_from_grid_into
 from shipland.ship.motion import (
     deck_points_into,
@@ -282,7 +283,7 @@ def make_scratch() -> Scratch:
         np.empty(3), np.empty(3), np.empty(3), np.empty(4), np.empty(3), np.empty((4, 3)),
         np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
         np.empty(3), np.empty(3), np.empty((2, 3)), np.empty(2), np.empty((MAX_SOFT_ROWS, 3)),
-        np.empty(MAX_SOFT_ROWS), make_qp_work(4, MAX_SOFT_ROWS + MAX_LIMIT_ROWS + 1),
+        np.empty(MAX_SOFT_ROWS), filter_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS),
         make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
         np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
