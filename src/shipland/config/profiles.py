@@ -83,11 +83,21 @@ HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
 # attitude motion drives h_c_ddot of every point, points deep inside the view included, and
 # their rows cannot all hold within the thrust and tilt rows (slacks up to 180 m/s^2); h_c < 0
 # for 0.56 s in A and 0.70 s in B with a slack per row (0.60 s in A with one shared slack).
-# The worst point's row alone, with the exact limits after it, keeps h_c >= 0 in A and B, so
-# this camera keeps it.
+# The worst point's row alone, with the exact limits after it, kept h_c >= 0 in A and B with
+# the scenario's disturbances, but not with the campaign's random ones (issue #15: h_c >= 0 in
+# 79/100 runs of A on master seed 11, 11 runs diverged): those rows take Omega_dot from the model
+# with the previous step's torque, which the previous filtered command set, and the filter and
+# the limits chatter step by step (U_con flips between 20 deg of tilt and none, torque demand
+# 40-180 N m); near the deck the translational row asks for accelerations whose tilt turns the
+# view off the target. The rows at the commanded attitude (safety.rows = "commanded_attitude",
+# vision/strapdown.py (C1)-(C3)) constrain the image the camera will see once the body has
+# turned to R_c(U), with the thrust and tilt limits as hard rows of the same QP; 3 deg of view
+# and 0.1 s of preview cover the attitude loop's lag (tuned on master seed 0, A and B).
 CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
     ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0,
-                                "controller.safety.rows": "worst_point",
+                                "controller.safety.rows": "commanded_attitude",
+                                "controller.safety.angle_margin_deg": 3.0,
+                                "controller.safety.preview_s": 0.1,
                                 # the body-fixed camera lands better on the late frames as they
                                 # are (A at 50 ms: 1.7 cm at 11.6 s, against 2.5 m at 17.6 s
                                 # compensated; docs/results.md)

@@ -549,11 +549,26 @@ class SafetyConfig(_Model):
                     "than the field of view (camera.fov_radius_m, or the smaller half-width of a "
                     "rectangular sensor)",
     )
-    rows: Literal["worst_point", "every_point"] = Field(
+    rows: Literal["worst_point", "every_point", "commanded_attitude"] = Field(
         default="worst_point",
         description="worst_point: (66) with the row of the worst point, a projection (Remark 5); "
         "every_point: one row per point (two per point for a rectangular sensor) in a QP, with "
-        "the thrust and tilt limits as hard rows when limits.limit_command is on",
+        "the thrust and tilt limits as hard rows when limits.limit_command is on; "
+        "commanded_attitude (body-fixed camera only): the rows of every point on the image the "
+        "camera will see at the attitude R_c(U) of (46) that U commands (vision/strapdown.py, "
+        "(C1)-(C3)), linearised at U, in the same QP",
+    )
+    angle_margin_deg: Annotated[float, Field(ge=0.0, lt=30.0)] = Field(
+        default=0.0,
+        description="commanded_attitude: the rows keep every point this far inside the field "
+        "of view (deg, seen from the camera) at the commanded attitude: room for the attitude "
+        "loop's lag and overshoot behind R_c",
+    )
+    preview_s: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        default=0.0,
+        description="commanded_attitude: the rows see each point where the observer's V_a_hat "
+        "carries it in this time (s), p - preview_s V_a_hat, about the attitude loop's "
+        "settling time (0: where it is)",
     )
     slack_weight: PositiveFloat = Field(
         default=1e4,
@@ -689,6 +704,10 @@ class ScenarioConfig(_Model):
         view_m, view_name = ((min(cam.fov_half_widths_m), "camera.fov_half_widths_m")
                              if rectangle else (cam.fov_radius_m, "camera.fov_radius_m"))
         margin = self.controller.safety.margin_m
+        if self.controller.safety.rows == "commanded_attitude" and cam.model != "strapdown":
+            raise ValueError("controller.safety.rows: commanded_attitude needs a body-fixed "
+                             "camera (camera.model = strapdown); the gimbal's image does not "
+                             "turn with the body")
         if margin >= view_m:
             raise ValueError(f"controller.safety.margin_m: the barrier margin ({margin:g} m) must "
                              f"be smaller than the field of view {view_name} ({view_m:g} m)")

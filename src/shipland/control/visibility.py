@@ -66,6 +66,7 @@ from shipland.numerics.qp import (
 from shipland.vision.strapdown import (
     angular_acceleration_estimate_into,
     camera_point_from_ray_into,
+    commanded_view_rows_into,
     fov_circle_constraint_into,
     fov_rectangle_constraint_into,
     worst_point_axis,
@@ -530,6 +531,8 @@ def soft_rows(p, s, omega) -> int:
     iota = cam.fov_radius_m - safety.margin_m
     depth = s.q_ctrl[2]
     count = 0
+    if safety.commanded_attitude:
+        return commanded_attitude_rows(p, s)
     for k in range(4):
         if cam.strapdown:
             camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], depth, s.r_meas, cam.r_bc,
@@ -558,6 +561,41 @@ def soft_rows(p, s, omega) -> int:
         put(s.soft_rows[count], 0, s.l_row)
         s.soft_bounds[count] = bound
         count += 1
+    return count
+
+
+@inner_kernel
+def commanded_attitude_rows(p, s) -> int:
+    """Rows ``F_i U <= E_i`` (unit ``F_i``, m/s^2) of every point on the image at the
+    commanded attitude ``R_c(U)`` of (46) (``safety.rows = "commanded_attitude"``,
+    (C1)-(C3) of :mod:`shipland.vision.strapdown`), linearised at the nominal ``U``, into
+    ``s.soft_rows``, ``s.soft_bounds``. Each point's line of sight ``p = R (R_bc p_c + r_c)``
+    comes from its ray in the camera's last frame meeting the deck plane at ``q_z`` (as the
+    other strapdown rows), carried ``preview_s`` ahead at ``V_a_hat`` (``p_dot = -V_a``).
+    Returns the number of rows (4, or 8 for a rectangular sensor)."""
+    cam, safety = p.camera, p.safety
+    lam = cam.focal_length_m
+    if cam.fov_rectangle:
+        half_u = np.arctan(cam.fov_half_widths_m[0] / lam) - safety.angle_margin_rad
+        half_n = np.arctan(cam.fov_half_widths_m[1] / lam) - safety.angle_margin_rad
+    else:
+        half_u = np.arctan(cam.fov_radius_m / lam) - safety.angle_margin_rad
+        half_n = half_u
+    los = s.line_of_sight
+    count = 0
+    for k in range(4):
+        camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, cam.r_bc,
+                                   cam.r_c_m, lam, s.p_c)
+        for i in range(3):  # w = R_bc p_c + r_c (body axes)
+            los[i] = (cam.r_bc[i, 0] * s.p_c[0] + cam.r_bc[i, 1] * s.p_c[1]
+                      + cam.r_bc[i, 2] * s.p_c[2] + cam.r_c_m[i])
+        w0, w1, w2 = los[0], los[1], los[2]
+        for i in range(3):  # p = R w - preview V_a_hat (inertial)
+            los[i] = (s.r_meas[i, 0] * w0 + s.r_meas[i, 1] * w1 + s.r_meas[i, 2] * w2
+                      - safety.preview_s * s.v_a_hat[i])
+        count += commanded_view_rows_into(los, s.u_nominal, cam.r_bc, cam.r_c_m,
+                                          cam.fov_rectangle, half_u, half_n, s.soft_rows,
+                                          s.soft_bounds, count)
     return count
 
 

@@ -256,6 +256,8 @@ class Scratch(NamedTuple):
     v_observer: np.ndarray  # (3,) its velocity estimate (of the frames' time)
     blind: np.ndarray  # (1,) 1 while the held frame has no detection
     d_seen: np.ndarray  # (3,) D_hat of the observer's model when the target was last seen
+    line_of_sight: np.ndarray  # (3,) a target point from the centre of mass (m, inertial;
+    # safety.rows = "commanded_attitude")
 
 
 def make_scratch() -> Scratch:
@@ -286,7 +288,7 @@ def make_scratch() -> Scratch:
         make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
         np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros(1), np.zeros(3),
+        np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(3),
     )
 
 

@@ -162,7 +162,11 @@ class SafetyParams(NamedTuple):
     k1: float
     k2: float
     margin_m: float
-    every_point: bool  # safety.rows == "every_point": the QP with a row per point
+    every_point: bool  # safety.rows "every_point" or "commanded_attitude": the QP with a row
+    # per point
+    commanded_attitude: bool  # safety.rows == "commanded_attitude": rows at R_c(U)
+    angle_margin_rad: float
+    preview_s: float
     slack_weight: float
     per_row_slack: bool
 
@@ -225,9 +229,11 @@ def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
     """Hard rows ``A U <= b`` (m/s^2) of the QP filter: a polyhedron inside the thrust ball
     ``||U|| <= T_max / m`` and the tilt cone of ``limits.max_tilt_deg``
     (:func:`shipland.control.limits.thrust_tilt_rows_into`); no rows unless the QP filter
-    (``safety.rows = "every_point"``) and ``limits.limit_command`` are both on."""
+    (``safety.rows = "every_point"`` or ``"commanded_attitude"``) and ``limits.limit_command``
+    are both on."""
     limits = cfg.controller.limits
-    if not (limits.limit_command and cfg.controller.safety.rows == "every_point"):
+    if not (limits.limit_command
+            and cfg.controller.safety.rows in ("every_point", "commanded_attitude")):
         return np.zeros((0, 3)), np.zeros(0)
     count = limits.polytope_azimuths * (1 + limits.polytope_elevations)
     rows, bounds = np.zeros((count, 3)), np.zeros(count)
@@ -340,7 +346,10 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             gains=np.array(filtered_observer_gains(ctl.observer.lambda1, tau_s)
                            if models_filter else (0.0, 0.0, 0.0)),
         ),
-        safety=_same_names(SafetyParams, ctl.safety, every_point=ctl.safety.rows == "every_point",
+        safety=_same_names(SafetyParams, ctl.safety,
+                           every_point=ctl.safety.rows in ("every_point", "commanded_attitude"),
+                           commanded_attitude=ctl.safety.rows == "commanded_attitude",
+                           angle_margin_rad=math.radians(ctl.safety.angle_margin_deg),
                            per_row_slack=ctl.safety.slack == "per_row"),
         limits=LimitsParams(
             limit_command=ctl.limits.limit_command,

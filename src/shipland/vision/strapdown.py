@@ -530,3 +530,124 @@ def worst_point_axis(c: np.ndarray) -> int:
             best_abs = abs(c[i])
             best = i
     return best
+
+
+# --- the image at the commanded attitude (safety.rows = "commanded_attitude") -------------------
+#
+# The rows above treat R, Omega and Omega_dot as given, but with a body-fixed camera the attitude
+# is what U commands: the attitude loop turns the body to R_c(U) of (46) within about 0.1 s, and
+# the image moves by about lambda tan(tilt) with it, more than the translation moves it in that
+# time. The rows below constrain the image the camera will see once the body has turned to
+# R_c(U) (relative degree zero in U), as angles seen from the camera:
+#
+# (C1)  p_c(U) = R_bc^T (R_c(U)^T p - r_c),  p = P - xi (inertial, from the centre of mass),
+# (C2)  circle: h = atan(iota / lambda) - atan2(sqrt(x_c^2 + y_c^2), z_c) - margin (rad), i.e.
+#       c_u^2 + c_n^2 <= iota^2 with the optical axis within the cone of the line of sight;
+#       rectangle: h_u = atan(a / lambda) - |atan2(x_c, z_c)| - margin, h_n likewise with y_c
+#       and b (|c_u| <= a, |c_n| <= b);
+# (C3)  the row F U <= E of h(U) >= 0 linearised at U0 (central differences of step delta):
+#       G = dh/dU, F = -G / ||G||, E = (h(U0) - G U0) / ||G|| (m/s^2: E - F U is the distance
+#       of U from the linearised boundary). For R_bc = I, r_c = 0 and the circle, h is theta_max
+#       minus the angle between U and p, whose level sets are cones about p: the row is the
+#       cone's tangent plane, exact to first order in the angle.
+
+
+@kernel
+def _commanded_rotation_t_vec(u0, u1, u2, p0, p1, p2):
+    """``R_c(U)^T p`` with ``R_c`` the zero-yaw attitude (46) of ``U`` (``R_c e3 = U / ||U||``,
+    :func:`shipland.control.attitude.command_attitude_into`), as a tuple."""
+    norm = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    w = np.sqrt(max(0.5 + 0.5 * u2 / norm, 1e-12))
+    k = 1.0 / (2.0 * norm * w)
+    x = -u1 * k
+    y = u0 * k
+    d = w * w - x * x - y * y
+    # R(Q) of (11) with z = 0 (frames.quaternion.rotation_matrix_into), transposed
+    r00, r11, r22 = d + 2.0 * x * x, d + 2.0 * y * y, d
+    r01, r02, r12 = 2.0 * x * y, 2.0 * w * y, -2.0 * w * x
+    return (r00 * p0 + r01 * p1 - r02 * p2,
+            r01 * p0 + r11 * p1 - r12 * p2,
+            r02 * p0 + r12 * p1 + r22 * p2)
+
+
+@kernel
+def commanded_view_barriers(p: np.ndarray, u0: float, u1: float, u2: float, r_bc: np.ndarray,
+                            r_c: np.ndarray, rectangle: bool, half_angle_u: float,
+                            half_angle_n: float):
+    """(C1)-(C2): the angular barriers (rad) of one point at the commanded attitude of ``U``.
+
+    Parameters
+    ----------
+    p : ndarray, shape (3,)
+        The point from the centre of mass, ``P - xi`` (m, inertial).
+    u0, u1, u2 : float
+        ``U`` (m/s^2, inertial), ``||U|| > 0``.
+    r_bc, r_c
+        Mounting rotation (camera to body) and offset (m, body axes).
+    rectangle : bool
+        Rectangular sensor (two barriers) or circle (one, returned twice).
+    half_angle_u, half_angle_n : float
+        ``atan(a / lambda) - margin`` and ``atan(b / lambda) - margin`` (rad); for the circle
+        ``half_angle_u = atan(iota / lambda) - margin``.
+
+    Returns
+    -------
+    (h_u, h_n) : float
+        ``h >= 0`` when the point is inside the (tightened) field of view.
+    """
+    b0, b1, b2 = _commanded_rotation_t_vec(u0, u1, u2, p[0], p[1], p[2])
+    x, y, z = _mat_t_vec(r_bc, b0 - r_c[0], b1 - r_c[1], b2 - r_c[2])
+    if rectangle:
+        return (half_angle_u - abs(np.arctan2(x, z)), half_angle_n - abs(np.arctan2(y, z)))
+    h = half_angle_u - np.arctan2(np.sqrt(x * x + y * y), z)
+    return h, h
+
+
+@kernel
+def commanded_view_rows_into(p: np.ndarray, u_lin: np.ndarray, r_bc: np.ndarray,
+                             r_c: np.ndarray, rectangle: bool, half_angle_u: float,
+                             half_angle_n: float, rows: np.ndarray, bounds: np.ndarray,
+                             start: int) -> int:
+    """(C3): the rows ``F U <= E`` (unit ``F``, ``E`` in m/s^2) of one point's barriers at the
+    commanded attitude, linearised at ``u_lin`` (m/s^2), written into ``rows[start:]`` and
+    ``bounds[start:]``; arguments as :func:`commanded_view_barriers`. Returns the number of rows
+    written (1 for the circle, 2 for a rectangle). A barrier that does not depend on ``U``
+    (zero gradient) gives a zero row with ``E = +-1`` by its sign."""
+    norm_u = np.sqrt(u_lin[0] ** 2 + u_lin[1] ** 2 + u_lin[2] ** 2)
+    delta = 1e-4 * norm_u
+    h0u, h0n = commanded_view_barriers(p, u_lin[0], u_lin[1], u_lin[2], r_bc, r_c, rectangle,
+                                       half_angle_u, half_angle_n)
+    gu0 = gu1 = gu2 = gn0 = gn1 = gn2 = 0.0
+    for j in range(3):
+        e0 = delta if j == 0 else 0.0
+        e1 = delta if j == 1 else 0.0
+        e2 = delta if j == 2 else 0.0
+        hpu, hpn = commanded_view_barriers(p, u_lin[0] + e0, u_lin[1] + e1, u_lin[2] + e2,
+                                           r_bc, r_c, rectangle, half_angle_u, half_angle_n)
+        hmu, hmn = commanded_view_barriers(p, u_lin[0] - e0, u_lin[1] - e1, u_lin[2] - e2,
+                                           r_bc, r_c, rectangle, half_angle_u, half_angle_n)
+        du = (hpu - hmu) / (2.0 * delta)
+        dn = (hpn - hmn) / (2.0 * delta)
+        if j == 0:
+            gu0, gn0 = du, dn
+        elif j == 1:
+            gu1, gn1 = du, dn
+        else:
+            gu2, gn2 = du, dn
+    count = 2 if rectangle else 1
+    for k in range(count):
+        h0 = h0u if k == 0 else h0n
+        g0, g1, g2 = (gu0, gu1, gu2) if k == 0 else (gn0, gn1, gn2)
+        g_norm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+        row = start + k
+        if g_norm > 1e-12:
+            rows[row, 0] = -g0 / g_norm
+            rows[row, 1] = -g1 / g_norm
+            rows[row, 2] = -g2 / g_norm
+            bounds[row] = (h0 - g0 * u_lin[0] - g1 * u_lin[1] - g2 * u_lin[2]) / g_norm
+        else:
+            rows[row, 0] = 0.0
+            rows[row, 1] = 0.0
+            rows[row, 2] = 0.0
+            bounds[row] = 1.0 if h0 >= 0.0 else -1.0
+    return count
