@@ -98,6 +98,13 @@ CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
                                 "controller.safety.rows": "commanded_attitude",
                                 "controller.safety.angle_margin_deg": 3.0,
                                 "controller.safety.preview_s": 0.1,
+                                # the torque demand within the plant's 20 N m: in the first
+                                # 0.1 s D_hat and U swing and Q_c turns at up to 2 rad/s, and
+                                # the feed-forward J R_e Omega_c_dot of (52) asked for up to
+                                # 60 N m; the command filter (49) with X2_dot within 20 1/s^2,
+                                # tracked as X1, keeps it within 15.4 N m (master seed 0)
+                                "controller.attitude.track_filtered_command": True,
+                                "controller.attitude.filter_acceleration_limit": 20.0,
                                 # the body-fixed camera lands better on the late frames as they
                                 # are (A at 50 ms: 1.7 cm at 11.6 s, against 2.5 m at 17.6 s
                                 # compensated; docs/results.md)

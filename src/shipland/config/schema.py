@@ -513,6 +513,13 @@ class AttitudeConfig(_Model):
         description="track the filter output X1 (whose rates X2, X2_dot feed (47)-(48)) instead "
                     "of the raw Q_c of (46)",
     )
+    filter_acceleration_limit: PositiveFloat | None = Field(
+        default=None,
+        description="bound (1/s^2) on each component of X2_dot of the command filter (49): "
+        "Omega_c_dot of (48), whose feed-forward J R_e Omega_c_dot in (52) is most of the torque "
+        "demand when Q_c moves fast, stays within about 4 times it (best with "
+        "track_filtered_command, so that the error is taken from X1); none: unlimited (49)",
+    )
 
 
 class ObserverConfig(_Model):

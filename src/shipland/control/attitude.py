@@ -55,6 +55,17 @@ def command_filter_rate_into(x1, x2, q_c, damping, frequency_radps, out) -> None
 
 
 @kernel
+def clip_into(values: np.ndarray, bound: float) -> None:
+    """Each entry of ``values`` clipped to ``[-bound, bound]`` in place (the acceleration bound
+    of the command filter, ``attitude.filter_acceleration_limit``, 1/s^2)."""
+    for i in range(values.shape[0]):
+        if values[i] > bound:
+            values[i] = bound
+        elif values[i] < -bound:
+            values[i] = -bound
+
+
+@kernel
 def desired_rates_into(q_c, q_c_dot, q_c_ddot, g_c, g_c_dot, omega_c, omega_c_dot) -> None:
     """Desired angular velocity (47) ``Omega_c = 4 G_c^T Q_c_dot`` and its rate (48) [fix]
     ``Omega_c_dot = 4 G_c^T (Q_c_ddot - G(Q_c_dot) Omega_c)``. ``g_c``, ``g_c_dot`` (4, 3) are

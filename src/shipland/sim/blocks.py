@@ -38,6 +38,7 @@ from shipland.control.attitude import (
     adaptive_bound_rate_into,
     attitude_error_into,
     attitude_torque_into,
+    clip_into,
     command_attitude_into,
     command_filter_rate_into,
     desired_rates_into,
@@ -594,6 +595,8 @@ def attitude_block(x, p, s) -> None:
     command_attitude_into(s.u_applied, s.q_c)
     command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.attitude.filter_damping,
                              p.attitude.filter_frequency_radps, s.q_c_ddot)
+    if p.attitude.filter_acceleration_limit < np.inf:  # (49) with X2_dot bounded
+        clip_into(s.q_c_ddot, p.attitude.filter_acceleration_limit)
     if p.attitude.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
         norm_x1 = np.sqrt(filter_x1[0] ** 2 + filter_x1[1] ** 2 + filter_x1[2] ** 2
                           + filter_x1[3] ** 2)

@@ -142,6 +142,7 @@ class AttitudeParams(NamedTuple):
     k_d: float
     varpi: float
     track_filtered_command: bool
+    filter_acceleration_limit: float  # bound on |X2_dot| of (49), 1/s^2 (inf: none)
 
 
 class ObserverParams(NamedTuple):
@@ -336,7 +337,10 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             zeta2_scale=ctl.estimator.zeta2_scale_m,
             bounded_inputs=ctl.estimator.bounded_inputs,
         ),
-        attitude=_same_names(AttitudeParams, ctl.attitude),
+        attitude=_same_names(
+            AttitudeParams, ctl.attitude,
+            filter_acceleration_limit=(math.inf if ctl.attitude.filter_acceleration_limit is None
+                                       else ctl.attitude.filter_acceleration_limit)),
         observer=ObserverParams(
             lambda1=ctl.observer.lambda1,
             lambda2=ctl.observer.lambda2,
