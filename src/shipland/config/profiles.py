@@ -69,7 +69,7 @@ PROFILES: dict[str, dict[str, Any]] = {
 #: seeds of single runs (``simulation.seed``). The campaign goal tests check the profile on master
 #: seeds that are not among these (held out); the fixed-seed tests of single runs use the tuning
 #: seeds and say so.
-TUNING_MASTER_SEEDS: tuple[int, ...] = (0,)
+TUNING_MASTER_SEEDS: tuple[int, ...] = (0, 2, 3)  # 2, 3: the body-fixed preset (issue #15)
 TUNING_RUN_SEEDS: tuple[int, ...] = (0, 1)
 #: Master seeds never used for tuning, on which the campaign goals are checked.
 HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
@@ -91,12 +91,19 @@ HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
 # 40-180 N m); near the deck the translational row asks for accelerations whose tilt turns the
 # view off the target. The rows at the commanded attitude (safety.rows = "commanded_attitude",
 # vision/strapdown.py (C1)-(C3)) constrain the image the camera will see once the body has
-# turned to R_c(U), with the thrust and tilt limits as hard rows of the same QP; 3 deg of view
-# and 0.1 s of preview cover the attitude loop's lag (tuned on master seed 0, A and B).
+# turned to R_c(U), with the thrust and tilt limits as hard rows of the same QP; 2 deg of view
+# and 0.1 s of preview cover the attitude loop's lag (tuned on master seeds 0, 2 and 3).
+#
+# Near the deck the target fills most of the view (corners 5.8-6.2 mm of 7 at 0.1-0.12 m), so
+# the rows leave a few degrees of tilt, less than B's lumped disturbance of up to 1.4 m/s^2 asks
+# for: while the gate holds the descent for 3 cm of alignment, the helicopter drifts and the view
+# is lost (3/200 runs of B on seed 2). A gate of 4 cm at the deck (the goal is 5 cm) lets it
+# touch down instead of hovering there.
 CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
     ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0,
                                 "controller.safety.rows": "commanded_attitude",
-                                "controller.safety.angle_margin_deg": 3.0,
+                                "controller.safety.angle_margin_deg": 2.0,
+                                "controller.descent.gate_min_m": 0.04,
                                 "controller.safety.preview_s": 0.1,
                                 # the torque demand within the plant's 20 N m: in the first
                                 # 0.1 s D_hat and U swing and Q_c turns at up to 2 rad/s, and
