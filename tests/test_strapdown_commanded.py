@@ -1,0 +1,122 @@
+"""The body-fixed camera's rows at the commanded attitude (``safety.rows = "commanded_attitude"``,
+vision/strapdown.py (C1)-(C3)) and the bounded command filter (issue #15): the kernels against
+the projection they stand for, and single campaign runs of a tuning seed that the worst-point
+rows lost."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shipland.config import load_scenario
+from shipland.control.attitude import clip_into, command_attitude
+from shipland.frames.quaternion import rotation_matrix
+from shipland.vision.strapdown import (
+    camera_tilt_rotation,
+    commanded_view_barriers,
+    commanded_view_rows_into,
+    project_strapdown,
+)
+
+LAMBDA = 3.2e-3
+
+
+def _draws(count: int):
+    rng = np.random.default_rng(0)  # a fixed draw of commands and points (no tuning involved)
+    for _ in range(count):
+        u = np.array([rng.normal() * 2.0, rng.normal() * 2.0, 9.8 + rng.normal()])
+        p = np.array([rng.normal(), rng.normal(), 3.0 + 0.3 * rng.normal()])
+        yield u, p
+
+
+@pytest.mark.parametrize("tilt_deg, offset", [(0.0, (0.0, 0.0, 0.0)), (10.0, (0.1, -0.05, 0.08))])
+def test_barriers_are_the_image_at_the_commanded_attitude(tilt_deg, offset):
+    """(C1)-(C2): the angles of the image the camera has at R(Q_c(U)) of (46), circle and
+    rectangle, with a mounting tilt and offset."""
+    r_bc, r_c = camera_tilt_rotation(np.radians(tilt_deg)), np.array(offset)
+    for u, p in _draws(20):
+        rot = rotation_matrix(command_attitude(u))
+        _, cu, cn = project_strapdown(p[None, :], np.zeros(3), rot, r_bc, r_c, LAMBDA)
+        hu, hn = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, True, 0.5, 0.4)
+        assert hu == pytest.approx(0.5 - abs(np.arctan(cu[0] / LAMBDA)), abs=1e-12)
+        assert hn == pytest.approx(0.4 - abs(np.arctan(cn[0] / LAMBDA)), abs=1e-12)
+        hc, _ = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, False, 0.9, 0.9)
+        radius = np.hypot(cu[0], cn[0])
+        assert hc == pytest.approx(0.9 - np.arctan(radius / LAMBDA), abs=1e-12)
+
+
+def test_circle_barrier_is_the_cone_about_the_line_of_sight():
+    """For R_bc = I and r_c = 0 the circle's barrier is theta_max less the angle between U (the
+    commanded optical axis) and the line of sight: yaw-free, as (46) has zero yaw."""
+    for u, p in _draws(20):
+        h, _ = commanded_view_barriers(p, u[0], u[1], u[2], np.eye(3), np.zeros(3), False, 1.0,
+                                       1.0)
+        angle = np.arccos(u @ p / np.linalg.norm(u) / np.linalg.norm(p))
+        assert h == pytest.approx(1.0 - angle, abs=1e-12)
+
+
+def test_rows_are_the_barrier_linearised_at_the_command():
+    """(C3): unit rows whose margin E - F U is h(U) / ||grad h|| at the linearisation point and
+    follows h to first order around it."""
+    rows, bounds = np.zeros((2, 3)), np.zeros(2)
+    for u, p in _draws(10):
+        count = commanded_view_rows_into(p, u, np.eye(3), np.zeros(3), True, 0.9, 0.7, rows,
+                                         bounds, 0)
+        assert count == 2
+        np.testing.assert_allclose(np.linalg.norm(rows, axis=1), 1.0, rtol=1e-12)
+        h0 = commanded_view_barriers(p, u[0], u[1], u[2], np.eye(3), np.zeros(3), True, 0.9, 0.7)
+        for k in range(2):
+            step = 1e-3 * rows[k]  # along -grad h: h falls by 1e-3 ||grad h||
+            h1 = commanded_view_barriers(p, *(u + step), np.eye(3), np.zeros(3), True, 0.9,
+                                         0.7)[k]
+            grad_norm = (h0[k] - h1) / 1e-3
+            assert bounds[k] - rows[k] @ u == pytest.approx(h0[k] / grad_norm, rel=1e-4)
+
+
+def test_clip_into_bounds_each_entry():
+    values = np.array([3.0, -30.0, 0.5, -0.5])
+    clip_into(values, 2.0)
+    np.testing.assert_array_equal(values, [2.0, -2.0, 0.5, -0.5])
+
+
+def test_commanded_attitude_rows_need_a_body_fixed_camera():
+    from shipland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="commanded_attitude needs a body-fixed camera"):
+        load_scenario("A", {"controller.safety.rows": "commanded_attitude"})
+
+
+def test_preset_of_the_body_fixed_camera():
+    cfg = load_scenario("A", {"simulation.profile": "improved", "camera.model": "strapdown"})
+    assert cfg.controller.safety.rows == "commanded_attitude"
+    assert cfg.controller.attitude.filter_acceleration_limit == 20.0
+    assert cfg.controller.attitude.track_filtered_command
+    gimbal = load_scenario("A", {"simulation.profile": "improved"})
+    assert gimbal.controller.safety.rows == "every_point"
+    assert gimbal.controller.attitude.filter_acceleration_limit is None
+
+
+# Runs of campaign master seed 0 (a tuning seed) that the worst-point rows lost: run 1 landed
+# with h_c < 0 for 3.4 s (chatter of the filter and the limits from the start, torque demand
+# 73 N m), run 4 diverged.
+@pytest.mark.parametrize("index", [1, 4])
+def test_body_fixed_camera_holds_the_view_where_the_worst_point_rows_lost_it(index):
+    from shipland.campaign import sample_run
+    from shipland.sim.simulate import simulate
+
+    over = {"simulation.profile": "improved", "camera.model": "strapdown",
+            "simulation.t0_s": 95.0}
+    base = load_scenario("A", over)
+    r = simulate("A", overrides={**over, **sample_run(index, 0, base)})
+    assert (r["h"] >= 0.0).all()
+    assert r.metrics["status"] == "landed"
+    assert r.metrics["contact"]["position_error_m"] <= 0.05
+    assert r.metrics["contact"]["time_s"] <= 15.0
+    assert np.abs(r["torque_demand"]).max() <= 20.0
+    u = r["u_applied"]
+    cfg = r.config
+    scale = 1e-9
+    assert (np.linalg.norm(u, axis=1) * cfg.helicopter.mass_kg
+            <= cfg.helicopter.thrust_max_n * (1 + scale)).all()
+    tilt = np.degrees(np.arctan2(np.hypot(u[:, 0], u[:, 1]), u[:, 2]))
+    assert tilt.max() <= cfg.controller.limits.max_tilt_deg + scale
