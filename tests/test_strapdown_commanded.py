@@ -37,10 +37,10 @@ def test_barriers_are_the_image_at_the_commanded_attitude(tilt_deg, offset):
     for u, p in _draws(20):
         rot = rotation_matrix(command_attitude(u))
         _, cu, cn = project_strapdown(p[None, :], np.zeros(3), rot, r_bc, r_c, LAMBDA)
-        hu, hn = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, True, 0.5, 0.4)
+        hu, hn = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, True, 0.5, 0.4, 0.0)
         assert hu == pytest.approx(0.5 - abs(np.arctan(cu[0] / LAMBDA)), abs=1e-12)
         assert hn == pytest.approx(0.4 - abs(np.arctan(cn[0] / LAMBDA)), abs=1e-12)
-        hc, _ = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, False, 0.9, 0.9)
+        hc, _ = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, False, 0.9, 0.9, 0.0)
         radius = np.hypot(cu[0], cn[0])
         assert hc == pytest.approx(0.9 - np.arctan(radius / LAMBDA), abs=1e-12)
 
@@ -50,7 +50,7 @@ def test_circle_barrier_is_the_cone_about_the_line_of_sight():
     commanded optical axis) and the line of sight: yaw-free, as (46) has zero yaw."""
     for u, p in _draws(20):
         h, _ = commanded_view_barriers(p, u[0], u[1], u[2], np.eye(3), np.zeros(3), False, 1.0,
-                                       1.0)
+                                       1.0, 0.0)
         angle = np.arccos(u @ p / np.linalg.norm(u) / np.linalg.norm(p))
         assert h == pytest.approx(1.0 - angle, abs=1e-12)
 
@@ -60,17 +60,48 @@ def test_rows_are_the_barrier_linearised_at_the_command():
     follows h to first order around it."""
     rows, bounds = np.zeros((2, 3)), np.zeros(2)
     for u, p in _draws(10):
-        count = commanded_view_rows_into(p, u, np.eye(3), np.zeros(3), True, 0.9, 0.7, rows,
-                                         bounds, 0)
+        count = commanded_view_rows_into(p, u, np.eye(3), np.zeros(3), True, 0.9, 0.7, 0.2,
+                                         rows, bounds, 0)
         assert count == 2
         np.testing.assert_allclose(np.linalg.norm(rows, axis=1), 1.0, rtol=1e-12)
-        h0 = commanded_view_barriers(p, u[0], u[1], u[2], np.eye(3), np.zeros(3), True, 0.9, 0.7)
+        h0 = commanded_view_barriers(p, u[0], u[1], u[2], np.eye(3), np.zeros(3), True, 0.9, 0.7,
+                                     0.2)
         for k in range(2):
             step = 1e-3 * rows[k]  # along -grad h: h falls by 1e-3 ||grad h||
             h1 = commanded_view_barriers(p, *(u + step), np.eye(3), np.zeros(3), True, 0.9,
-                                         0.7)[k]
+                                         0.7, 0.2)[k]
             grad_norm = (h0[k] - h1) / 1e-3
             assert bounds[k] - rows[k] @ u == pytest.approx(h0[k] / grad_norm, rel=1e-4)
+
+
+def test_yawed_command_keeps_the_thrust_axis_and_turns_the_image():
+    """``attitude.yaw_command = "align_sensor"``: Q_c (x) q_z(psi) has the same thrust axis as
+    (46), and the barriers with ``yaw`` are the image at that attitude."""
+    from shipland.control.attitude import yaw_command_into
+
+    r_bc, r_c = camera_tilt_rotation(np.radians(5.0)), np.array([0.1, 0.0, 0.05])
+    for (u, p), psi in zip(_draws(10), np.linspace(-0.7, 0.7, 10), strict=True):
+        q = command_attitude(u)
+        yaw_command_into(q, psi)
+        rot = rotation_matrix(q)
+        np.testing.assert_allclose(rot[:, 2], u / np.linalg.norm(u), atol=1e-12)
+        assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-12)
+        _, cu, cn = project_strapdown(p[None, :], np.zeros(3), rot, r_bc, r_c, LAMBDA)
+        hu, hn = commanded_view_barriers(p, u[0], u[1], u[2], r_bc, r_c, True, 0.5, 0.4, psi)
+        assert hu == pytest.approx(0.5 - abs(np.arctan(cu[0] / LAMBDA)), abs=1e-12)
+        assert hn == pytest.approx(0.4 - abs(np.arctan(cn[0] / LAMBDA)), abs=1e-12)
+
+
+@pytest.mark.parametrize("psi_deg", [-44.0, -18.0, 0.0, 12.0, 44.0, 63.0])
+def test_target_yaw_of_the_square_modulo_90_deg(psi_deg):
+    from shipland.control.attitude import target_yaw
+
+    psi = np.radians(psi_deg)
+    corners = np.array([[0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1], [0.1, -0.1]])
+    rot = np.array([[np.cos(psi), -np.sin(psi)], [np.sin(psi), np.cos(psi)]])
+    pts = corners @ rot.T + np.array([0.03, -0.02])
+    expected = (psi + np.pi / 4) % (np.pi / 2) - np.pi / 4
+    assert target_yaw(pts[:, 0].copy(), pts[:, 1].copy()) == pytest.approx(expected, abs=1e-12)
 
 
 def test_clip_into_bounds_each_entry():
@@ -91,6 +122,7 @@ def test_preset_of_the_body_fixed_camera():
     assert cfg.controller.safety.rows == "commanded_attitude"
     assert cfg.controller.attitude.filter_acceleration_limit == 20.0
     assert cfg.controller.attitude.track_filtered_command
+    assert cfg.controller.attitude.yaw_command == "align_sensor"
     gimbal = load_scenario("A", {"simulation.profile": "improved"})
     assert gimbal.controller.safety.rows == "every_point"
     assert gimbal.controller.attitude.filter_acceleration_limit is None

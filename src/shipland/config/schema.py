@@ -520,6 +520,13 @@ class AttitudeConfig(_Model):
         "demand when Q_c moves fast, stays within about 4 times it (best with "
         "track_filtered_command, so that the error is taken from X1); none: unlimited (49)",
     )
+    yaw_command: Literal["zero", "align_sensor"] = Field(
+        default="zero",
+        description="zero: the attitude (46) with zero yaw; align_sensor: with a rectangular "
+        "body-fixed sensor, (46) turned about its thrust axis to the yaw of the target's edges "
+        "(from the derotated image, modulo 90 deg), so that its diagonal does not lie on the "
+        "sensor's short side; zero yaw with any other camera",
+    )
 
 
 class ObserverConfig(_Model):

@@ -38,6 +38,36 @@ def command_attitude_into(u: np.ndarray, q_c: np.ndarray) -> None:
     q_c[3] = 0.0
 
 
+@kernel
+def yaw_command_into(q_c: np.ndarray, yaw_rad: float) -> None:
+    """``Q_c <- Q_c (x) [cos(psi/2), 0, 0, sin(psi/2)]`` in place: the attitude (46) turned by
+    the yaw ``psi`` about its own thrust axis, so ``R(Q_c) e3 = U / ||U||`` still holds
+    (``attitude.yaw_command = "align_sensor"``). ``q_c`` must have zero z part, as (46) gives."""
+    c, s = np.cos(0.5 * yaw_rad), np.sin(0.5 * yaw_rad)
+    w, x, y = q_c[0], q_c[1], q_c[2]
+    q_c[0] = w * c
+    q_c[1] = x * c + y * s
+    q_c[2] = y * c - x * s
+    q_c[3] = w * s
+
+
+@kernel
+def target_yaw(virt_u: np.ndarray, virt_n: np.ndarray) -> float:
+    """Yaw (rad, in (-pi/4, pi/4]) of the square target's edges on the virtual plane (inertial
+    axes), from its four points in order (``target`` corners ``(+,+), (-,+), (-,-), (+,-)``):
+    the edges 1->0 and 2->3 run along the deck's x, 2->1 and 3->0 along its y; the four
+    directions are averaged as angles times 4, which also takes the square's symmetry (mod 90
+    deg) into account."""
+    ax = (virt_u[0] - virt_u[1]) + (virt_u[3] - virt_u[2])
+    ay = (virt_n[0] - virt_n[1]) + (virt_n[3] - virt_n[2])
+    bx = (virt_u[1] - virt_u[2]) + (virt_u[0] - virt_u[3])
+    by = (virt_n[1] - virt_n[2]) + (virt_n[0] - virt_n[3])
+    psi_a = np.arctan2(ay, ax)
+    psi_b = np.arctan2(by, bx) - 0.5 * np.pi
+    return 0.25 * np.arctan2(np.sin(4.0 * psi_a) + np.sin(4.0 * psi_b),
+                             np.cos(4.0 * psi_a) + np.cos(4.0 * psi_b))
+
+
 def command_attitude(u: np.ndarray) -> np.ndarray:
     """Commanded attitude (46) as a new array; see :func:`command_attitude_into`."""
     q_c = np.empty(4)

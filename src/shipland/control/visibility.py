@@ -582,6 +582,7 @@ def commanded_attitude_rows(p, s) -> int:
         half_u = np.arctan(cam.fov_radius_m / lam) - safety.angle_margin_rad
         half_n = half_u
     los = s.line_of_sight
+    yaw = s.target_yaw[0] if p.attitude.align_yaw else 0.0  # the yaw the command will have
     count = 0
     for k in range(4):
         camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, cam.r_bc,
@@ -594,7 +595,7 @@ def commanded_attitude_rows(p, s) -> int:
             los[i] = (s.r_meas[i, 0] * w0 + s.r_meas[i, 1] * w1 + s.r_meas[i, 2] * w2
                       - safety.preview_s * s.v_a_hat[i])
         count += commanded_view_rows_into(los, s.u_nominal, cam.r_bc, cam.r_c_m,
-                                          cam.fov_rectangle, half_u, half_n, s.soft_rows,
+                                          cam.fov_rectangle, half_u, half_n, yaw, s.soft_rows,
                                           s.soft_bounds, count)
     return count
 

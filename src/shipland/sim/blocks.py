@@ -42,6 +42,8 @@ from shipland.control.attitude import (
     command_attitude_into,
     command_filter_rate_into,
     desired_rates_into,
+    target_yaw,
+    yaw_command_into,
 )
 from shipland.control.chebyshev import (
     N_BASIS,
@@ -259,6 +261,7 @@ class Scratch(NamedTuple):
     d_seen: np.ndarray  # (3,) D_hat of the observer's model when the target was last seen
     line_of_sight: np.ndarray  # (3,) a target point from the centre of mass (m, inertial;
     # safety.rows = "commanded_attitude")
+    target_yaw: np.ndarray  # (1,) yaw of the target's edges (rad; attitude.yaw_command)
 
 
 def make_scratch() -> Scratch:
@@ -289,7 +292,7 @@ def make_scratch() -> Scratch:
         make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
         np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(3),
+        np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(1),
     )
 
 
@@ -556,6 +559,8 @@ def visibility_block(x, p, s, torque_held) -> None:
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     for i in range(3):
         s.v_a[i] = velocity[i] - s.ship[3 + i]
+    if p.attitude.align_yaw:  # the yaw the attitude block will command
+        s.target_yaw[0] = target_yaw(s.virt_u, s.virt_n)
     if p.camera.strapdown:
         worst, h, h_true_dot, bound, lhs, qp_active, relaxed = strapdown_filter(
             p, s, omega, d_tau_hat, torque_held)
@@ -593,6 +598,8 @@ def attitude_block(x, p, s) -> None:
     filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     command_attitude_into(s.u_applied, s.q_c)
+    if p.attitude.align_yaw:  # a rectangular sensor's sides along the target's edges
+        yaw_command_into(s.q_c, s.target_yaw[0])
     command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.attitude.filter_damping,
                              p.attitude.filter_frequency_radps, s.q_c_ddot)
     if p.attitude.filter_acceleration_limit < np.inf:  # (49) with X2_dot bounded

@@ -143,6 +143,7 @@ class AttitudeParams(NamedTuple):
     varpi: float
     track_filtered_command: bool
     filter_acceleration_limit: float  # bound on |X2_dot| of (49), 1/s^2 (inf: none)
+    align_yaw: bool  # yaw_command "align_sensor" with a rectangular body-fixed sensor
 
 
 class ObserverParams(NamedTuple):
@@ -340,7 +341,9 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
         attitude=_same_names(
             AttitudeParams, ctl.attitude,
             filter_acceleration_limit=(math.inf if ctl.attitude.filter_acceleration_limit is None
-                                       else ctl.attitude.filter_acceleration_limit)),
+                                       else ctl.attitude.filter_acceleration_limit),
+            align_yaw=(ctl.attitude.yaw_command == "align_sensor" and cam.model == "strapdown"
+                       and cam.fov_shape == "rectangle")),
         observer=ObserverParams(
             lambda1=ctl.observer.lambda1,
             lambda2=ctl.observer.lambda2,

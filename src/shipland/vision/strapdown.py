@@ -553,9 +553,11 @@ def worst_point_axis(c: np.ndarray) -> int:
 
 
 @kernel
-def _commanded_rotation_t_vec(u0, u1, u2, p0, p1, p2):
-    """``R_c(U)^T p`` with ``R_c`` the zero-yaw attitude (46) of ``U`` (``R_c e3 = U / ||U||``,
-    :func:`shipland.control.attitude.command_attitude_into`), as a tuple."""
+def _commanded_rotation_t_vec(u0, u1, u2, p0, p1, p2, yaw):
+    """``R_c(U)^T p`` with ``R_c = R_46(U) R_z(yaw)``: the zero-yaw attitude (46) of ``U``
+    (``R_c e3 = U / ||U||``, :func:`shipland.control.attitude.command_attitude_into`) turned by
+    ``yaw`` about its thrust axis (:func:`shipland.control.attitude.yaw_command_into`), as a
+    tuple."""
     norm = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
     w = np.sqrt(max(0.5 + 0.5 * u2 / norm, 1e-12))
     k = 1.0 / (2.0 * norm * w)
@@ -565,15 +567,19 @@ def _commanded_rotation_t_vec(u0, u1, u2, p0, p1, p2):
     # R(Q) of (11) with z = 0 (frames.quaternion.rotation_matrix_into), transposed
     r00, r11, r22 = d + 2.0 * x * x, d + 2.0 * y * y, d
     r01, r02, r12 = 2.0 * x * y, 2.0 * w * y, -2.0 * w * x
-    return (r00 * p0 + r01 * p1 - r02 * p2,
-            r01 * p0 + r11 * p1 - r12 * p2,
-            r02 * p0 + r12 * p1 + r22 * p2)
+    a0 = r00 * p0 + r01 * p1 - r02 * p2
+    a1 = r01 * p0 + r11 * p1 - r12 * p2
+    a2 = r02 * p0 + r12 * p1 + r22 * p2
+    if yaw == 0.0:
+        return a0, a1, a2
+    c, s = np.cos(yaw), np.sin(yaw)
+    return c * a0 + s * a1, -s * a0 + c * a1, a2
 
 
 @kernel
 def commanded_view_barriers(p: np.ndarray, u0: float, u1: float, u2: float, r_bc: np.ndarray,
                             r_c: np.ndarray, rectangle: bool, half_angle_u: float,
-                            half_angle_n: float):
+                            half_angle_n: float, yaw: float):
     """(C1)-(C2): the angular barriers (rad) of one point at the commanded attitude of ``U``.
 
     Parameters
@@ -589,13 +595,15 @@ def commanded_view_barriers(p: np.ndarray, u0: float, u1: float, u2: float, r_bc
     half_angle_u, half_angle_n : float
         ``atan(a / lambda) - margin`` and ``atan(b / lambda) - margin`` (rad); for the circle
         ``half_angle_u = atan(iota / lambda) - margin``.
+    yaw : float
+        Yaw of the command about its thrust axis (rad; 0: the attitude (46)).
 
     Returns
     -------
     (h_u, h_n) : float
         ``h >= 0`` when the point is inside the (tightened) field of view.
     """
-    b0, b1, b2 = _commanded_rotation_t_vec(u0, u1, u2, p[0], p[1], p[2])
+    b0, b1, b2 = _commanded_rotation_t_vec(u0, u1, u2, p[0], p[1], p[2], yaw)
     x, y, z = _mat_t_vec(r_bc, b0 - r_c[0], b1 - r_c[1], b2 - r_c[2])
     if rectangle:
         return (half_angle_u - abs(np.arctan2(x, z)), half_angle_n - abs(np.arctan2(y, z)))
@@ -606,8 +614,8 @@ def commanded_view_barriers(p: np.ndarray, u0: float, u1: float, u2: float, r_bc
 @kernel
 def commanded_view_rows_into(p: np.ndarray, u_lin: np.ndarray, r_bc: np.ndarray,
                              r_c: np.ndarray, rectangle: bool, half_angle_u: float,
-                             half_angle_n: float, rows: np.ndarray, bounds: np.ndarray,
-                             start: int) -> int:
+                             half_angle_n: float, yaw: float, rows: np.ndarray,
+                             bounds: np.ndarray, start: int) -> int:
     """(C3): the rows ``F U <= E`` (unit ``F``, ``E`` in m/s^2) of one point's barriers at the
     commanded attitude, linearised at ``u_lin`` (m/s^2), written into ``rows[start:]`` and
     ``bounds[start:]``; arguments as :func:`commanded_view_barriers`. Returns the number of rows
@@ -616,16 +624,18 @@ def commanded_view_rows_into(p: np.ndarray, u_lin: np.ndarray, r_bc: np.ndarray,
     norm_u = np.sqrt(u_lin[0] ** 2 + u_lin[1] ** 2 + u_lin[2] ** 2)
     delta = 1e-4 * norm_u
     h0u, h0n = commanded_view_barriers(p, u_lin[0], u_lin[1], u_lin[2], r_bc, r_c, rectangle,
-                                       half_angle_u, half_angle_n)
+                                       half_angle_u, half_angle_n, yaw)
     gu0 = gu1 = gu2 = gn0 = gn1 = gn2 = 0.0
     for j in range(3):
         e0 = delta if j == 0 else 0.0
         e1 = delta if j == 1 else 0.0
         e2 = delta if j == 2 else 0.0
         hpu, hpn = commanded_view_barriers(p, u_lin[0] + e0, u_lin[1] + e1, u_lin[2] + e2,
-                                           r_bc, r_c, rectangle, half_angle_u, half_angle_n)
+                                           r_bc, r_c, rectangle, half_angle_u, half_angle_n,
+                                           yaw)
         hmu, hmn = commanded_view_barriers(p, u_lin[0] - e0, u_lin[1] - e1, u_lin[2] - e2,
-                                           r_bc, r_c, rectangle, half_angle_u, half_angle_n)
+                                           r_bc, r_c, rectangle, half_angle_u, half_angle_n,
+                                           yaw)
         du = (hpu - hmu) / (2.0 * delta)
         dn = (hpn - hmn) / (2.0 * delta)
         if j == 0:
