@@ -104,6 +104,17 @@ def test_target_yaw_of_the_square_modulo_90_deg(psi_deg):
     assert target_yaw(pts[:, 0].copy(), pts[:, 1].copy()) == pytest.approx(expected, abs=1e-12)
 
 
+def test_yaw_is_aligned_only_near_the_deck():
+    from shipland.config import ConfigError
+    from shipland.control.attitude import yaw_align_weight
+
+    assert yaw_align_weight(4.0, 1.0, 0.5) == 0.0
+    assert yaw_align_weight(0.75, 1.0, 0.5) == pytest.approx(0.5)
+    assert yaw_align_weight(0.1, 1.0, 0.5) == 1.0
+    with pytest.raises(ConfigError, match="yaw_align_depths_m"):
+        load_scenario("A", {"controller.attitude.yaw_align_depths_m": [0.5, 1.0]})
+
+
 def test_clip_into_bounds_each_entry():
     values = np.array([3.0, -30.0, 0.5, -0.5])
     clip_into(values, 2.0)

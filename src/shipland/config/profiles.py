@@ -112,10 +112,12 @@ CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
                                 # tracked as X1, keeps it within 15.4 N m (master seed 0)
                                 "controller.attitude.track_filtered_command": True,
                                 "controller.attitude.filter_acceleration_limit": 20.0,
-                                # a rectangular sensor yawed with the target's edges: the
-                                # deck's yaw otherwise turns the square's diagonal onto the
-                                # short side (B, seed 2: h_c >= 0 in 179/200 runs, 196/200
-                                # aligned); no effect with the circle
+                                # a rectangular sensor yawed with the target's edges below
+                                # q_z = 0.5 m (from zero at 1 m): the deck's yaw otherwise
+                                # turns the square's diagonal onto the short side (B, seed 2:
+                                # h_c >= 0 in 179/200 runs, 197/200 aligned; aligned from the
+                                # start, A lost 14/200, its line of sight on the short side);
+                                # no effect with the circle
                                 "controller.attitude.yaw_command": "align_sensor",
                                 # the body-fixed camera lands better on the late frames as they
                                 # are (A at 50 ms: 1.7 cm at 11.6 s, against 2.5 m at 17.6 s

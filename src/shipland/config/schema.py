@@ -527,6 +527,15 @@ class AttitudeConfig(_Model):
         "(from the derotated image, modulo 90 deg), so that its diagonal does not lie on the "
         "sensor's short side; zero yaw with any other camera",
     )
+    yaw_align_depths_m: Annotated[
+        list[NonNegativeFloat], Field(min_length=2, max_length=2)
+    ] = Field(
+        default=[1.0, 0.5],
+        description="align_sensor: the yaw command goes linearly from zero at the feature "
+        "depth q_z = first (m) to the target's at q_z = second (m): far from the deck the "
+        "target is small and off-centre, and turning it there would put its line of sight on "
+        "the short side; first > second",
+    )
 
 
 class ObserverConfig(_Model):
@@ -718,6 +727,10 @@ class ScenarioConfig(_Model):
         view_m, view_name = ((min(cam.fov_half_widths_m), "camera.fov_half_widths_m")
                              if rectangle else (cam.fov_radius_m, "camera.fov_radius_m"))
         margin = self.controller.safety.margin_m
+        start_m, full_m = self.controller.attitude.yaw_align_depths_m
+        if not start_m > full_m:
+            raise ValueError(f"controller.attitude.yaw_align_depths_m: the yaw starts turning at "
+                             f"a larger depth than where it ends (got {start_m:g}, {full_m:g})")
         if self.controller.safety.rows == "commanded_attitude" and cam.model != "strapdown":
             raise ValueError("controller.safety.rows: commanded_attitude needs a body-fixed "
                              "camera (camera.model = strapdown); the gimbal's image does not "

@@ -68,6 +68,17 @@ def target_yaw(virt_u: np.ndarray, virt_n: np.ndarray) -> float:
                              np.cos(4.0 * psi_a) + np.cos(4.0 * psi_b))
 
 
+@kernel
+def yaw_align_weight(depth_m: float, start_m: float, full_m: float) -> float:
+    """Fraction of the target's yaw commanded at the feature depth ``depth_m`` (m): 0 above
+    ``start_m``, 1 below ``full_m``, linear between (``attitude.yaw_align_depths_m``)."""
+    if depth_m >= start_m:
+        return 0.0
+    if depth_m <= full_m:
+        return 1.0
+    return (start_m - depth_m) / (start_m - full_m)
+
+
 def command_attitude(u: np.ndarray) -> np.ndarray:
     """Commanded attitude (46) as a new array; see :func:`command_attitude_into`."""
     q_c = np.empty(4)

@@ -43,6 +43,7 @@ from shipland.control.attitude import (
     command_filter_rate_into,
     desired_rates_into,
     target_yaw,
+    yaw_align_weight,
     yaw_command_into,
 )
 from shipland.control.chebyshev import (
@@ -560,7 +561,9 @@ def visibility_block(x, p, s, torque_held) -> None:
     for i in range(3):
         s.v_a[i] = velocity[i] - s.ship[3 + i]
     if p.attitude.align_yaw:  # the yaw the attitude block will command
-        s.target_yaw[0] = target_yaw(s.virt_u, s.virt_n)
+        s.target_yaw[0] = yaw_align_weight(s.q_ctrl[2], p.attitude.yaw_align_depths_m[0],
+                                           p.attitude.yaw_align_depths_m[1]) * target_yaw(
+            s.virt_u, s.virt_n)
     if p.camera.strapdown:
         worst, h, h_true_dot, bound, lhs, qp_active, relaxed = strapdown_filter(
             p, s, omega, d_tau_hat, torque_held)

@@ -144,6 +144,7 @@ class AttitudeParams(NamedTuple):
     track_filtered_command: bool
     filter_acceleration_limit: float  # bound on |X2_dot| of (49), 1/s^2 (inf: none)
     align_yaw: bool  # yaw_command "align_sensor" with a rectangular body-fixed sensor
+    yaw_align_depths_m: np.ndarray  # (2,) q_z where the yaw command starts and ends turning
 
 
 class ObserverParams(NamedTuple):
@@ -343,7 +344,8 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
             filter_acceleration_limit=(math.inf if ctl.attitude.filter_acceleration_limit is None
                                        else ctl.attitude.filter_acceleration_limit),
             align_yaw=(ctl.attitude.yaw_command == "align_sensor" and cam.model == "strapdown"
-                       and cam.fov_shape == "rectangle")),
+                       and cam.fov_shape == "rectangle"),
+            yaw_align_depths_m=_vec(ctl.attitude.yaw_align_depths_m)),
         observer=ObserverParams(
             lambda1=ctl.observer.lambda1,
             lambda2=ctl.observer.lambda2,
