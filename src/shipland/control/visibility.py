@@ -12,7 +12,12 @@ delivered (``s.seen_u/n``):
   with ``limits.limit_command``, the polyhedral thrust and tilt rows of
   :mod:`shipland.control.limits` as hard rows, solved by the QP with penalised slacks below
   (:func:`filter_with_row_slacks_into`, or :func:`filter_with_slack_into` with one shared
-  slack).
+  slack);
+- ``safety.rows = "commanded_attitude"`` (body-fixed camera): in the same QP, a row per point
+  (per side of a rectangular sensor) on the image the camera will see at the commanded attitude
+  ``R_c(U)`` of (46), linearised at ``U`` (:func:`commanded_attitude_rows`,
+  :mod:`shipland.vision.strapdown` (C1)-(C3)) instead of the rows that take the attitude as
+  given.
 
 Every row set is solved the same way: phase 1 (:func:`_phase_one_into`) returns ``U`` bitwise
 when no row is violated and otherwise solves the QP on the dense solver of
