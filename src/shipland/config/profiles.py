@@ -69,7 +69,7 @@ PROFILES: dict[str, dict[str, Any]] = {
 #: seeds of single runs (``simulation.seed``). The campaign goal tests check the profile on master
 #: seeds that are not among these (held out); the fixed-seed tests of single runs use the tuning
 #: seeds and say so.
-TUNING_MASTER_SEEDS: tuple[int, ...] = (0,)
+TUNING_MASTER_SEEDS: tuple[int, ...] = (0, 2, 3)  # 2, 3: the body-fixed preset (issue #15)
 TUNING_RUN_SEEDS: tuple[int, ...] = (0, 1)
 #: Master seeds never used for tuning, on which the campaign goals are checked.
 HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
@@ -83,11 +83,42 @@ HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
 # attitude motion drives h_c_ddot of every point, points deep inside the view included, and
 # their rows cannot all hold within the thrust and tilt rows (slacks up to 180 m/s^2); h_c < 0
 # for 0.56 s in A and 0.70 s in B with a slack per row (0.60 s in A with one shared slack).
-# The worst point's row alone, with the exact limits after it, keeps h_c >= 0 in A and B, so
-# this camera keeps it.
+# The worst point's row alone, with the exact limits after it, kept h_c >= 0 in A and B with
+# the scenario's disturbances, but not with the campaign's random ones (issue #15: h_c >= 0 in
+# 79/100 runs of A on master seed 11, 11 runs diverged): those rows take Omega_dot from the model
+# with the previous step's torque, which the previous filtered command set, and the filter and
+# the limits chatter step by step (U_con flips between 20 deg of tilt and none, torque demand
+# 40-180 N m); near the deck the translational row asks for accelerations whose tilt turns the
+# view off the target. The rows at the commanded attitude (safety.rows = "commanded_attitude",
+# vision/strapdown.py (C1)-(C3)) constrain the image the camera will see once the body has
+# turned to R_c(U), with the thrust and tilt limits as hard rows of the same QP; 2 deg of view
+# and 0.1 s of preview cover the attitude loop's lag (tuned on master seeds 0, 2 and 3).
+#
+# Near the deck the target fills most of the view (corners 5.8-6.2 mm of 7 at 0.1-0.12 m), so
+# the rows leave a few degrees of tilt, less than B's lumped disturbance of up to 1.4 m/s^2 asks
+# for: while the gate holds the descent for 3 cm of alignment, the helicopter drifts and the view
+# is lost (3/200 runs of B on seed 2). A gate of 4 cm at the deck (the goal is 5 cm) lets it
+# touch down instead of hovering there.
 CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
     ("improved", "strapdown"): {"controller.limits.max_tilt_deg": 20.0,
-                                "controller.safety.rows": "worst_point",
+                                "controller.safety.rows": "commanded_attitude",
+                                "controller.safety.angle_margin_deg": 2.0,
+                                "controller.descent.gate_min_m": 0.04,
+                                "controller.safety.preview_s": 0.1,
+                                # the torque demand within the plant's 20 N m: in the first
+                                # 0.1 s D_hat and U swing and Q_c turns at up to 2 rad/s, and
+                                # the feed-forward J R_e Omega_c_dot of (52) asked for up to
+                                # 60 N m; the command filter (49) with X2_dot within 20 1/s^2,
+                                # tracked as X1, keeps it within 15.4 N m (master seed 0)
+                                "controller.attitude.track_filtered_command": True,
+                                "controller.attitude.filter_acceleration_limit": 20.0,
+                                # a rectangular sensor yawed with the target's edges below
+                                # q_z = 0.5 m (from zero at 1 m): the deck's yaw otherwise
+                                # turns the square's diagonal onto the short side (B, seed 2:
+                                # h_c >= 0 in 179/200 runs, 197/200 aligned; aligned from the
+                                # start, A lost 14/200, its line of sight on the short side);
+                                # no effect with the circle
+                                "controller.attitude.yaw_command": "align_sensor",
                                 # the body-fixed camera lands better on the late frames as they
                                 # are (A at 50 ms: 1.7 cm at 11.6 s, against 2.5 m at 17.6 s
                                 # compensated; docs/results.md)

@@ -513,6 +513,29 @@ class AttitudeConfig(_Model):
         description="track the filter output X1 (whose rates X2, X2_dot feed (47)-(48)) instead "
                     "of the raw Q_c of (46)",
     )
+    filter_acceleration_limit: PositiveFloat | None = Field(
+        default=None,
+        description="bound (1/s^2) on each component of X2_dot of the command filter (49): "
+        "Omega_c_dot of (48), whose feed-forward J R_e Omega_c_dot in (52) is most of the torque "
+        "demand when Q_c moves fast, stays within about 4 times it (best with "
+        "track_filtered_command, so that the error is taken from X1); none: unlimited (49)",
+    )
+    yaw_command: Literal["zero", "align_sensor"] = Field(
+        default="zero",
+        description="zero: the attitude (46) with zero yaw; align_sensor: with a rectangular "
+        "body-fixed sensor, (46) turned about its thrust axis to the yaw of the target's edges "
+        "(from the derotated image, modulo 90 deg), so that its diagonal does not lie on the "
+        "sensor's short side; zero yaw with any other camera",
+    )
+    yaw_align_depths_m: Annotated[
+        list[NonNegativeFloat], Field(min_length=2, max_length=2)
+    ] = Field(
+        default=[1.0, 0.5],
+        description="align_sensor: the yaw command goes linearly from zero at the feature "
+        "depth q_z = first (m) to the target's at q_z = second (m): far from the deck the "
+        "target is small and off-centre, and turning it there would put its line of sight on "
+        "the short side; first > second",
+    )
 
 
 class ObserverConfig(_Model):
@@ -549,11 +572,26 @@ class SafetyConfig(_Model):
                     "than the field of view (camera.fov_radius_m, or the smaller half-width of a "
                     "rectangular sensor)",
     )
-    rows: Literal["worst_point", "every_point"] = Field(
+    rows: Literal["worst_point", "every_point", "commanded_attitude"] = Field(
         default="worst_point",
         description="worst_point: (66) with the row of the worst point, a projection (Remark 5); "
         "every_point: one row per point (two per point for a rectangular sensor) in a QP, with "
-        "the thrust and tilt limits as hard rows when limits.limit_command is on",
+        "the thrust and tilt limits as hard rows when limits.limit_command is on; "
+        "commanded_attitude (body-fixed camera only): the rows of every point on the image the "
+        "camera will see at the attitude R_c(U) of (46) that U commands (vision/strapdown.py, "
+        "(C1)-(C3)), linearised at U, in the same QP",
+    )
+    angle_margin_deg: Annotated[float, Field(ge=0.0, lt=30.0)] = Field(
+        default=0.0,
+        description="commanded_attitude: the rows keep every point this far inside the field "
+        "of view (deg, seen from the camera) at the commanded attitude: room for the attitude "
+        "loop's lag and overshoot behind R_c",
+    )
+    preview_s: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        default=0.0,
+        description="commanded_attitude: the rows see each point where the observer's V_a_hat "
+        "carries it in this time (s), p - preview_s V_a_hat, about the attitude loop's "
+        "settling time (0: where it is)",
     )
     slack_weight: PositiveFloat = Field(
         default=1e4,
@@ -689,6 +727,14 @@ class ScenarioConfig(_Model):
         view_m, view_name = ((min(cam.fov_half_widths_m), "camera.fov_half_widths_m")
                              if rectangle else (cam.fov_radius_m, "camera.fov_radius_m"))
         margin = self.controller.safety.margin_m
+        start_m, full_m = self.controller.attitude.yaw_align_depths_m
+        if not start_m > full_m:
+            raise ValueError(f"controller.attitude.yaw_align_depths_m: the yaw starts turning at "
+                             f"a larger depth than where it ends (got {start_m:g}, {full_m:g})")
+        if self.controller.safety.rows == "commanded_attitude" and cam.model != "strapdown":
+            raise ValueError("controller.safety.rows: commanded_attitude needs a body-fixed "
+                             "camera (camera.model = strapdown); the gimbal's image does not "
+                             "turn with the body")
         if margin >= view_m:
             raise ValueError(f"controller.safety.margin_m: the barrier margin ({margin:g} m) must "
                              f"be smaller than the field of view {view_name} ({view_m:g} m)")

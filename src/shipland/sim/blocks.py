@@ -38,9 +38,13 @@ from shipland.control.attitude import (
     adaptive_bound_rate_into,
     attitude_error_into,
     attitude_torque_into,
+    clip_into,
     command_attitude_into,
     command_filter_rate_into,
     desired_rates_into,
+    target_yaw,
+    yaw_align_weight,
+    yaw_command_into,
 )
 from shipland.control.chebyshev import (
     N_BASIS,
@@ -257,6 +261,9 @@ class Scratch(NamedTuple):
     v_observer: np.ndarray  # (3,) its velocity estimate (of the frames' time)
     blind: np.ndarray  # (1,) 1 while the held frame has no detection
     d_seen: np.ndarray  # (3,) D_hat of the observer's model when the target was last seen
+    line_of_sight: np.ndarray  # (3,) a target point from the centre of mass (m, inertial;
+    # safety.rows = "commanded_attitude")
+    target_yaw: np.ndarray  # (1,) yaw of the target's edges (rad; attitude.yaw_command)
 
 
 def make_scratch() -> Scratch:
@@ -287,7 +294,7 @@ def make_scratch() -> Scratch:
         make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.empty(4),
         np.empty(4), row[Y_WIND:Y_WIND + 3], row[Y_GUST:Y_GUST + 3], np.empty(3),
         np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros(1), np.zeros(3),
+        np.zeros(3), np.zeros(1), np.zeros(3), np.zeros(3), np.zeros(1),
     )
 
 
@@ -554,6 +561,10 @@ def visibility_block(x, p, s, torque_held) -> None:
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     for i in range(3):
         s.v_a[i] = velocity[i] - s.ship[3 + i]
+    if p.attitude.align_yaw:  # the yaw the attitude block will command
+        s.target_yaw[0] = yaw_align_weight(s.q_ctrl[2], p.attitude.yaw_align_depths_m[0],
+                                           p.attitude.yaw_align_depths_m[1]) * target_yaw(
+            s.virt_u, s.virt_n)
     if p.camera.strapdown:
         worst, h, h_true_dot, bound, lhs, qp_active, relaxed = strapdown_filter(
             p, s, omega, d_tau_hat, torque_held)
@@ -591,8 +602,12 @@ def attitude_block(x, p, s) -> None:
     filter_x2 = x[X_FILTER_X2:X_FILTER_X2 + 4]
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     command_attitude_into(s.u_applied, s.q_c)
+    if p.attitude.align_yaw:  # a rectangular sensor's sides along the target's edges
+        yaw_command_into(s.q_c, s.target_yaw[0])
     command_filter_rate_into(filter_x1, filter_x2, s.q_c, p.attitude.filter_damping,
                              p.attitude.filter_frequency_radps, s.q_c_ddot)
+    if p.attitude.filter_acceleration_limit < np.inf:  # (49) with X2_dot bounded
+        clip_into(s.q_c_ddot, p.attitude.filter_acceleration_limit)
     if p.attitude.track_filtered_command:  # track X1 (normalised), whose rates are X2 and X2_dot
         norm_x1 = np.sqrt(filter_x1[0] ** 2 + filter_x1[1] ** 2 + filter_x1[2] ** 2
                           + filter_x1[3] ** 2)
