@@ -5,6 +5,11 @@ Also: the cost of the first call in a fresh process (compile or load from numba'
 cache), and the wall time until ``shipland run A --no-plots`` has printed its metrics.
 
     python benchmarks/bench_closed_loop.py [--repeat 5] [--uncompiled-seconds 0.2]
+                                           [--against SRC_DIR]
+
+``--against`` also measures the step times of another checkout's sources (its ``src``
+folder, e.g. a ``git worktree`` of an older commit) in the same run, alternating with these,
+so that a change is judged on one machine at one time.
 
 Timings are medians over repeats; the machine's load is printed beside them.
 """
@@ -81,6 +86,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--uncompiled-seconds", type=float, default=0.2,
                     help="simulated seconds for the uncompiled run (it is slow)")
+    ap.add_argument("--against", default=None, metavar="SRC_DIR",
+                    help="another checkout's src folder, measured in the same run")
     args = ap.parse_args()
     load = os.getloadavg()[0]
 
@@ -114,6 +121,28 @@ def main() -> None:
     print(f"  imports to first steps, empty cache {cold['first_call_s']:6.2f} s (compile)")
     print(f"  imports to first steps, warm cache  {warm['first_call_s']:6.2f} s (load)")
     print(f"  `shipland run A --no-plots` wall time, warm: {cli_s:.2f} s")
+    if args.against:
+        _compare(args.against, args.repeat)
+
+
+def _compare(src_dir: str, repeat: int, rounds: int = 3) -> None:
+    """Step times of these sources and of ``src_dir``, alternating, best of each."""
+    best: dict[str, dict[str, float]] = {"this": {}, "against": {}}
+    with tempfile.TemporaryDirectory() as cache_this, tempfile.TemporaryDirectory() as cache_that:
+        envs = {"this": {"NUMBA_CACHE_DIR": cache_this},
+                "against": {"NUMBA_CACHE_DIR": cache_that, "PYTHONPATH": src_dir}}
+        for env in envs.values():  # compile both first
+            _measure(0.01, 1, env)
+            _measure(0.01, 1, env, "improved")
+        for _ in range(rounds):
+            for name, env in envs.items():
+                for profile in ("paper", "improved"):
+                    us = min(_measure(20.0, repeat, env, profile)["step_s"]) * 1e6
+                    best[name][profile] = min(best[name].get(profile, us), us)
+    print(f"against {src_dir} (alternating, best of {rounds} rounds)")
+    for profile in ("paper", "improved"):
+        this, that = best["this"][profile], best["against"][profile]
+        print(f"  {profile:<9} {this:7.2f} us/step against {that:7.2f} ({this / that - 1:+.1%})")
 
 
 if __name__ == "__main__":
