@@ -66,6 +66,7 @@ from shipland.numerics.qp import (
     TINY_ROW,
     QPWork,
     active_count,
+    first_row_to_check,
     guess_row,
     guess_size,
     make_qp_work,
@@ -80,6 +81,7 @@ from shipland.vision.strapdown import (
     commanded_view_rows_into,
     fov_circle_constraint_into,
     fov_rectangle_constraint_into,
+    line_of_sight_into,
     worst_point_axis,
 )
 
@@ -120,7 +122,6 @@ def make_slack_work(n_soft_max: int, m_hard_max: int) -> SlackWork:
         np.zeros((n_max, n_max), f8), np.zeros(n_max, f8),
         np.zeros((m_max, n_max), f8), np.zeros(m_max, f8), np.zeros(n_max, f8),
     )
-
 
 
 def filter_work(n_soft_max: int = MAX_SOFT_ROWS, m_hard_max: int = MAX_LIMIT_ROWS) -> QPWork:
@@ -193,20 +194,19 @@ def _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, i):
 @inner_kernel
 def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_rows,
                                 hard_bounds, n_hard, work, out) -> bool:
-    """Phase 1's QP ``min ||u - u_nominal||^2`` under the hard and soft rows, solved from a
-    guessed active set (a warm start): the ``q`` rows kept by
-    :func:`shipland.numerics.qp.set_guess` (numbered hard first, then soft), for which the
-    optimality conditions are
-    linear. With ``A`` those rows and ``b`` their bounds, ``(A A^T) lam = A u_nominal - b``
-    (Cholesky, in ``work.chol``) and ``u = u_nominal - A^T lam``. The guess is the solution
-    when ``lam >= 0`` and no other row is violated by more than the solver's own tolerance
-    (:func:`shipland.numerics.qp.solve_qp_into`: ``(a u - b) / ||a|| <= FEAS_TOL (|b| / ||a||
-    + ||u||) + PATH_TOL ||u_nominal||``; the hard rows are passed over inside the work's ball,
-    as there); the problem being strictly convex, that solution is the solver's, to rounding.
-    Then ``out = u``, the solution is recorded as the solver records its own (``iterations``
-    0) and True is returned. False (``out`` untouched) for no guess, rows of the guess that
-    depend on each other (a pivot below ``DEP_TOL^2`` of its diagonal), a negative multiplier
-    or a violated row: the caller solves the QP.
+    """Phase 1's QP ``min ||u - u_nominal||^2`` under the hard and soft rows, solved from a guessed
+    active set (a warm start): the ``q`` rows kept by :func:`shipland.numerics.qp.set_guess`
+    (numbered hard first, then soft), for which the optimality conditions are linear. With ``A``
+    those rows and ``b`` their bounds, ``(A A^T) lam = A u_nominal - b`` (Cholesky, in
+    ``work.chol``) and ``u = u_nominal - A^T lam``. The guess is the solution when ``lam >= 0``
+    and no other row is violated by more than the solver's own tolerance
+    (:func:`shipland.numerics.qp.solve_qp_into`: ``(a u - b) / ||a|| <= FEAS_TOL (|b| / ||a|| +
+    ||u||) + PATH_TOL ||u_nominal||``; the hard rows are passed over inside the work's ball, as
+    there); the problem being strictly convex, that solution is the solver's, to rounding. Then
+    ``out = u``, the solution is recorded as the solver records its own (``iterations`` 0) and
+    True is returned. False (``out`` untouched) for no guess, rows of the guess that depend on
+    each other (a pivot below ``DEP_TOL^2`` of its diagonal), a negative multiplier or a
+    violated row: the caller solves the QP.
 
     Between evaluations of the loop the active set rarely changes (after touchdown, the thrust
     cap and a barrier row), and this costs one pass over the rows where the solver takes one
@@ -262,10 +262,9 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
         x2 -= lam[a] * r2
     x_norm = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
     u_norm = np.sqrt(dot3(u_nominal, u_nominal))
-    ball = work.ball
-    e0, e1, e2 = x0 - ball[0], x1 - ball[1], x2 - ball[2]
-    first = min(work.n_ball[0], n_hard) if e0 * e0 + e1 * e1 + e2 * e2 <= ball[3] else 0
-    for i in range(first, m):
+    x = work.zvec  # the candidate as an array, for the solver's ball test
+    x[0], x[1], x[2] = x0, x1, x2
+    for i in range(first_row_to_check(x, n_hard, work.n_ball, work.ball), m):
         r0, r1, r2, b = _filter_row(soft_rows, soft_bounds, hard_rows, hard_bounds, n_hard, i)
         v = r0 * x0 + r1 * x1 + r2 * x2 - b
         if not v > 0.0:
@@ -730,13 +729,8 @@ def commanded_attitude_rows(p, s) -> int:
     for k in range(4):
         camera_point_from_ray_into(s.seen_u[k], s.seen_n[k], s.q_ctrl[2], s.r_meas, cam.r_bc,
                                    cam.r_c_m, lam, s.p_c)
-        for i in range(3):  # w = R_bc p_c + r_c (body axes)
-            los[i] = (cam.r_bc[i, 0] * s.p_c[0] + cam.r_bc[i, 1] * s.p_c[1]
-                      + cam.r_bc[i, 2] * s.p_c[2] + cam.r_c_m[i])
-        w0, w1, w2 = los[0], los[1], los[2]
-        for i in range(3):  # p = R w - preview V_a_hat (inertial)
-            los[i] = (s.r_meas[i, 0] * w0 + s.r_meas[i, 1] * w1 + s.r_meas[i, 2] * w2
-                      - safety.preview_s * s.v_a_hat[i])
+        line_of_sight_into(s.p_c, s.r_meas, cam.r_bc, cam.r_c_m, safety.preview_s, s.v_a_hat,
+                           los)
         count += commanded_view_rows_into(los, s.u_nominal, cam.r_bc, cam.r_c_m,
                                           cam.fov_rectangle, half_u, half_n, yaw, s.soft_rows,
                                           s.soft_bounds, count)

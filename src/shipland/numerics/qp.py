@@ -274,7 +274,7 @@ def _residuals_into(rows, bounds, first, m, n, x, residual) -> None:
 
 
 @kernel
-def _first_row(x, m, n_ball, ball) -> int:
+def first_row_to_check(x: np.ndarray, m: int, n_ball: np.ndarray, ball: np.ndarray) -> int:
     """First row that may be violated at ``x``: ``min(n_ball[0], m)`` when ``x[:3]`` is inside
     ``ball`` (the rows before hold strictly there, so their residuals are negative and they are
     passed over anyway), else 0 (:class:`QPWork`'s ``n_ball`` and ``ball``)."""
@@ -293,8 +293,8 @@ def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_n
     """Inactive row with the largest normalised violation beyond the tolerance, and that
     violation: ``(-1, 0.0)`` when none, ``(i, inf)`` for a zero row with a negative bound.
     Rows with ``a x <= b`` are passed over without computing their norm, and rows the work's
-    ball proves to hold (:func:`_first_row`) without computing their residual."""
-    first = _first_row(x, m, n_ball, ball)
+    ball proves to hold (:func:`first_row_to_check`) without computing their residual."""
+    first = first_row_to_check(x, m, n_ball, ball)
     _residuals_into(rows, bounds, first, m, n, x, residual)
     x_norm = _norm(x, n)
     best = -1

@@ -228,6 +228,13 @@ def _same_names(group: type[NamedTuple], section, **derived):
                     for name in group._fields})
 
 
+def solves_qp(rows: str) -> bool:
+    """Whether the visibility filter's row set (``controller.safety.rows``) is solved by the QP
+    with a row per point (``every_point``, ``commanded_attitude``) rather than projected onto
+    the worst point's row."""
+    return rows in ("every_point", "commanded_attitude")
+
+
 def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
     """Hard rows ``A U <= b`` (m/s^2) of the QP filter: a polyhedron inside the thrust ball
     ``||U|| <= T_max / m`` and the tilt cone of ``limits.max_tilt_deg``
@@ -236,7 +243,7 @@ def polyhedral_limits(cfg: ScenarioConfig) -> tuple[np.ndarray, np.ndarray]:
     are both on."""
     limits = cfg.controller.limits
     if not (limits.limit_command
-            and cfg.controller.safety.rows in ("every_point", "commanded_attitude")):
+            and solves_qp(cfg.controller.safety.rows)):
         return np.zeros((0, 3)), np.zeros(0)
     count = limits.polytope_azimuths * (1 + limits.polytope_elevations)
     rows, bounds = np.zeros((count, 3)), np.zeros(count)
@@ -356,7 +363,7 @@ def build_params(cfg: ScenarioConfig, t0_s: float) -> LoopParams:
                            if models_filter else (0.0, 0.0, 0.0)),
         ),
         safety=_same_names(SafetyParams, ctl.safety,
-                           every_point=ctl.safety.rows in ("every_point", "commanded_attitude"),
+                           every_point=solves_qp(ctl.safety.rows),
                            commanded_attitude=ctl.safety.rows == "commanded_attitude",
                            angle_margin_rad=math.radians(ctl.safety.angle_margin_deg),
                            per_row_slack=ctl.safety.slack == "per_row"),

@@ -553,6 +553,19 @@ def worst_point_axis(c: np.ndarray) -> int:
 
 
 @kernel
+def line_of_sight_into(p_c: np.ndarray, r_bi: np.ndarray, r_bc: np.ndarray, r_c: np.ndarray,
+                       preview_s: float, v_a: np.ndarray, out: np.ndarray) -> None:
+    """``p = R (R_bc p_c + r_c) - preview_s V_a``: the point from the centre of mass (m,
+    inertial) that (C1) needs, carried ``preview_s`` (s) ahead at the relative velocity ``V_a``
+    (m/s; ``p_dot = -V_a``)."""
+    w0, w1, w2 = _lever_arm(p_c, r_bc, r_c)
+    l0, l1, l2 = _mat_vec(r_bi, w0, w1, w2)
+    out[0] = l0 - preview_s * v_a[0]
+    out[1] = l1 - preview_s * v_a[1]
+    out[2] = l2 - preview_s * v_a[2]
+
+
+@kernel
 def _commanded_rotation_t_vec(u0, u1, u2, p0, p1, p2, yaw):
     """``R_c(U)^T p`` with ``R_c = R_46(U) R_z(yaw)``: the zero-yaw attitude (46) of ``U``
     (``R_c e3 = U / ||U||``, :func:`shipland.control.attitude.command_attitude_into`) turned by
