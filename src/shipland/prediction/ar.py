@@ -445,14 +445,8 @@ def _candidate_coef_l1_kernel(
         k = orders[n]
         for i in range(k):
             coef[i] = r_factor[i, kmax]
-        for j in range(k - 1, -1, -1):  # column-oriented: contiguous in Fortran order
-            coef[j] /= r_factor[j, j]
-            for i in range(j):
-                coef[i] -= coef[j] * r_factor[i, j]
-        total = 0.0
-        for i in range(k):
-            total += abs(coef[i])
-        out[n] = total
+        _upper_solve_into(r_factor, k, coef)
+        out[n] = _abs_sum(coef, k)
     return out
 
 
