@@ -58,8 +58,6 @@ from shipland.jit import COMMON_OPTIONS, inner_kernel, kernel
 from shipland.numerics.arrays import put
 from shipland.numerics.qp import (
     DEP_TOL,
-    FEAS_TOL,
-    PATH_TOL,
     QP_INFEASIBLE,
     QP_NOT_CONVEX,
     QP_OPTIMAL,
@@ -74,6 +72,7 @@ from shipland.numerics.qp import (
     row_norm,
     set_guess,
     solve_qp_into,
+    violation_tolerance,
 )
 from shipland.vision.strapdown import (
     angular_acceleration_estimate_into,
@@ -200,13 +199,13 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
     those rows and ``b`` their bounds, ``(A A^T) lam = A u_nominal - b`` (Cholesky, in
     ``work.chol``) and ``u = u_nominal - A^T lam``. The guess is the solution when ``lam >= 0``
     and no other row is violated by more than the solver's own tolerance
-    (:func:`shipland.numerics.qp.solve_qp_into`: ``(a u - b) / ||a|| <= FEAS_TOL (|b| / ||a|| +
-    ||u||) + PATH_TOL ||u_nominal||``; the hard rows are passed over inside the work's ball, as
-    there); the problem being strictly convex, that solution is the solver's, to rounding. Then
-    ``out = u``, the solution is recorded as the solver records its own (``iterations`` 0) and
-    True is returned. False (``out`` untouched) for no guess, rows of the guess that depend on
-    each other (a pivot below ``DEP_TOL^2`` of its diagonal), a negative multiplier or a
-    violated row: the caller solves the QP.
+    (:func:`shipland.numerics.qp.violation_tolerance`: ``(a u - b) / ||a|| <= FEAS_TOL (|b| /
+    ||a|| + ||u||) + PATH_TOL ||u_nominal||``; the hard rows are passed over inside the work's
+    ball, as there); the problem being strictly convex, that solution is the solver's, to
+    rounding. Then ``out = u``, the solution is recorded as the solver records its own
+    (``iterations`` 0) and True is returned. False (``out`` untouched) for no guess, rows of the
+    guess that depend on each other (a pivot below ``DEP_TOL^2`` of its diagonal), a negative
+    multiplier or a violated row: the caller solves the QP.
 
     Between evaluations of the loop the active set rarely changes (after touchdown, the thrust
     cap and a barrier row), and this costs one pass over the rows where the solver takes one
@@ -277,7 +276,8 @@ def _projection_from_guess_into(u_nominal, soft_rows, soft_bounds, n_soft, hard_
         nrm = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
         if not nrm > TINY_ROW:
             return False  # a zero row with a negative bound: the solver says infeasible
-        if v / nrm > FEAS_TOL * (abs(b) / nrm + x_norm) + PATH_TOL * u_norm:
+        inv = 1.0 / nrm
+        if v * inv > violation_tolerance(b, inv, x_norm, u_norm):
             return False
     out[0], out[1], out[2] = x0, x1, x2
     for a in range(q):

@@ -288,6 +288,14 @@ def first_row_to_check(x: np.ndarray, m: int, n_ball: np.ndarray, ball: np.ndarr
 
 
 @kernel
+def violation_tolerance(bound: float, inv_norm: float, x_norm: float,
+                        x_unc_norm: float) -> float:
+    """The normalised violation beyond which a row counts as violated (module docstring):
+    ``FEAS_TOL (|b| / ||a|| + ||x||) + PATH_TOL ||x_unconstrained||``, with ``1 / ||a||`` given."""
+    return FEAS_TOL * (abs(bound) * inv_norm + x_norm) + PATH_TOL * x_unc_norm
+
+
+@kernel
 def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_norm,
                    n_ball, ball) -> tuple[int, float]:
     """Inactive row with the largest normalised violation beyond the tolerance, and that
@@ -309,8 +317,7 @@ def _most_violated(rows, bounds, m, n, x, inv_norm, is_active, residual, x_unc_n
                 return i, np.inf
             continue
         v *= inv
-        tol = FEAS_TOL * (abs(bounds[i]) * inv + x_norm) + PATH_TOL * x_unc_norm
-        if v > tol and v > best_v:
+        if v > violation_tolerance(bounds[i], inv, x_norm, x_unc_norm) and v > best_v:
             best = i
             best_v = v
     return best, best_v
