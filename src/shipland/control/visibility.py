@@ -523,7 +523,7 @@ def filter_with_row_slacks_into(u_nominal: np.ndarray, soft_rows: np.ndarray,
     return status, worst
 
 
-@inner_kernel
+@_inline_kernel
 def rows_violated(p, s, bound) -> bool:
     """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the
     row's scale (checked after every solve)."""
@@ -547,7 +547,7 @@ def _one_row_filter(s, worst, h, h_true_dot, bound):
     return worst, h, h_true_dot, bound, dot3(s.l_row, s.u_applied), active, not solved
 
 
-@inner_kernel
+@_inline_kernel
 def gimbal_filter(p, s):
     """Visibility filter (60)-(66) of the virtual-plane (gimbal) camera, worst point only.
 

@@ -298,7 +298,7 @@ def make_scratch() -> Scratch:
     )
 
 
-@inner_kernel
+@inline_kernel
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
     """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
     d = p.disturbance

@@ -13,7 +13,7 @@ compensated from it (``latency_block``) before the controller reads the features
 from __future__ import annotations
 
 from shipland.dynamics.contact import gear_height
-from shipland.jit import inline_kernel, inner_kernel
+from shipland.jit import inline_kernel
 from shipland.numerics.arrays import put
 from shipland.sim.blocks import (
     attitude_block,
@@ -47,7 +47,7 @@ from shipland.sim.layout import (
 )
 
 
-@inner_kernel
+@inline_kernel
 def closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, xdot, log_now,
                       torque_held, frame) -> None:
     """Derivative of the packed closed-loop state at landing time ``tau`` (s).

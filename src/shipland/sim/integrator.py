@@ -24,7 +24,7 @@ import numpy as np
 from shipland.control.chebyshev import N_BASIS, release_offsets, update_freeze
 from shipland.control.latency import latency_window_into, make_input_ring, record_input
 from shipland.dynamics.contact import touched_down
-from shipland.jit import inner_kernel, kernel
+from shipland.jit import kernel
 from shipland.sim.blocks import CAMERA_FRAME_SIZE, Scratch, camera_frame_into, make_scratch
 from shipland.sim.closed_loop import closed_loop_rates
 from shipland.sim.layout import (
@@ -284,43 +284,68 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
         if p.camera.compensate_latency:  # the observer's inputs of then, the prediction since
             latency_window_into(input_ring, k, dt, p.helicopter.gravity, s.u_delayed,
                                 s.d_delayed, s.latency_dq, s.latency_dv)
-        closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
-                          torque_held, frame_held)
-        y = s.row  # the signals of this step
-        if p.estimator.freeze_rule:
-            for i in range(3):
-                frozen_before[i] = frozen[i]
-            if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
-                             p.estimator.theta_d):
-                closed_loop_rates(tau, x, held, no_freeze, w_hold, w_offset, p, s, k2, log_no,
-                                  torque_held, frame_held)
-                release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
-                closed_loop_rates(tau, x, held, frozen, w_hold, w_offset, p, s, k1, log_yes,
-                                  torque_held, frame_held)
-        for i in range(3):
-            torque_held[i] = y[Y_TORQUE + i]
-        if p.camera.compensate_latency:
-            record_input(input_ring, k, s.u_observer, s.d_hat)
-        # outcomes, judged on the state just logged
-        code = _end_code(x, k1, y, p, stop_at_contact, gear_prev)
-        gear_prev = y[Y_GEAR_HEIGHT]
-        last = code != RUN_COMPLETED or k == n_steps
-        if last or k % log_every == 0:  # the last step is always logged
-            for i in range(y.size):
-                log[row, i] = y[i]
-            row += 1
-        if last:
-            carry.cursor[0] = k + 1
-            carry.cursor[1] = row
-            carry.gear_prev[0] = gear_prev
-            return row, code
-        # RK4 stages, noise and discrete logic held: k2, k3 at tau + dt/2, k4 at tau + dt
-        for j in range(1, 4):
-            advance = dt if j == 3 else 0.5 * dt
-            for i in range(n_x):
-                stage[i] = x[i] + advance * stages[j - 1, i]
-            closed_loop_rates(tau + advance, stage, held, frozen, w_hold, w_offset, p, s,
-                              stages[j], log_no, torque_held, frame_held)
+        # The evaluations of the step, at one call site, so that numba inlines the closed loop
+        # once (a call would pass the parameters and work arrays, about 1100 words, on each of
+        # the four or more evaluations of a step: a quarter of the step's time): the RK4 stage
+        # ``j`` (k1 at x, logged; k2, k3 at tau + dt/2 and k4 at tau + dt, with the noise and
+        # the discrete logic held) and, for the literal freeze rule, the pass of stage 0 that
+        # re-evaluates without the rows it froze (``refreeze`` 1, into k2, not logged) and the
+        # logged pass after their release (``refreeze`` 2).
+        j = 0
+        refreeze = 0
+        point = x
+        while True:
+            if j == 0:
+                advance = 0.0
+                point = x
+                rates = k2 if refreeze == 1 else k1
+                rows_frozen = no_freeze if refreeze == 1 else frozen
+                log_now = log_no if refreeze == 1 else log_yes
+            else:
+                advance = dt if j == 3 else 0.5 * dt
+                for i in range(n_x):
+                    stage[i] = x[i] + advance * stages[j - 1, i]
+                point = stage
+                rates = stages[j]
+                rows_frozen = frozen
+                log_now = log_no
+            closed_loop_rates(tau + advance, point, held, rows_frozen, w_hold, w_offset, p, s,
+                              rates, log_now, torque_held, frame_held)
+            if j == 0:
+                y = s.row  # the signals of this step
+                if refreeze == 0 and p.estimator.freeze_rule:
+                    for i in range(3):
+                        frozen_before[i] = frozen[i]
+                    if update_freeze(frozen, w_hold, s.w_hat, y[Y_D_HAT_RAW:Y_D_HAT_RAW + 3],
+                                     p.estimator.theta_d):
+                        refreeze = 1
+                        continue
+                elif refreeze == 1:
+                    release_offsets(frozen_before, frozen, w_hold, w_offset, s.w_hat)
+                    refreeze = 2
+                    continue
+                for i in range(3):
+                    torque_held[i] = y[Y_TORQUE + i]
+                if p.camera.compensate_latency:
+                    record_input(input_ring, k, s.u_observer, s.d_hat)
+                # outcomes, judged on the state just logged
+                code = _end_code(x, k1, y, p.simulation.divergence_distance_m,
+                                 p.simulation.divergence_rate_radps,
+                                 p.camera.stop_when_target_lost, stop_at_contact, gear_prev)
+                gear_prev = y[Y_GEAR_HEIGHT]
+                last = code != RUN_COMPLETED or k == n_steps
+                if last or k % log_every == 0:  # the last step is always logged
+                    for i in range(y.size):
+                        log[row, i] = y[i]
+                    row += 1
+                if last:
+                    carry.cursor[0] = k + 1
+                    carry.cursor[1] = row
+                    carry.gear_prev[0] = gear_prev
+                    return row, code
+            if j == 3:
+                break
+            j += 1
         for i in range(n_x):
             x[i] += dt / 6.0 * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i]
                                  + stages[3, i])
@@ -334,24 +359,28 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
     return row, RUN_COMPLETED
 
 
-@inner_kernel
-def _end_code(x, x_dot, y, p, stop_at_contact, gear_prev):
+@kernel
+def _end_code(x, x_dot, y, max_distance_m, max_rate_radps, stop_when_target_lost,
+              stop_at_contact, gear_prev):
     """How the run ends at this step (RUN_COMPLETED: it goes on), judged on the state and the
-    signals just computed. A non-finite state with a target point at the camera's depth is put
-    down to that point (a feature divides by its depth)."""
+    signals just computed: farther than ``max_distance_m`` (m) from the deck, a body rate above
+    ``max_rate_radps`` (rad/s), the target lost (with ``stop_when_target_lost``), or contact
+    (with ``stop_at_contact``). A non-finite state with a target point at the camera's depth is
+    put down to that point (a feature divides by its depth). It takes those limits, not the
+    loop's parameters, which a call would pass field by field."""
     if not (_finite(x) and _finite(x_dot)):
         return RUN_TARGET_BEHIND if y[Y_MIN_DEPTH] <= MIN_DEPTH_M else RUN_DIVERGED
     dist2 = 0.0
     for i in range(3):
         dist2 += (y[Y_POSITION + i] - y[Y_SHIP_POSITION + i]) ** 2
-    if dist2 > p.simulation.divergence_distance_m ** 2:
+    if dist2 > max_distance_m ** 2:
         return RUN_RAN_AWAY
     rate = max(abs(x[X_OMEGA]), abs(x[X_OMEGA + 1]), abs(x[X_OMEGA + 2]))
-    if rate > p.simulation.divergence_rate_radps:
+    if rate > max_rate_radps:
         return RUN_SPUN_UP
     if y[Y_MIN_DEPTH] <= MIN_DEPTH_M:
         return RUN_TARGET_BEHIND
-    if p.camera.stop_when_target_lost and y[Y_H] < 0.0:
+    if stop_when_target_lost and y[Y_H] < 0.0:
         return RUN_TARGET_LOST
     if stop_at_contact and touched_down(gear_prev, y[Y_GEAR_HEIGHT]):
         return RUN_LANDED
