@@ -592,6 +592,7 @@ def test_dask_killed_worker_becomes_a_failed_row(reference, tmp_path):
                          dashboard_address=None) as cluster, Client(cluster) as client:
         result = _campaign(tmp_path / "dask", scheduler=client, chunk_size=2,
                            chunk_fn=chunk_killing_one_run)
+        client.wait_for_workers(1, timeout=60)  # the last run lost restarted the worker
         infos = client.run(threadpool_info)  # the restarted worker ran init_worker too
     rows = result.table.sort_by("index").to_pylist()
     assert [r["index"] for r in rows] == list(range(N))

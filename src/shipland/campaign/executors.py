@@ -26,8 +26,9 @@ in flight are run again one by one, each in a process of its own, and a run that
 process too becomes a ``failed`` row with the reason ("worker process died: killed by signal 9
 (SIGKILL; out of memory?)"); then a new pool goes on with the rest. On
 Dask, a chunk whose task raised :class:`distributed.KilledWorker` (the scheduler gave up after
-``distributed.scheduler.allowed-failures`` dead workers) is submitted again one run per task, and
-a run that raises ``KilledWorker`` again is a ``failed`` row.
+``distributed.scheduler.allowed-failures`` dead workers) is submitted again one run per task; a
+run lost again (it may have been queued on a worker that another run killed) is run once more
+with nothing else in flight, and a run lost then is a ``failed`` row.
 
 The chunk function is injectable (``chunk_fn``): the hook for fault tests, which pass a
 module-level function that kills its process on a chosen run and otherwise calls
@@ -232,7 +233,10 @@ class LocalExecutor:
                 if ready.acquire(timeout=STARTUP_POLL_S):
                     warm += 1
                     continue
-                dead = [p.exitcode for p in processes if p.exitcode is not None]
+                # the pool terminates the others once one has died: name the first that died
+                # on its own (not by the pool's SIGTERM) where there is one
+                dead = sorted((p.exitcode for p in processes if p.exitcode is not None),
+                              key=lambda code: code == -signal.SIGTERM)
                 if dead or getattr(self.pool, "_broken", False):
                     code = f"exit code {dead[0]}" if dead else "it failed in its initializer"
                     if dead and dead[0] < 0:
@@ -387,48 +391,69 @@ class DaskExecutor:
 
     def run(self, base: ScenarioConfig, chunks: Chunks) -> Iterator[list[Outcome]]:
         """Yield the outcomes of each chunk as it completes, with at most
-        :attr:`max_in_flight` tasks submitted at a time; a chunk lost to
-        :class:`distributed.KilledWorker` is retried one run per task."""
+        :attr:`max_in_flight` tasks submitted at a time.
+
+        A chunk lost to :class:`distributed.KilledWorker` is retried one run per task. A worker
+        that dies takes with it every task it held, so a run lost again may be one that
+        another run killed: it is run once more alone on the cluster (nothing else in flight),
+        and only a run lost then is a ``failed`` row."""
         from dask.distributed import as_completed
         from distributed import KilledWorker
 
         chunks = iter(chunks)
         singles: deque[Task] = deque()  # runs of a killed chunk, to retry one per task
-        futures: dict[Any, tuple[list[Task], bool]] = {}
+        suspects: deque[Task] = deque()  # runs lost again, to retry with nothing beside them
+        futures: dict[Any, tuple[list[Task], int]] = {}
         completed = as_completed()
 
+        def submit(chunk: list[Task], mode: int) -> None:
+            # the configuration travels with each task (4 kB): data scattered to a worker
+            # that then dies would be lost with it
+            future = self.client.submit(self.chunk_fn, base, chunk, pure=False)
+            futures[future] = (chunk, mode)
+            completed.add(future)
+
         def top_up() -> None:
+            if any(mode == _ISOLATED for _, mode in futures.values()):
+                return
+            if suspects:  # drain, then one suspect alone
+                if not futures:
+                    submit([suspects.popleft()], _ISOLATED)
+                return
             while len(futures) < self.max_in_flight:
                 if singles:
-                    chunk, alone = [singles.popleft()], True
-                else:
-                    chunk, alone = next(chunks, None), False
-                    if chunk is None:
-                        return
-                # the configuration travels with each task (4 kB): data scattered to a worker
-                # that then dies would be lost with it
-                future = self.client.submit(self.chunk_fn, base, list(chunk), pure=False)
-                futures[future] = (list(chunk), alone)
-                completed.add(future)
+                    submit([singles.popleft()], _SINGLE)
+                    continue
+                chunk = next(chunks, None)
+                if chunk is None:
+                    return
+                submit(list(chunk), _CHUNK)
 
         try:
             top_up()
-            for future in completed:
-                chunk, alone = futures.pop(future)
+            while futures:
+                future = next(completed)
+                chunk, mode = futures.pop(future)
                 try:
                     outcomes = future.result()
                 except KilledWorker as exc:
-                    if alone:  # "Attempted to run task ... but all those workers died ..."
+                    outcomes = None
+                    if mode == _CHUNK:
+                        singles.extend(chunk)
+                    elif mode == _SINGLE:
+                        suspects.extend(chunk)
+                    else:  # "Attempted to run task ... but all those workers died ..."
                         text = " ".join(str(exc).split(". ")[0].split()).rstrip(".")
                         outcomes = [(chunk[0][0], {}, f"worker process died: KilledWorker: {text}")]
-                    else:
-                        singles.extend(chunk)
-                        outcomes = None
                 if outcomes is not None:
                     yield outcomes
                 top_up()
         finally:
             self.client.cancel(list(futures))
+
+
+# How the Dask executor submitted a task: a chunk, a run of a killed chunk, a run alone.
+_CHUNK, _SINGLE, _ISOLATED = 0, 1, 2
 
 
 def make_executor(workers: int | None = None, scheduler: Any = None,
