@@ -207,7 +207,7 @@ def test_descent_feed_forward_is_the_set_points_acceleration(horizontal_error_m)
     def rate(q):
         return descent_rate(horizontal_error_m, q, q, args["desired_depth_m"], args["gate_min_m"],
                             args["gate_slope"], args["rate_min_mps"], args["rate_max_mps"],
-                            args["rate_gain"], args["overshoot_m"])
+                            args["rate_gain"], args["overshoot_m"], 0.0)
 
     dt = 1e-4
     q = np.empty(80001)
@@ -227,6 +227,28 @@ def test_descent_feed_forward_is_the_set_points_acceleration(horizontal_error_m)
     smooth = (np.abs(proportional - 0.6) > 1e-3) & (np.abs(proportional - 0.15) > 1e-3)
     assert (accel[smooth] > 0).any() and (accel[smooth] == 0).any()  # both regimes seen
     np.testing.assert_allclose(accel[smooth], accel_fd[smooth], atol=1e-5)
+
+
+def test_committed_descent_goes_on_whatever_the_alignment():
+    """``descent.commit_height_m``: within it above z* the gate is open (the gate-free rate),
+    above it the gate holds as before; 0 leaves the gate as it was at every height."""
+    from shipland.control.descent import descent_rate
+
+    def rate(error, ref, commit):
+        return descent_rate(error, ref, ref, 0.1, 0.04, 1.0, 0.15, 0.6, 0.5, 0.15, commit)
+
+    assert rate(0.045, 0.115, 0.02) == 0.15  # committed: misaligned, but 1.5 cm from the deck
+    assert rate(0.045, 0.115, 0.0) == 0.0  # the gate holds
+    assert rate(0.045, 0.13, 0.02) == 0.0  # above the commit height: the gate holds
+    assert rate(0.02, 0.13, 0.02) == rate(0.02, 0.13, 0.0) == pytest.approx(0.15 * 0.75)
+    assert rate(0.045, 0.09, 0.02) == 0.15  # below z* too, down to z* - overshoot
+    assert rate(0.0, 0.1 - 0.15, 0.02) == 0.0
+    for ref in np.linspace(-0.04, 1.0, 50):  # commit 0: the gate of the module's docstring
+        for error in (0.0, 0.03, 0.05):
+            allowed = max(0.04, 1.0 * max(ref - 0.1, 0.0))
+            gate = max(0.0, 1.0 - (error / allowed) ** 2)
+            expected = gate * min(max(0.5 * (ref - 0.1), 0.15), 0.6)
+            assert rate(error, ref, 0.0) == pytest.approx(expected, rel=1e-15, abs=1e-300)
 
 
 def test_descent_feed_forward_takes_the_descent_out_of_d_hat():

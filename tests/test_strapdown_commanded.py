@@ -115,6 +115,39 @@ def test_yaw_is_aligned_only_near_the_deck():
         load_scenario("A", {"controller.attitude.yaw_align_depths_m": [0.5, 1.0]})
 
 
+def test_nominal_length_keeps_the_direction_at_the_closest_length():
+    """``safety.nominal_length``: U_con along its own direction at k = U . U_con / ||U_con||^2
+    (the point of that ray closest to U), k within [0, 1], and U_con = U left alone; the
+    barriers at the commanded attitude are the same for every k > 0."""
+    from shipland.control.visibility import nominal_length_into
+
+    rng = np.random.default_rng(1)
+    for u, p in _draws(10):
+        u_con = u + np.cross(u, rng.normal(size=3))  # turned by the filter: normal to U
+        out = u_con.copy()
+        nominal_length_into(u, out)
+        k = u @ u_con / (u_con @ u_con)
+        assert 0.0 < k < 1.0  # the turn made the QP's U_con longer than the closest point
+        np.testing.assert_allclose(out, k * u_con, rtol=1e-14)
+        # no closer point on the ray; the image at the commanded attitude does not change
+        assert np.linalg.norm(out - u) <= np.linalg.norm(u_con - u)
+        for scale in (0.9, 1.1):
+            assert np.linalg.norm(out - u) <= np.linalg.norm(scale * out - u)
+        before = commanded_view_barriers(p, *u_con, np.eye(3), np.zeros(3), True, 0.5, 0.4, 0.1)
+        after = commanded_view_barriers(p, *out, np.eye(3), np.zeros(3), True, 0.5, 0.4, 0.1)
+        np.testing.assert_allclose(after, before, atol=1e-12)
+    u = np.array([0.3, -0.2, 9.8])
+    same = u.copy()
+    nominal_length_into(u, same)
+    assert same.tobytes() == u.tobytes()
+    shorter = 0.5 * u  # shortened (a thrust limit): never lengthened
+    nominal_length_into(u, shorter)
+    np.testing.assert_array_equal(shorter, 0.5 * u)
+    away = -u  # pointing away from U: the closest length is 0
+    nominal_length_into(u, away)
+    np.testing.assert_array_equal(away, np.zeros(3))
+
+
 def test_clip_into_bounds_each_entry():
     values = np.array([3.0, -30.0, 0.5, -0.5])
     clip_into(values, 2.0)

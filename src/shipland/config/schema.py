@@ -603,6 +603,14 @@ class SafetyConfig(_Model):
         description="every_point, rows that cannot all hold: each barrier row relaxed by its own "
         "slack (per_row) or all by one (shared, which trades a binding row for others)",
     )
+    nominal_length: bool = Field(
+        default=False,
+        description="commanded_attitude: the barriers depend on the direction of U only, so "
+        "U_con is taken along the direction the QP found at the length closest to U, "
+        "k = U . U_con / ||U_con||^2 of U_con (k within [0, 1]), instead of the length the "
+        "rows linearised at U leave (which adds about ||U_con - U||^2 / (2 ||U||) of thrust "
+        "where the filter turns U; false: the QP's U_con)",
+    )
 
 
 class LimitsConfig(_Model):
@@ -634,6 +642,12 @@ class DescentConfig(_Model):
     rate_max_mps: PositiveFloat = 0.6
     rate_gain: PositiveFloat = Field(default=0.5, description="1/s: rate per metre of height")
     overshoot_m: NonNegativeFloat = 0.15
+    commit_height_m: NonNegativeFloat = Field(
+        default=0.0,
+        description="m: once the set-point is this close above z* (q_d,z - z* <= commit), the "
+        "gate no longer holds the descent and it goes on to contact at the gate-free rate "
+        "(0: the gate holds to the end)",
+    )
     feed_forward: bool = Field(
         default=False,
         description="add the set-point's acceleration q_d,z_ddot to U (else D_hat has to learn "

@@ -13,6 +13,13 @@ so the image offset ``e_h / q_z`` stays bounded on the way down, the last centim
 alignment within ``gate_min``, and the touchdown is slow. It stops at ``z* - overshoot`` below
 the deck, so that the gear really meets it.
 
+Once the set-point is within ``commit`` above the deck (``q_d,z - z* <= commit``) the gate is
+open (``gate = 1``) whatever ``e_h``: the descent is committed to contact. With a body-fixed
+camera the target fills most of the image there, and the view leaves too little tilt to reject
+the lateral disturbance: a gate that closes then holds the helicopter a centimetre above the
+deck while it drifts until the target leaves the view, where going on touches down within the
+tolerance in a fraction of a second (``commit = 0``: the gate holds to the end).
+
 The set-point's acceleration is the reference's own: with the gate held, where the rate is
 proportional, ``q_d,z_dot = -gate rate_gain (q_d,z - z*)`` and so
 ``q_d,z_ddot = gate rate_gain rate = rate^2 / (q_d,z - z*)`` (zero where it is clipped).
@@ -36,7 +43,7 @@ DESCENT_STATE = (
 def descent_rate(horizontal_error_m: float, height_m: float, height_ref_m: float,
                  desired_depth_m: float, gate_min_m: float, gate_slope: float,
                  rate_min_mps: float, rate_max_mps: float, rate_gain: float,
-                 overshoot_m: float) -> float:
+                 overshoot_m: float, commit_height_m: float) -> float:
     """Rate of descent (m/s, >= 0) of the height set-point ``q_d,z`` (m).
 
     Parameters
@@ -47,15 +54,19 @@ def descent_rate(horizontal_error_m: float, height_m: float, height_ref_m: float
         ``q_z`` (m), camera above the target.
     height_ref_m : float
         The set-point ``q_d,z`` (m).
+    commit_height_m : float
+        The gate is open once ``q_d,z - z* <= commit_height_m`` (m; 0: never).
     """
     if height_ref_m <= desired_depth_m - overshoot_m:
         return 0.0
+    rate = min(max(rate_gain * (height_ref_m - desired_depth_m), rate_min_mps), rate_max_mps)
+    if commit_height_m > 0.0 and height_ref_m - desired_depth_m <= commit_height_m:  # committed
+        return rate
     allowed = max(gate_min_m, gate_slope * max(height_m - desired_depth_m, 0.0))
     ratio = horizontal_error_m / allowed
     gate = 1.0 - ratio * ratio
     if gate <= 0.0:
         return 0.0
-    rate = min(max(rate_gain * (height_ref_m - desired_depth_m), rate_min_mps), rate_max_mps)
     return gate * rate
 
 

@@ -777,11 +777,42 @@ def _report(p, s, n_soft, sound, limited, slack):
             s.u_applied, p.helicopter.thrust_max_n / p.helicopter.mass_kg, p.limits.max_tilt_tan)
         relaxed = True
         slack = np.nan
+    elif p.safety.nominal_length and p.safety.commanded_attitude:
+        nominal_length_into(s.u_nominal, s.u_applied)
     acted = False
     for i in range(3):
         acted = acted or s.u_applied[i] != s.u_nominal[i]
     return (s.soft_bounds[best], dot3(s.soft_rows[best], s.u_applied), acted, limited,
             relaxed, slack)
+
+
+@kernel
+def nominal_length_into(u_nominal: np.ndarray, u: np.ndarray) -> None:
+    """``U_con`` (``u``, m/s^2, in place) at the length along its direction closest to ``U``:
+    ``k U_con`` with ``k = U . U_con / ||U_con||^2`` within ``[0, 1]``
+    (``safety.nominal_length``); nothing where ``U_con = U``.
+
+    The barriers at the commanded attitude (C1)-(C3) of :mod:`shipland.vision.strapdown` depend
+    on the direction of ``U`` only (the attitude (46) is that of the thrust axis), so every
+    ``k U_con`` with ``k > 0`` sees the same image, and the tilt limit holds for all of them;
+    ``k <= 1`` keeps the thrust limit. The rows, linearised at ``U``, are normal to ``U``
+    (``grad h . U = 0``), so the QP turns ``U`` by moving it across: ``||U_con||^2 = ||U||^2 +
+    ||U_con - U||^2``. Turned by the angle ``phi``, that is ``1 / cos(phi)`` times the thrust
+    of ``U`` where ``cos(phi)`` is the length closest to it: the filter would climb (or brake a
+    descent) whenever it turns the command, the more the more it turns (at the deck, 1.9 m/s^2
+    for a turn of 25 deg lifts the gear off the deck)."""
+    same = True
+    for i in range(3):
+        same = same and u[i] == u_nominal[i]
+    if same:
+        return
+    uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
+    if not uu > 0.0:
+        return
+    k = (u_nominal[0] * u[0] + u_nominal[1] * u[1] + u_nominal[2] * u[2]) / uu
+    k = min(max(k, 0.0), 1.0)
+    for i in range(3):
+        u[i] *= k
 
 
 @_inline_kernel

@@ -468,7 +468,7 @@ def set_point_block(x, xdot, p, s) -> float:
             np.sqrt(s.q_ctrl[0] ** 2 + s.q_ctrl[1] ** 2), s.q_ctrl[2], x[X_DESCENT_REF],
             p.camera.desired_depth_m, p.descent.gate_min_m, p.descent.gate_slope,
             p.descent.rate_min_mps, p.descent.rate_max_mps, p.descent.rate_gain,
-            p.descent.overshoot_m)
+            p.descent.overshoot_m, p.descent.commit_height_m)
         xdot[X_DESCENT_REF] = -rate
         if p.descent.feed_forward:
             set_point_accel = descent_acceleration(

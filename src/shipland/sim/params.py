@@ -172,6 +172,7 @@ class SafetyParams(NamedTuple):
     preview_s: float
     slack_weight: float
     per_row_slack: bool
+    nominal_length: bool  # commanded_attitude: U_con at the length closest to U
 
 
 class LimitsParams(NamedTuple):
@@ -195,6 +196,7 @@ class DescentParams(NamedTuple):
     rate_max_mps: float
     rate_gain: float
     overshoot_m: float
+    commit_height_m: float
     feed_forward: bool
 
 
