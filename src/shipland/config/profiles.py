@@ -105,6 +105,20 @@ CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
                                 "controller.safety.angle_margin_deg": 2.0,
                                 "controller.descent.gate_min_m": 0.04,
                                 "controller.safety.preview_s": 0.1,
+                                # the deck case (issue #15): the rows, linearised at U, are
+                                # normal to U, so where the filter turns U by phi it also
+                                # lengthens it by 1 / cos(phi): at the deck 1.9 m/s^2 more
+                                # thrust lifted the gear off, the helicopter drifted and the
+                                # view was lost. U_con at the length closest to U (the rows
+                                # see only its direction), and a descent that goes on once the
+                                # set-point is within 3 cm of the deck, where a closing gate
+                                # held the gear 2-10 mm above it while it drifted. Tuned on
+                                # master seeds 0, 2 and 3: rectangle B seed 2 197/200 ->
+                                # 200/200 (198/200 with nominal_length alone, 199/200 with a
+                                # 2 cm commit), B seed 3 and A seed 0 200/200; circle B seed 2
+                                # 199/200 -> 200/200, B seed 3 and A seed 0 200/200
+                                "controller.safety.nominal_length": True,
+                                "controller.descent.commit_height_m": 0.03,
                                 # the torque demand within the plant's 20 N m: in the first
                                 # 0.1 s D_hat and U swing and Q_c turns at up to 2 rad/s, and
                                 # the feed-forward J R_e Omega_c_dot of (52) asked for up to
