@@ -342,6 +342,35 @@ def test_body_fixed_camera_campaign_meets_the_goals(tmp_path, scenario, t0, seed
     assert (table["peak_torque_demand_nm"] <= 20.0).all()
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario, t0, seed", [("A", "95", 7), ("B", "130", 11),
+                                                ("B", "130", 101)])
+def test_body_fixed_rectangular_sensor_campaign_meets_the_goals(tmp_path, scenario, t0, seed):
+    """Issue #15, the rectangular 4:3 sensor (``camera.fov_shape = "rectangle"``, 6 x 4.5 mm)
+    on held-out master seeds: the improved profile with a body-fixed camera (its preset: the
+    command at the length closest to U, the descent committed in the last 3 cm) keeps h_c >= 0
+    at every step and touches down within 5 cm at <= 0.5 m/s within 15 s in at least 99 % of
+    200 runs, with the passed-on command within its thrust and tilt limits and the torque
+    demand within the plant's limit in every run. B seed 101 gave 195/200 before."""
+    from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
+
+    assert seed in HELD_OUT_MASTER_SEEDS
+    out = tmp_path / scenario
+    code = main(["campaign", scenario, "--runs", "200", "--t0", t0, "--profile", "improved",
+                 "--camera", "strapdown", "--set", "camera.fov_shape=rectangle",
+                 "--seed", str(seed), "--out", str(out),
+                 "--no-progress", "--no-plots", "--no-report"])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["h_nonnegative"]["fraction"] >= 0.99
+    assert summary["touchdown_goals"]["count"] >= 198
+    table = pq.read_table(sorted((out / "runs").glob("*.parquet"))).to_pandas()
+    assert len(table) == 200
+    assert (table["thrust_margin"] >= -1e-12).all()
+    assert (table["tilt_margin_deg"] >= -1e-9).all()
+    assert (table["peak_torque_demand_nm"] <= 20.0).all()
+
+
 # --- failures, summary, figures -----------------------------------------------------------------
 
 def test_failing_runs_are_recorded_and_the_others_complete(tmp_path):

@@ -72,7 +72,7 @@ PROFILES: dict[str, dict[str, Any]] = {
 TUNING_MASTER_SEEDS: tuple[int, ...] = (0, 2, 3)  # 2, 3: the body-fixed preset (issue #15)
 TUNING_RUN_SEEDS: tuple[int, ...] = (0, 1)
 #: Master seeds never used for tuning, on which the campaign goals are checked.
-HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11)
+HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11, 101)  # 101: the body-fixed checks (issue #15)
 
 # Extra presets of a profile for one camera model. A body-fixed camera turns with the body, so its
 # image moves by about lambda tan(tilt) when the helicopter tilts (2.2 mm at 35 deg, against a

@@ -799,8 +799,16 @@ def nominal_length_into(u_nominal: np.ndarray, u: np.ndarray) -> None:
     (``grad h . U = 0``), so the QP turns ``U`` by moving it across: ``||U_con||^2 = ||U||^2 +
     ||U_con - U||^2``. Turned by the angle ``phi``, that is ``1 / cos(phi)`` times the thrust
     of ``U`` where ``cos(phi)`` is the length closest to it: the filter would climb (or brake a
-    descent) whenever it turns the command, the more the more it turns (at the deck, 1.9 m/s^2
-    for a turn of 25 deg lifts the gear off the deck)."""
+    descent) whenever it turns the command, the more the more it turns (at the deck, a turn of
+    27 deg took U_z from 8.8 to 10.7 m/s^2 and lifted the gear off the deck, issue #15).
+
+    Parameters
+    ----------
+    u_nominal : ndarray, shape (3,)
+        The nominal ``U`` (28) (m/s^2, inertial).
+    u : ndarray, shape (3,)
+        The filter's ``U_con`` (m/s^2), scaled in place.
+    """
     same = True
     for i in range(3):
         same = same and u[i] == u_nominal[i]
