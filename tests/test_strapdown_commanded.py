@@ -117,7 +117,7 @@ def test_yaw_is_aligned_only_near_the_deck():
 
 def test_nominal_length_keeps_the_direction_at_the_closest_length():
     """``safety.nominal_length``: U_con along its own direction at k = U . U_con / ||U_con||^2
-    (the point of that ray closest to U), k within [0, 1], and U_con = U left alone; the
+    (the point of that ray closest to U), k at most 1, and U_con = U or k <= 0 left alone; the
     barriers at the commanded attitude are the same for every k > 0."""
     from shipland.control.visibility import nominal_length_into
 
@@ -143,9 +143,13 @@ def test_nominal_length_keeps_the_direction_at_the_closest_length():
     shorter = 0.5 * u  # shortened (a thrust limit): never lengthened
     nominal_length_into(u, shorter)
     np.testing.assert_array_equal(shorter, 0.5 * u)
-    away = -u  # pointing away from U: the closest length is 0
+    away = -u  # pointing away from U: the closest length, 0, would pass on no thrust
     nominal_length_into(u, away)
-    np.testing.assert_array_equal(away, np.zeros(3))
+    np.testing.assert_array_equal(away, -u)  # the QP's own answer is kept
+    across = np.array([9.8, 0.0, -0.3])  # turned by a little more than 90 deg: the same
+    before = across.copy()
+    nominal_length_into(np.array([0.0, 0.0, 9.8]), across)
+    np.testing.assert_array_equal(across, before)
 
 
 def test_clip_into_bounds_each_entry():

@@ -607,9 +607,10 @@ class SafetyConfig(_Model):
         default=False,
         description="commanded_attitude: the barriers depend on the direction of U only, so "
         "U_con is taken along the direction the QP found at the length closest to U, "
-        "k = U . U_con / ||U_con||^2 of U_con (k within [0, 1]), instead of the length the "
-        "rows linearised at U leave (which adds about ||U_con - U||^2 / (2 ||U||) of thrust "
-        "where the filter turns U; false: the QP's U_con)",
+        "k = U . U_con / ||U_con||^2 of U_con (k at most 1; U_con kept where k <= 0), "
+        "instead of the length the rows linearised at U leave (which adds about "
+        "||U_con - U||^2 / (2 ||U||) of thrust where the filter turns U; false: the QP's "
+        "U_con)",
     )
 
 

@@ -789,8 +789,9 @@ def _report(p, s, n_soft, sound, limited, slack):
 @kernel
 def nominal_length_into(u_nominal: np.ndarray, u: np.ndarray) -> None:
     """``U_con`` (``u``, m/s^2, in place) at the length along its direction closest to ``U``:
-    ``k U_con`` with ``k = U . U_con / ||U_con||^2`` within ``[0, 1]``
-    (``safety.nominal_length``); nothing where ``U_con = U``.
+    ``k U_con`` with ``k = U . U_con / ||U_con||^2`` at most 1 (``safety.nominal_length``);
+    nothing where ``U_con = U``, and nothing where ``k <= 0`` (``U_con`` turned by 90 deg or
+    more from ``U``, where the closest length would pass on no thrust at all).
 
     The barriers at the commanded attitude (C1)-(C3) of :mod:`shipland.vision.strapdown` depend
     on the direction of ``U`` only (the attitude (46) is that of the thrust axis), so every
@@ -818,7 +819,9 @@ def nominal_length_into(u_nominal: np.ndarray, u: np.ndarray) -> None:
     if not uu > 0.0:
         return
     k = (u_nominal[0] * u[0] + u_nominal[1] * u[1] + u_nominal[2] * u[2]) / uu
-    k = min(max(k, 0.0), 1.0)
+    if not k > 0.0:  # turned by 90 deg or more: the closest length would be no thrust at all
+        return
+    k = min(k, 1.0)
     for i in range(3):
         u[i] *= k
 
