@@ -293,7 +293,6 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
         # logged pass after their release (``refreeze`` 2).
         j = 0
         refreeze = 0
-        point = x
         while True:
             if j == 0:
                 advance = 0.0
