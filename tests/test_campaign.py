@@ -317,19 +317,14 @@ def test_improved_profile_campaign_meets_the_goals(tmp_path, scenario, t0, seed)
     assert summary["touchdown_goals"]["count"] == 200
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("scenario, t0, seed", [("A", "95", 7), ("B", "130", 11)])
-def test_body_fixed_camera_campaign_meets_the_goals(tmp_path, scenario, t0, seed):
-    """Issue #15 on held-out master seeds: the improved profile with a body-fixed camera
-    (circular view, its preset) keeps h_c >= 0 at every step and touches down within 5 cm at
-    <= 0.5 m/s within 15 s in at least 99 % of 200 runs, with the passed-on command within its
-    thrust and tilt limits and the torque demand within the plant's limit in every run."""
+def _assert_body_fixed_campaign_meets_the_goals(out, scenario, t0, seed, *extra):
+    """The goals of issue #15 for a 200-run campaign of the improved profile with the
+    body-fixed camera (``extra``: more CLI arguments) on held-out master seed ``seed``."""
     from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
 
     assert seed in HELD_OUT_MASTER_SEEDS
-    out = tmp_path / scenario
     code = main(["campaign", scenario, "--runs", "200", "--t0", t0, "--profile", "improved",
-                 "--camera", "strapdown", "--seed", str(seed), "--out", str(out),
+                 "--camera", "strapdown", *extra, "--seed", str(seed), "--out", str(out),
                  "--no-progress", "--no-plots", "--no-report"])
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
@@ -340,6 +335,16 @@ def test_body_fixed_camera_campaign_meets_the_goals(tmp_path, scenario, t0, seed
     assert (table["thrust_margin"] >= -1e-12).all()
     assert (table["tilt_margin_deg"] >= -1e-9).all()
     assert (table["peak_torque_demand_nm"] <= 20.0).all()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario, t0, seed", [("A", "95", 7), ("B", "130", 11)])
+def test_body_fixed_camera_campaign_meets_the_goals(tmp_path, scenario, t0, seed):
+    """Issue #15 on held-out master seeds: the improved profile with a body-fixed camera
+    (circular view, its preset) keeps h_c >= 0 at every step and touches down within 5 cm at
+    <= 0.5 m/s within 15 s in at least 99 % of 200 runs, with the passed-on command within its
+    thrust and tilt limits and the torque demand within the plant's limit in every run."""
+    _assert_body_fixed_campaign_meets_the_goals(tmp_path / scenario, scenario, t0, seed)
 
 
 @pytest.mark.slow
@@ -352,23 +357,8 @@ def test_body_fixed_rectangular_sensor_campaign_meets_the_goals(tmp_path, scenar
     at every step and touches down within 5 cm at <= 0.5 m/s within 15 s in at least 99 % of
     200 runs, with the passed-on command within its thrust and tilt limits and the torque
     demand within the plant's limit in every run. B seed 101 gave 195/200 before."""
-    from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
-
-    assert seed in HELD_OUT_MASTER_SEEDS
-    out = tmp_path / scenario
-    code = main(["campaign", scenario, "--runs", "200", "--t0", t0, "--profile", "improved",
-                 "--camera", "strapdown", "--set", "camera.fov_shape=rectangle",
-                 "--seed", str(seed), "--out", str(out),
-                 "--no-progress", "--no-plots", "--no-report"])
-    assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["h_nonnegative"]["fraction"] >= 0.99
-    assert summary["touchdown_goals"]["count"] >= 198
-    table = pq.read_table(sorted((out / "runs").glob("*.parquet"))).to_pandas()
-    assert len(table) == 200
-    assert (table["thrust_margin"] >= -1e-12).all()
-    assert (table["tilt_margin_deg"] >= -1e-9).all()
-    assert (table["peak_torque_demand_nm"] <= 20.0).all()
+    _assert_body_fixed_campaign_meets_the_goals(tmp_path / scenario, scenario, t0, seed,
+                                                "--set", "camera.fov_shape=rectangle")
 
 
 # --- failures, summary, figures -----------------------------------------------------------------
