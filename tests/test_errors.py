@@ -176,6 +176,23 @@ def test_zero_quaternion_norm_ends_the_run_diverged_not_raising():
     assert code == RUN_DIVERGED and n_logged >= 1
 
 
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan, -np.nan])
+@pytest.mark.parametrize("where", [0, 1, 2, 3, 7, 8, 161, 162])
+def test_finite_check_of_the_state_agrees_with_numpy(bad, where):
+    """The integrator's check of the state (integer bits, vectorised) says what np.isfinite
+    says, next to the extremes of the finite numbers (the largest, the smallest subnormal, -0)."""
+    from shipland.sim.integrator import _finite
+
+    rng = np.random.default_rng(where)
+    v = rng.normal(size=163) * 10.0 ** rng.integers(-300, 300, size=163)
+    v[[5, 6, 9]] = [np.finfo(float).max, -np.finfo(float).max, 5e-324]
+    v[10] = -0.0
+    assert _finite(v) and np.isfinite(v).all()
+    v[where] = bad
+    assert not _finite(v)
+    assert not _finite(v[:where + 1]) and _finite(v[:where])
+
+
 def test_zero_thrust_vector_gives_nan_not_an_exception():
     from shipland.control.attitude import command_attitude
 

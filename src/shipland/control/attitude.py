@@ -146,8 +146,9 @@ def _mat3_vec(m, v, i) -> float:
 
 @kernel
 def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inertia, beta, k_s,
-                         varpi, torque, s2) -> None:
-    """Sliding-mode torque (52) with ``s2 = eta_e + beta Omega_e`` (written into ``s2``).
+                         varpi, torque, s2, s2_tanh) -> None:
+    """Sliding-mode torque (52) with ``s2 = eta_e + beta Omega_e`` (written into ``s2``, and
+    ``Tanh(s2 / varpi)`` into ``s2_tanh`` for the adaptive law (53)).
 
     ``tau = -(k_s/beta) s2 + S(Omega) J Omega - J S(Omega_e) R_e Omega_c + J R_e Omega_c_dot
     - (1/(2 beta)) J (eta0e I + S(eta_e)) Omega_e - d_tau_hat o Tanh(s2 / varpi)``.
@@ -158,6 +159,8 @@ def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inert
         Diagonal of ``J`` (kg m^2).
     torque : ndarray, shape (3,)
         Output, N m.
+    s2, s2_tanh : ndarray, shape (3,)
+        Output: the sliding variable and ``Tanh(s2 / varpi)``.
     """
     eta0e = q_e[0]
     e1, e2, e3 = q_e[1], q_e[2], q_e[3]
@@ -175,18 +178,20 @@ def attitude_torque_into(q_e, r_e, omega, omega_c, omega_c_dot, d_tau_hat, inert
     quat_rate = (eta0e * oe0 + e2 * oe2 - e3 * oe1, eta0e * oe1 + e3 * oe0 - e1 * oe2,
                  eta0e * oe2 + e1 * oe1 - e2 * oe0)  # (eta0e I + S(eta_e)) Omega_e
     for i in range(3):
+        s2_tanh[i] = np.tanh(s2[i] / varpi)
         torque[i] = (
             -(k_s / beta) * s2[i]
             + gyro[i]
             - inertia[i] * transport[i]
             + inertia[i] * _mat3_vec(r_e, omega_c_dot, i)
             - inertia[i] * quat_rate[i] / (2.0 * beta)
-            - d_tau_hat[i] * np.tanh(s2[i] / varpi)
+            - d_tau_hat[i] * s2_tanh[i]
         )
 
 
 @kernel
-def adaptive_bound_rate_into(s2, d_tau_hat, gamma, beta, k_d, varpi, out) -> None:
-    """Adaptive law (53): ``d_tau_hat_dot = gamma beta (s2 o Tanh(s2/varpi) - k_d d_tau_hat)``."""
+def adaptive_bound_rate_into(s2, s2_tanh, d_tau_hat, gamma, beta, k_d, out) -> None:
+    """Adaptive law (53): ``d_tau_hat_dot = gamma beta (s2 o Tanh(s2/varpi) - k_d d_tau_hat)``,
+    with ``Tanh(s2/varpi)`` from :func:`attitude_torque_into` (``s2_tanh``)."""
     for i in range(3):
-        out[i] = gamma * beta * (s2[i] * np.tanh(s2[i] / varpi) - k_d * d_tau_hat[i])
+        out[i] = gamma * beta * (s2[i] * s2_tanh[i] - k_d * d_tau_hat[i])

@@ -68,21 +68,23 @@ def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
 
 @kernel
 def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -> None:
-    """``W_hat = (chi/k_gamma)(M + zeta2_dot Phi^T) - sigma chi N``, shape (3, 19)."""
+    """``W_hat = (chi/k_gamma)(M + zeta2_dot Phi^T) - sigma chi N``, shape (3, 19), from ``M``
+    and ``N`` as the state holds them: flat, (57,) row-major."""
     c = chi / k_gamma
     for r in range(3):
         for j in range(N_BASIS):
-            w[r, j] = c * (m_int[r, j] + zeta2_dot[r] * phi[j]) - sigma * chi * n_int[r, j]
+            w[r, j] = (c * (m_int[r * N_BASIS + j] + zeta2_dot[r] * phi[j])
+                       - sigma * chi * n_int[r * N_BASIS + j])
 
 
 @kernel
 def weight_integral_rate_into(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2, out) -> None:
     """``M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T``,
-    shape (3, 19)."""
+    (3, 19) written flat into ``out`` (57,), row-major, as the state holds ``M``."""
     for r in range(3):
         g = l1 * zeta2[r] + l2 * zeta2_dot[r] + alpha * alpha * delta1[r]
         for j in range(N_BASIS):
-            out[r, j] = g * phi[j] - zeta2_dot[r] * dphi[j]
+            out[r * N_BASIS + j] = g * phi[j] - zeta2_dot[r] * dphi[j]
 
 
 @kernel

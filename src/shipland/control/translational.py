@@ -44,13 +44,19 @@ def saturating_term(zeta1_i, zeta1_dot_i, k_alpha, k_beta, k_m, k_n) -> float:
 
 
 @kernel
-def zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, zeta2_dot, k_alpha, k_beta, k_m, k_n, l1,
-                            l2, out) -> None:
-    """Auxiliary system (23): ``zeta1_ddot = -k_alpha Tanh(.) - k_beta Tanh(.) + l1 zeta2
-    + l2 zeta2_dot``, m/s^2."""
+def saturating_terms_into(zeta1, zeta1_dot, k_alpha, k_beta, k_m, k_n, out) -> None:
+    """:func:`saturating_term` of each component, m/s^2: (23) and (28) share it, so the closed
+    loop computes it once per evaluation (four tanh per component otherwise)."""
     for i in range(3):
-        out[i] = (-saturating_term(zeta1[i], zeta1_dot[i], k_alpha, k_beta, k_m, k_n)
-                  + l1 * zeta2[i] + l2 * zeta2_dot[i])
+        out[i] = saturating_term(zeta1[i], zeta1_dot[i], k_alpha, k_beta, k_m, k_n)
+
+
+@kernel
+def zeta1_acceleration_into(saturating, zeta2, zeta2_dot, l1, l2, out) -> None:
+    """Auxiliary system (23): ``zeta1_ddot = -k_alpha Tanh(.) - k_beta Tanh(.) + l1 zeta2
+    + l2 zeta2_dot``, m/s^2, with the saturating terms of :func:`saturating_terms_into`."""
+    for i in range(3):
+        out[i] = -saturating[i] + l1 * zeta2[i] + l2 * zeta2_dot[i]
 
 
 @kernel
@@ -72,10 +78,11 @@ def zeta2_acceleration(s1, zeta2, zeta2_dot, delta1, alpha, k_gamma, l1, l2):
 
 
 @kernel
-def control_input_into(zeta1, zeta1_dot, d_hat, gravity, k_alpha, k_beta, k_m, k_n, out) -> None:
-    """Control (28): ``U = g e3 - k_alpha Tanh(.) - k_beta Tanh(.) - D_hat``, m/s^2."""
+def control_input_into(saturating, d_hat, gravity, out) -> None:
+    """Control (28): ``U = g e3 - k_alpha Tanh(.) - k_beta Tanh(.) - D_hat``, m/s^2, with the
+    saturating terms of :func:`saturating_terms_into`."""
     for i in range(3):
-        out[i] = -saturating_term(zeta1[i], zeta1_dot[i], k_alpha, k_beta, k_m, k_n) - d_hat[i]
+        out[i] = -saturating[i] - d_hat[i]
     out[2] += gravity
 
 

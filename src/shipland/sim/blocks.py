@@ -66,6 +66,7 @@ from shipland.control.translational import (
     control_input_into,
     error_variable_into,
     rho_rate_into,
+    saturating_terms_into,
     thrust_from_input,
     zeta1_acceleration_into,
     zeta2_rate_into,
@@ -221,6 +222,8 @@ class Scratch(NamedTuple):
     torque_demand: np.ndarray
     torque: np.ndarray
     s2: np.ndarray
+    s2_tanh: np.ndarray  # (3,) Tanh(s2 / varpi) of (52), (53)
+    saturating: np.ndarray  # (3,) the saturating terms of (23), (28)
     d_t: np.ndarray
     d_tau: np.ndarray
     q_ctrl: np.ndarray  # features the controller uses (filtered or measured)
@@ -285,7 +288,8 @@ def make_scratch() -> Scratch:
         np.empty((4, 3)), row[Y_OMEGA_CMD:Y_OMEGA_CMD + 3], np.empty(3),
         row[Y_QUATERNION_MEASURED:Y_QUATERNION_MEASURED + 4], np.empty(4), np.empty((3, 3)),
         np.empty((3, 3)), np.empty((3, 3)), row[Y_TORQUE_DEMAND:Y_TORQUE_DEMAND + 3],
-        row[Y_TORQUE:Y_TORQUE + 3], np.empty(3), row[Y_D_T:Y_D_T + 3], row[Y_D_TAU:Y_D_TAU + 3],
+        row[Y_TORQUE:Y_TORQUE + 3], np.empty(3), np.empty(3), np.empty(3), row[Y_D_T:Y_D_T + 3],
+        row[Y_D_TAU:Y_D_TAU + 3],
         row[Y_FEATURE_CONTROL:Y_FEATURE_CONTROL + 3], row[Y_Q_D:Y_Q_D + 3], np.empty(3),
         np.empty(3), np.empty(3), np.empty(3), np.empty(4), np.empty(3), np.empty((4, 3)),
         np.empty(4), np.empty(4), np.empty(4), np.empty(4), np.empty((3, 3)), np.empty((3, 3)),
@@ -490,8 +494,8 @@ def translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel) -> N
     zeta1_dot = x[X_ZETA1_DOT:X_ZETA1_DOT + 3]
     zeta2 = x[X_ZETA2:X_ZETA2 + 3]
     rho = x[X_RHO:X_RHO + 3]
-    w_m = x[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
-    w_n = x[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
+    w_m = x[X_W_M:X_W_M + 3 * N_BASIS]  # (3, 19) row-major, flat: a reshape costs a call
+    w_n = x[X_W_N:X_W_N + 3 * N_BASIS]
     error_variable_into(s.q_ctrl, s.q_d_now, zeta1, zeta2, s.delta1)
     zeta2_rate_into(rho, s.delta1, p.translational.k_gamma, s.zeta2_dot)
     for i in range(3):  # Chebyshev inputs, scaled to order one (1 m: unscaled, as the paper)
@@ -513,9 +517,9 @@ def translational_block(x, p, s, frozen, w_hold, w_offset, set_point_accel) -> N
             for j in range(N_BASIS):
                 s.w_hat[r, j] = w_hold[r, j] if frozen[r] > 0.0 else s.w_hat[r, j] + w_offset[r, j]
     disturbance_estimate_into(s.w_hat, s.phi, p.estimator.theta_d, s.d_hat, s.d_hat_raw)
-    control_input_into(zeta1, zeta1_dot, s.d_hat, p.helicopter.gravity, p.translational.k_alpha,
-                       p.translational.k_beta, p.translational.k_m, p.translational.k_n,
-                       s.u_nominal)
+    saturating_terms_into(zeta1, zeta1_dot, p.translational.k_alpha, p.translational.k_beta,
+                          p.translational.k_m, p.translational.k_n, s.saturating)
+    control_input_into(s.saturating, s.d_hat, p.helicopter.gravity, s.u_nominal)
     s.u_nominal[2] += set_point_accel  # q_ddot = U - g e3 + D must also follow q_d_ddot
 
 
@@ -621,7 +625,8 @@ def attitude_block(x, p, s) -> None:
     attitude_error_into(s.q_c_used, s.q_meas_att, s.r, s.r_c, s.q_e, s.r_e)
     attitude_torque_into(s.q_e, s.r_e, omega, s.omega_c, s.omega_c_dot, d_tau_hat,
                          p.helicopter.inertia,
-                         p.attitude.beta, p.attitude.k_s, p.attitude.varpi, s.torque_demand, s.s2)
+                         p.attitude.beta, p.attitude.k_s, p.attitude.varpi, s.torque_demand, s.s2,
+                         s.s2_tanh)
 
 
 @inline_kernel
@@ -667,13 +672,11 @@ def plant_block(x, xdot, p, s) -> None:
 def translational_rates_block(x, xdot, p, s, frozen) -> None:
     """Derivatives of the auxiliary systems (23)-(24) and of the weight-law integrals (30)."""
     t = p.translational
-    zeta1 = x[X_ZETA1:X_ZETA1 + 3]
     zeta1_dot = x[X_ZETA1_DOT:X_ZETA1_DOT + 3]
     zeta2 = x[X_ZETA2:X_ZETA2 + 3]
     put(xdot, X_ZETA1, zeta1_dot)
-    zeta1_acceleration_into(zeta1, zeta1_dot, zeta2, s.zeta2_dot, t.k_alpha,
-                            t.k_beta, t.k_m,
-                            t.k_n, t.l1, t.l2, xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])
+    zeta1_acceleration_into(s.saturating, zeta2, s.zeta2_dot, t.l1, t.l2,
+                            xdot[X_ZETA1_DOT:X_ZETA1_DOT + 3])  # (23), its terms of (28)
     if t.command_compensation:  # (23) driven by the passed-on U_con: no wind-up of D_hat
         for i in range(3):
             xdot[X_ZETA1_DOT + i] += s.u_applied[i] - s.u_nominal[i]
@@ -681,18 +684,18 @@ def translational_rates_block(x, xdot, p, s, frozen) -> None:
     rho_rate_into(s.delta1, zeta2, s.zeta2_dot, t.alpha, t.k_gamma,
                   t.l1, t.l2,
                   xdot[X_RHO:X_RHO + 3])
-    m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS].reshape((3, N_BASIS))
-    n_dot = xdot[X_W_N:X_W_N + 3 * N_BASIS].reshape((3, N_BASIS))
+    m_dot = xdot[X_W_M:X_W_M + 3 * N_BASIS]  # (3, 19) row-major, flat
+    n_dot = xdot[X_W_N:X_W_N + 3 * N_BASIS]
     weight_integral_rate_into(zeta2, s.zeta2_dot, s.delta1, s.phi, s.dphi, t.alpha,
                               t.l1, t.l2,
                               m_dot)
     for r in range(3):
         for j in range(N_BASIS):
             if frozen[r] > 0.0:
-                m_dot[r, j] = 0.0
-                n_dot[r, j] = 0.0
+                m_dot[r * N_BASIS + j] = 0.0
+                n_dot[r * N_BASIS + j] = 0.0
             else:
-                n_dot[r, j] = s.w_hat[r, j]
+                n_dot[r * N_BASIS + j] = s.w_hat[r, j]
 
 
 @inline_kernel
@@ -702,9 +705,8 @@ def attitude_rates_block(x, xdot, p, s) -> None:
     d_tau_hat = x[X_D_TAU_HAT:X_D_TAU_HAT + 3]
     put(xdot, X_FILTER_X1, filter_x2)
     put(xdot, X_FILTER_X2, s.q_c_ddot)
-    adaptive_bound_rate_into(s.s2, d_tau_hat, p.attitude.gamma, p.attitude.beta, p.attitude.k_d,
-                             p.attitude.varpi,
-                             xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
+    adaptive_bound_rate_into(s.s2, s.s2_tanh, d_tau_hat, p.attitude.gamma, p.attitude.beta,
+                             p.attitude.k_d, xdot[X_D_TAU_HAT:X_D_TAU_HAT + 3])
 
 
 @inline_kernel

@@ -114,12 +114,21 @@ def sampler_capacity(period_s: float, latency_s: float) -> int:
     return int(np.floor(latency_s / period_s)) + 2
 
 
+#: The exponent bits of a float64: all set for inf and nan alone.
+_EXPONENT_BITS = np.int64(0x7FF0000000000000)
+
+
 @kernel
 def _finite(v: np.ndarray) -> bool:
-    for i in range(v.shape[0]):
-        if not np.isfinite(v[i]):
-            return False
-    return True
+    """Whether every element of ``v`` (contiguous float64) is finite: none has all its exponent
+    bits set. A maximum over the integer bits, which the compiler vectorises, where a float test
+    with an early exit runs element by element (for the state and its rate, every step, about
+    a tenth of the integrator's own time)."""
+    bits = v.view(np.int64)
+    worst = np.int64(0)
+    for i in range(bits.shape[0]):
+        worst = max(worst, bits[i] & _EXPONENT_BITS)
+    return worst < _EXPONENT_BITS
 
 
 class LoopCarry(NamedTuple):
