@@ -1,29 +1,13 @@
-"""Closed-form solutions of the visibility QP (66) with one and with two rows, kept as oracles:
-the loop solves every row set with the dense QP solver (``shipland.control.visibility``), and the
-tests check it against these exact active-set solutions."""
+"""The closed-form solution of the visibility QP (66) with two rows, kept as an oracle: the loop
+solves two or more rows with the dense QP solver (``shipland.control.visibility``), and the
+tests check it against this exact active-set solution. One row the loop projects in closed form
+itself (``shipland.control.safety.project_halfspace_into``); its references are quadprog, daqp
+and the dense solver."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
-
-from shipland.frames.quaternion import dot3
-
-
-@njit(cache=True)
-def project_halfspace_into(u_nominal: np.ndarray, l_row: np.ndarray, bound: float,
-                           out: np.ndarray) -> bool:
-    """Solution of the QP (66) with one row: ``argmin ||U_con - U||^2 s.t. L U_con <= E``,
-    written into ``out`` (m/s^2). Returns whether the constraint was active."""
-    excess = dot3(l_row, u_nominal) - bound
-    if excess <= 0.0:
-        for i in range(3):
-            out[i] = u_nominal[i]
-        return False
-    scale = excess / dot3(l_row, l_row)
-    for i in range(3):
-        out[i] = u_nominal[i] - scale * l_row[i]
-    return True
 
 
 @njit(cache=True)

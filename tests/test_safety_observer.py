@@ -8,7 +8,7 @@ import daqp
 import numpy as np
 import pytest
 import quadprog
-from qp_oracles import loop_filter_qp, project_halfspace_into
+from qp_oracles import loop_filter_qp
 
 from shipland.control.observer import (
     observer_error_matrix,
@@ -16,6 +16,7 @@ from shipland.control.observer import (
     velocity_estimate_into,
 )
 from shipland.control.safety import barrier_bound, barrier_gradient_into
+from shipland.numerics.qp import QP_OPTIMAL, make_qp_work, solve_qp_into
 
 RNG = np.random.default_rng(2024)
 
@@ -34,18 +35,21 @@ def _instance():
 
 
 @pytest.mark.parametrize("trial", range(300))
-def test_loop_qp_of_one_row_equals_projection_and_quadprog(trial):
-    """The loop solves the worst point's QP (66) with the dense solver; the closed-form
-    projection onto the half-space and quadprog are its references."""
+def test_loop_qp_of_one_row_equals_the_dense_solver_and_quadprog(trial):
+    """The loop projects onto the worst point's half-space in closed form (the QP (66) with one
+    row); the filters' dense QP solver and quadprog are its references."""
     u_nom, row, bound = _instance()
     out, active, solved = loop_filter_qp(u_nom, row, bound)
     assert solved
-    oracle = np.empty(3)
-    oracle_active = project_halfspace_into(u_nom, row, bound, oracle)
-    np.testing.assert_allclose(out, oracle, rtol=1e-12, atol=1e-12)
+    dense = np.empty(3)
+    work = make_qp_work(3, 1)
+    assert solve_qp_into(np.eye(3), -u_nom, row[None, :].copy(), np.array([bound]), 1, work,
+                         dense) == QP_OPTIMAL
+    np.testing.assert_allclose(out, dense, rtol=1e-12, atol=1e-12)
     excess = row @ u_nom - bound
     if abs(excess) > 1e-9 * np.linalg.norm(row) * np.abs(u_nom).sum():
-        assert active == oracle_active  # ties within the solver's tolerance may go either way
+        assert active == (work.n_active[0] > 0)  # ties within the tolerance may go either way
+        assert active == (excess > 0.0)
     scale = np.linalg.norm(row)  # normalise the row for the solver (docs/paper-corrections.md §9)
     sol = quadprog.solve_qp(np.eye(3), u_nom, -(row / scale)[:, None],
                             -np.array([bound / scale]))[0]
@@ -55,6 +59,18 @@ def test_loop_qp_of_one_row_equals_projection_and_quadprog(trial):
         np.testing.assert_array_equal(out, u_nom)  # nominal passes untouched when already safe
     else:
         assert row @ out == pytest.approx(bound, rel=1e-9, abs=1e-18)
+
+
+def test_loop_qp_of_a_zero_row_that_cannot_hold_passes_u_and_says_so():
+    """A zero row with a negative bound cannot hold: ``U`` passes and the filter reports the
+    barrier relaxed (not solved); with a bound >= 0 it holds and ``U`` passes, solved."""
+    u_nom = np.array([0.3, -0.2, 9.8])
+    out, active, solved = loop_filter_qp(u_nom, np.zeros(3), -1e-3)
+    np.testing.assert_array_equal(out, u_nom)
+    assert not active and not solved
+    out, active, solved = loop_filter_qp(u_nom, np.zeros(3), 0.0)
+    np.testing.assert_array_equal(out, u_nom)
+    assert not active and solved
 
 
 @pytest.mark.parametrize("trial", range(100))

@@ -7,7 +7,8 @@ body-fixed camera, circular or rectangular sensor), built on the image points th
 delivered (``s.seen_u/n``):
 
 - ``safety.rows = "worst_point"``: the worst point's row (Remark 5; two rows, one per side, for
-  a rectangular sensor), the QP (66) without slack (:func:`worst_point_qp_into`);
+  a rectangular sensor), the QP (66) without slack (:func:`worst_point_qp_into`: one row is a
+  projection in closed form, :func:`shipland.control.safety.project_halfspace_into`);
 - ``safety.rows = "every_point"``: a row per point (two per point for a rectangular sensor) and,
   with ``limits.limit_command``, the polyhedral thrust and tilt rows of
   :mod:`shipland.control.limits` as hard rows, solved by the QP with penalised slacks below
@@ -19,11 +20,12 @@ delivered (``s.seen_u/n``):
   :mod:`shipland.vision.strapdown` (C1)-(C3)) instead of the rows that take the attitude as
   given.
 
-Every row set is solved the same way: phase 1 (:func:`_phase_one_into`) returns ``U`` bitwise
-when no row is violated and otherwise solves the QP on the dense solver of
+Every set of two or more rows is solved the same way: phase 1 (:func:`_phase_one_into`) returns
+``U`` bitwise when no row is violated and otherwise solves the QP on the dense solver of
 :mod:`shipland.numerics.qp`; the second phase with slacks (one builder for one shared slack
 and for a slack per row) runs only when phase 1 finds the rows inconsistent. The closed-form
-projections onto one and two half-spaces are the tests' oracles.
+projection onto two half-spaces is the tests' oracle; quadprog and daqp are the references of
+the one-row projection.
 
 The true barrier ``h`` and ``h_dot`` (from the true image and velocity) are returned for the
 log beside the filter's own row.
@@ -51,6 +53,7 @@ from shipland.control.safety import (
     barrier_gradient_into,
     barrier_gradient_rate_into,
     barrier_value,
+    project_halfspace_into,
     worst_point,
 )
 from shipland.frames.quaternion import dot3
@@ -296,7 +299,9 @@ def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndar
                         n_rows: int, work: QPWork, out: np.ndarray) -> tuple[bool, bool]:
     """The QP (66) of the worst point without slack: ``out = argmin ||U_con - U||^2`` s.t.
     ``rows[i] U_con <= bounds[i]`` for ``i < n_rows`` (one row; two, one per side, for a
-    rectangular sensor), by phase 1 of the filters (``U`` bitwise when no row is violated).
+    rectangular sensor): one row by its projection in closed form
+    (:func:`~shipland.control.safety.project_halfspace_into`), two by phase 1 of the filters (``U``
+    bitwise when no row is violated).
 
     Returns ``(active, solved)``: whether a row is active at ``U_con``; and False for
     ``solved`` when the rows cannot hold together (opposite sides; a zero row with a negative
@@ -304,6 +309,8 @@ def worst_point_qp_into(u_nominal: np.ndarray, rows: np.ndarray, bounds: np.ndar
     case, no row violated, is phase 1's short cut taken here (inlined, with the same result),
     so that the solver's work arrays are passed only when there is a QP to solve.
     """
+    if n_rows == 1:
+        return project_halfspace_into(u_nominal, rows[0], bounds[0], out)
     if _satisfied(rows, bounds, n_rows, u_nominal):
         put(out, 0, u_nominal)
         return False, True
