@@ -214,3 +214,32 @@ def test_compile_notice_speaks_only_when_compiling_is_slow():
             time.sleep(pause)
         time.sleep(0.05)
         assert ("compiling the closed loop" in out.getvalue()) is expect
+
+
+@pytest.mark.parametrize("frequencies", [
+    {},  # the paper's: every term at 0.5 rad/s
+    {"force_sin_frequency_radps": [0.3, 0.5, 0.7], "force_cos_frequency_radps": [0.4, 0.5, 0.1],
+     "torque_sin_frequency_radps": [0.5, 0.9, 0.9], "torque_cos_frequency_radps": [0.5, 0.9, 2.0]},
+    {"force_sin_frequency_radps": [0.0, 0.5, 0.5], "force_cos_frequency_radps": [0.0, 0.0, 0.5]},
+])
+@pytest.mark.parametrize("tau", [0.0, 1.2345, 97.5])
+def test_disturbances_are_section_v_term_by_term(frequencies, tau):
+    """Section V's disturbances, each sine and cosine computed once per distinct argument, equal
+    bit for bit the twelve terms evaluated one by one."""
+    import math
+
+    from shipland.sim.blocks import disturbances_into
+
+    cfg = load_scenario("B", {"simulation.t0_s": 130.0,
+                              **{f"disturbance.{k}": v for k, v in frequencies.items()}})
+    params = build_params(cfg, 130.0)
+    d = params.disturbance
+    d_t, d_tau = np.empty(3), np.empty(3)
+    disturbances_into(tau, params, d_t, d_tau)
+    for i in range(3):
+        assert d_t[i] == d.force_scale * (
+            d.force_sin_amp[i] * math.sin(d.force_sin_freq[i] * tau)
+            + d.force_cos_amp[i] * math.cos(d.force_cos_freq[i] * tau))
+        assert d_tau[i] == d.torque_scale * (
+            d.torque_bias_nm[i] + d.torque_sin_amp[i] * math.sin(d.torque_sin_freq[i] * tau)
+            + d.torque_cos_amp[i] * math.cos(d.torque_cos_freq[i] * tau))

@@ -304,14 +304,35 @@ def make_scratch() -> Scratch:
 
 @inline_kernel
 def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None:
-    """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s)."""
+    """``d_t`` (m/s^2) and ``d_tau`` (N m) of Section V at landing time ``tau`` (s).
+
+    The twelve terms share their frequencies in the paper (all 0.5 rad/s): each sine and cosine
+    is computed once per distinct argument (:func:`_sin_cos_reused`), the same values as twelve
+    calls."""
     d = p.disturbance
+    last_a, last_b, sin_a, cos_b = np.nan, np.nan, 0.0, 0.0
     for i in range(3):
-        d_t[i] = d.force_scale * (d.force_sin_amp[i] * np.sin(d.force_sin_freq[i] * tau)
-                                  + d.force_cos_amp[i] * np.cos(d.force_cos_freq[i] * tau))
-        d_tau[i] = d.torque_scale * (d.torque_bias_nm[i]
-                                     + d.torque_sin_amp[i] * np.sin(d.torque_sin_freq[i] * tau)
-                                     + d.torque_cos_amp[i] * np.cos(d.torque_cos_freq[i] * tau))
+        sin_a, cos_b, last_a, last_b = _sin_cos_reused(
+            d.force_sin_freq[i] * tau, d.force_cos_freq[i] * tau, last_a, last_b, sin_a, cos_b)
+        d_t[i] = d.force_scale * (d.force_sin_amp[i] * sin_a + d.force_cos_amp[i] * cos_b)
+    for i in range(3):
+        sin_a, cos_b, last_a, last_b = _sin_cos_reused(
+            d.torque_sin_freq[i] * tau, d.torque_cos_freq[i] * tau, last_a, last_b, sin_a, cos_b)
+        d_tau[i] = d.torque_scale * (d.torque_bias_nm[i] + d.torque_sin_amp[i] * sin_a
+                                     + d.torque_cos_amp[i] * cos_b)
+
+
+@inline_kernel
+def _sin_cos_reused(a, b, last_a, last_b, sin_last_a, cos_last_b):
+    """``(sin a, cos b, a, b)``, reusing the sine and cosine of the last arguments where ``a``
+    and ``b`` are theirs, and one sincos where ``a == b``. A zero argument is computed afresh:
+    0.0 == -0.0, but their sines differ in sign."""
+    if a == last_a and b == last_b and a != 0.0:
+        return sin_last_a, cos_last_b, a, b
+    if a == b and a != 0.0:
+        x = a
+        return np.sin(x), np.cos(x), a, b
+    return np.sin(a), np.cos(b), a, b
 
 
 @inline_kernel
