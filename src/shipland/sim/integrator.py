@@ -296,7 +296,7 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
         # The evaluations of the step, at one call site, so that numba inlines the closed loop
         # once (a call would pass the parameters and work arrays, about 1100 words, on each of
         # the four or more evaluations of a step: a quarter of the step's time): the RK4 stage
-        # ``j`` (k1 at x, logged; k2, k3 at tau + dt/2 and k4 at tau + dt, with the noise and
+        # ``j`` (k1 at x, logged; k2, k3 at tau + dt/2 and k4 at (k + 1) dt, with the noise and
         # the discrete logic held) and, for the literal freeze rule, the pass of stage 0 that
         # re-evaluates without the rows it froze (``refreeze`` 1, into k2, not logged) and the
         # logged pass after their release (``refreeze`` 2).
@@ -304,20 +304,24 @@ def integrate_from(carry, noise, p, dt, n_steps, stop_at_contact, log, log_every
         refreeze = 0
         while True:
             if j == 0:
-                advance = 0.0
+                t_stage = tau
                 point = x
                 rates = k2 if refreeze == 1 else k1
                 rows_frozen = no_freeze if refreeze == 1 else frozen
                 log_now = log_no if refreeze == 1 else log_yes
             else:
                 advance = dt if j == 3 else 0.5 * dt
+                # k4's time is the next step's, (k + 1) dt, not tau + dt (one rounding more,
+                # an ulp apart in a third of the steps): the next step finds the exogenous
+                # signals of that time cached
+                t_stage = (k + 1) * dt if j == 3 else tau + advance
                 for i in range(n_x):
                     stage[i] = x[i] + advance * stages[j - 1, i]
                 point = stage
                 rates = stages[j]
                 rows_frozen = frozen
                 log_now = log_no
-            closed_loop_rates(tau + advance, point, held, rows_frozen, w_hold, w_offset, p, s,
+            closed_loop_rates(t_stage, point, held, rows_frozen, w_hold, w_offset, p, s,
                               rates, log_now, torque_held, frame_held)
             if j == 0:
                 y = s.row  # the signals of this step
