@@ -43,6 +43,20 @@ def sinusoid_sum(row: int, t: float, amps: np.ndarray, freqs: np.ndarray, phases
 
 
 @kernel
+def sinusoid_value(row: int, t: float, amps: np.ndarray, freqs: np.ndarray,
+                   phases: np.ndarray) -> float:
+    """``sum_k a_k sin(w_k t + phi_k)`` alone: the value of :func:`sinusoid_sum`, the same sum
+    in the same order, without the cosines its derivatives need (roll and pitch)."""
+    value = 0.0
+    for k in range(amps.shape[1]):
+        a = amps[row, k]
+        if a == 0.0:
+            continue
+        value += a * np.sin(freqs[row, k] * t + phases[row, k])
+    return value
+
+
+@kernel
 def ship_translation(tau: float, drift: np.ndarray, amps, freqs, phases, out: np.ndarray) -> None:
     """Deck-centre position, velocity and acceleration at ``tau`` (s).
 
@@ -59,8 +73,8 @@ def ship_translation(tau: float, drift: np.ndarray, amps, freqs, phases, out: np
 @kernel
 def ship_attitude(t_abs: float, x_s: float, y_s: float, yaw_bearing: bool, amps, freqs, phases):
     """Roll, pitch (absolute time ``t_abs``) and yaw (bearing of the deck centre), rad."""
-    roll = sinusoid_sum(ROLL, t_abs, amps, freqs, phases)[0]
-    pitch = sinusoid_sum(PITCH, t_abs, amps, freqs, phases)[0]
+    roll = sinusoid_value(ROLL, t_abs, amps, freqs, phases)
+    pitch = sinusoid_value(PITCH, t_abs, amps, freqs, phases)
     yaw = np.arctan2(y_s, x_s) if yaw_bearing else 0.0
     return roll, pitch, yaw
 
