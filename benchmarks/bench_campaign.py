@@ -23,10 +23,14 @@ does) beside the fixed-t0 campaign, in landings per second and their ratio (goal
 and the time of 1000 such landings (goal: <= 60 s on 2 cores): measured when N >= 1000 or with
 ``--thousand``, otherwise projected from the measured rate (start-up + 1000 / running rate).
 
+With ``--paths-only --blocks K`` the two paths run in K alternating pairs of campaigns of N/K
+runs, so that a change of the machine's speed during the measurement (a shared host's drifts
+reach tens of per cent over minutes) falls on both paths alike.
+
 Usage::
 
     python benchmarks/bench_campaign.py [N] [--chunk-size RUNS] [--skip-dask]
-                                        [--paths-only] [--thousand] [--same-t0]
+                                        [--paths-only] [--thousand] [--same-t0] [--blocks K]
 """
 
 from __future__ import annotations
@@ -66,11 +70,11 @@ def bare_run_time(processes: int, runs: int = 5) -> float:
 
 
 def measure(label: str, runs: int, out_root: Path, overrides: dict | None = None,
-            **executor) -> dict:
+            master_seed: int = 1, **executor) -> dict:
     """One campaign of ``runs`` landings: its rates, start-up and per-run overhead."""
     result = run_campaign("A", runs, out_dir=out_root / label,
-                          overrides=OVERRIDES if overrides is None else overrides, master_seed=1,
-                          progress=False, plots=False, **executor)
+                          overrides=OVERRIDES if overrides is None else overrides,
+                          master_seed=master_seed, progress=False, plots=False, **executor)
     t = result.summary["timing"]
     running = runs / (t["wall_time_s"] - t["startup_s"])
     return {
@@ -86,6 +90,31 @@ def report(t: dict) -> None:
           f"({t['wall_s']:6.2f} s)  running {t['running']:6.2f} runs/s  "
           f"startup {t['startup_s']:5.2f} s  run {1e3 * t['run_s']:6.1f} ms  "
           f"overhead {1e3 * t['overhead_s']:+6.1f} ms/run", flush=True)
+
+
+def alternating_paths(n: int, chunk: int, root: Path, blocks: int) -> None:
+    """The default path against fixed t0 = 95 s in ``blocks`` alternating pairs of campaigns of
+    ``n // blocks`` runs each (block ``b``: master seed ``1 + b``, the same runs on both paths),
+    so that a drift of the machine's speed over the minutes of the measurement falls on both
+    alike. The ratio is that of the summed running rates; 1000 landings are projected from the
+    default path's running rate and its mean start-up."""
+    size = n // blocks
+    sums = {"fixed": [0.0, 0.0, 0], "predicted": [0.0, 0.0, 0]}  # running s, startup s, runs
+    for b in range(blocks):
+        for path, overrides in (("fixed", OVERRIDES), ("predicted", PREDICTED)):
+            t = measure(f"{path}-{b}", size, root, overrides, master_seed=1 + b, workers=2,
+                        chunk_size=chunk)
+            report(t)
+            sums[path][0] += t["wall_s"] - t["startup_s"]
+            sums[path][1] += t["startup_s"]
+            sums[path][2] += size
+    rate = {path: v[2] / v[0] for path, v in sums.items()}
+    startup = sums["predicted"][1] / blocks
+    print(f"alternating, {blocks} x {size} runs per path: running {rate['predicted']:.2f} "
+          f"(default) vs {rate['fixed']:.2f} (fixed t0) landings/s, ratio "
+          f"{rate['predicted'] / rate['fixed']:.1%} (goal >= 95 %); 1000 default-path landings "
+          f"projected {startup + 1000 / rate['predicted']:.1f} s (start-up {startup:.2f} s; "
+          "goal <= 60 s)")
 
 
 def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: bool,
@@ -133,6 +162,8 @@ def main() -> None:
                         help="also run 1000 default-path landings when N < 1000")
     parser.add_argument("--same-t0", action="store_true",
                         help="also a campaign fixed at the t0 the predictor finds (100 s)")
+    parser.add_argument("--blocks", type=int, default=0, metavar="K",
+                        help="with --paths-only: the two paths in K alternating pairs of N/K runs")
     args = parser.parse_args()
     n, chunk = args.runs, args.chunk_size
     print(f"N = {n} landings of 20 s (Scenario A, visibility on, dt 1 ms, t0 95 s unless "
@@ -142,6 +173,9 @@ def main() -> None:
           f"processes at once: at most {one / two:.0%} 2-worker efficiency on this machine")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
+        if args.paths_only and args.blocks > 1:
+            alternating_paths(n, chunk, root, args.blocks)
+            return
         if args.paths_only:
             default_path(n, chunk, root, None, args.thousand, args.same_t0)
             return
