@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shipland.jit import compiled, kernel
+from shipland.jit import compiled, inline_kernel, kernel
 from shipland.sim.fields import Field
 
 #: State of the weight law (30) (a slice of the packed state, ``sim.layout``).
@@ -66,7 +66,7 @@ def chebyshev_basis(zeta1: np.ndarray, zeta2: np.ndarray) -> np.ndarray:
     return phi
 
 
-@kernel
+@inline_kernel  # once per evaluation of the closed loop: a call cost about half its time
 def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -> None:
     """``W_hat = (chi/k_gamma)(M + zeta2_dot Phi^T) - sigma chi N``, shape (3, 19), from ``M``
     and ``N`` as the state holds them: flat, (57,) row-major."""
@@ -77,7 +77,7 @@ def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -
                        - sigma * chi * n_int[r * N_BASIS + j])
 
 
-@kernel
+@inline_kernel  # once per evaluation of the closed loop: a call cost about half its time
 def weight_integral_rate_into(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2, out) -> None:
     """``M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T``,
     (3, 19) written flat into ``out`` (57,), row-major, as the state holds ``M``."""
@@ -87,7 +87,7 @@ def weight_integral_rate_into(zeta2, zeta2_dot, delta1, phi, dphi, alpha, l1, l2
             out[r * N_BASIS + j] = g * phi[j] - zeta2_dot[r] * dphi[j]
 
 
-@kernel
+@inline_kernel  # once per evaluation of the closed loop: a call cost about half its time
 def disturbance_estimate_into(w_hat, phi, theta_d, d_hat, raw) -> None:
     """Output (29): ``D_hat = Sat_Theta(W_hat Phi)`` (m/s^2) and the unsaturated ``W_hat Phi``."""
     for r in range(3):
