@@ -243,3 +243,30 @@ def test_disturbances_are_section_v_term_by_term(frequencies, tau):
         assert d_tau[i] == d.torque_scale * (
             d.torque_bias_nm[i] + d.torque_sin_amp[i] * math.sin(d.torque_sin_freq[i] * tau)
             + d.torque_cos_amp[i] * math.cos(d.torque_cos_freq[i] * tau))
+
+
+@pytest.mark.parametrize("t", [0.0, 95.0, 131.7])
+def test_roll_and_pitch_reusing_shared_sines_are_the_sums_term_by_term(t):
+    """Roll and pitch of the deck, pitch reusing roll's sine where their k-th arguments agree,
+    equal bit for bit the sums of (Section V) term by term; a zero amplitude adds nothing and
+    a zero argument is its own sine."""
+    import math
+
+    from shipland.ship.motion import PITCH, ROLL, roll_pitch_values
+
+    amps = np.zeros((5, 5))
+    freqs = np.zeros((5, 5))
+    phases = np.zeros((5, 5))
+    amps[ROLL] = [0.021, 0.043, 0.0, 0.022, 0.01]
+    amps[PITCH] = [0.0005, 0.0096, 0.007, 0.0, 0.02]
+    freqs[ROLL] = [0.46, 0.54, 0.62, 0.7, 0.0]
+    freqs[PITCH] = [0.46, 0.55, 0.62, 0.82, 0.0]
+    phases[PITCH, 1] = 0.3
+    phases[ROLL, 4] = -0.0
+    roll, pitch = roll_pitch_values(t, amps, freqs, phases)
+    want = [0.0, 0.0]
+    for row, out in ((ROLL, 0), (PITCH, 1)):
+        for k in range(5):
+            if amps[row, k] != 0.0:
+                want[out] += amps[row, k] * math.sin(freqs[row, k] * t + phases[row, k])
+    assert (roll, pitch) == (want[0], want[1])

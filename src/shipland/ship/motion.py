@@ -43,17 +43,28 @@ def sinusoid_sum(row: int, t: float, amps: np.ndarray, freqs: np.ndarray, phases
 
 
 @kernel
-def sinusoid_value(row: int, t: float, amps: np.ndarray, freqs: np.ndarray,
-                   phases: np.ndarray) -> float:
-    """``sum_k a_k sin(w_k t + phi_k)`` alone: the value of :func:`sinusoid_sum`, the same sum
-    in the same order, without the cosines its derivatives need (roll and pitch)."""
-    value = 0.0
+def roll_pitch_values(t: float, amps: np.ndarray, freqs: np.ndarray,
+                      phases: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch, ``sum_k a_k sin(w_k t + phi_k)`` of their rows alone: the values of
+    :func:`sinusoid_sum`, the same sums in the same order, without the cosines its derivatives
+    need. Where the k-th terms of both rows have one argument (Scenario A's 0.46 and 0.54
+    rad/s), pitch reuses roll's sine (a zero argument is computed afresh: the sines of 0.0 and
+    -0.0 differ in sign)."""
+    roll = 0.0
+    pitch = 0.0
     for k in range(amps.shape[1]):
-        a = amps[row, k]
-        if a == 0.0:
-            continue
-        value += a * np.sin(freqs[row, k] * t + phases[row, k])
-    return value
+        a_roll = amps[ROLL, k]
+        a_pitch = amps[PITCH, k]
+        arg_roll = freqs[ROLL, k] * t + phases[ROLL, k]
+        arg_pitch = freqs[PITCH, k] * t + phases[PITCH, k]
+        sin_roll = 0.0
+        if a_roll != 0.0:
+            sin_roll = np.sin(arg_roll)
+            roll += a_roll * sin_roll
+        if a_pitch != 0.0:
+            shared = a_roll != 0.0 and arg_pitch == arg_roll and arg_roll != 0.0
+            pitch += a_pitch * (sin_roll if shared else np.sin(arg_pitch))
+    return roll, pitch
 
 
 @kernel
@@ -73,8 +84,7 @@ def ship_translation(tau: float, drift: np.ndarray, amps, freqs, phases, out: np
 @kernel
 def ship_attitude(t_abs: float, x_s: float, y_s: float, yaw_bearing: bool, amps, freqs, phases):
     """Roll, pitch (absolute time ``t_abs``) and yaw (bearing of the deck centre), rad."""
-    roll = sinusoid_value(ROLL, t_abs, amps, freqs, phases)
-    pitch = sinusoid_value(PITCH, t_abs, amps, freqs, phases)
+    roll, pitch = roll_pitch_values(t_abs, amps, freqs, phases)
     yaw = np.arctan2(y_s, x_s) if yaw_bearing else 0.0
     return roll, pitch, yaw
 
