@@ -248,7 +248,7 @@ def test_disturbances_are_section_v_term_by_term(frequencies, tau):
 @pytest.mark.parametrize("t", [0.0, 95.0, 131.7])
 def test_roll_and_pitch_reusing_shared_sines_are_the_sums_term_by_term(t):
     """Roll and pitch of the deck, pitch reusing roll's sine where their k-th arguments agree,
-    equal bit for bit the sums of (Section V) term by term; a zero amplitude adds nothing and
+    equal bit for bit the sums of Section V term by term; a zero amplitude adds nothing and
     a zero argument is its own sine."""
     import math
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from shipland.frames.quaternion import dot3
 from shipland.jit import kernel
+from shipland.numerics.arrays import put
 from shipland.vision.camera import image_point_velocity
 
 
@@ -82,11 +83,13 @@ def project_halfspace_into(u_nominal: np.ndarray, row: np.ndarray, bound: float,
     ``out`` is ``U``. ``U`` passes bitwise when it satisfies the row.
     """
     excess = dot3(row, u_nominal) - bound
+    if not excess > 0.0:  # the common case: U holds the row
+        put(out, 0, u_nominal)
+        return False, True
     norm2 = dot3(row, row)
-    if not excess > 0.0 or norm2 == 0.0:
-        for i in range(3):
-            out[i] = u_nominal[i]
-        return False, not excess > 0.0
+    if norm2 == 0.0:
+        put(out, 0, u_nominal)
+        return False, False
     scale = excess / norm2
     for i in range(3):
         out[i] = u_nominal[i] - scale * row[i]

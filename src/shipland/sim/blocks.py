@@ -312,27 +312,29 @@ def disturbances_into(tau: float, p, d_t: np.ndarray, d_tau: np.ndarray) -> None
     d = p.disturbance
     last_a, last_b, sin_a, cos_b = np.nan, np.nan, 0.0, 0.0
     for i in range(3):
-        sin_a, cos_b, last_a, last_b = _sin_cos_reused(
-            d.force_sin_freq[i] * tau, d.force_cos_freq[i] * tau, last_a, last_b, sin_a, cos_b)
+        a, b = d.force_sin_freq[i] * tau, d.force_cos_freq[i] * tau
+        sin_a, cos_b = _sin_cos_reused(a, b, last_a, last_b, sin_a, cos_b)
+        last_a, last_b = a, b
         d_t[i] = d.force_scale * (d.force_sin_amp[i] * sin_a + d.force_cos_amp[i] * cos_b)
     for i in range(3):
-        sin_a, cos_b, last_a, last_b = _sin_cos_reused(
-            d.torque_sin_freq[i] * tau, d.torque_cos_freq[i] * tau, last_a, last_b, sin_a, cos_b)
+        a, b = d.torque_sin_freq[i] * tau, d.torque_cos_freq[i] * tau
+        sin_a, cos_b = _sin_cos_reused(a, b, last_a, last_b, sin_a, cos_b)
+        last_a, last_b = a, b
         d_tau[i] = d.torque_scale * (d.torque_bias_nm[i] + d.torque_sin_amp[i] * sin_a
                                      + d.torque_cos_amp[i] * cos_b)
 
 
 @inline_kernel
 def _sin_cos_reused(a, b, last_a, last_b, sin_last_a, cos_last_b):
-    """``(sin a, cos b, a, b)``, reusing the sine and cosine of the last arguments where ``a``
-    and ``b`` are theirs, and one sincos where ``a == b``. A zero argument is computed afresh:
+    """``(sin a, cos b)``, reusing the sine and cosine of the last arguments where ``a`` and
+    ``b`` are theirs, and one sincos where ``a == b``. A zero argument is computed afresh:
     0.0 == -0.0, but their sines differ in sign."""
     if a == last_a and b == last_b and a != 0.0:
-        return sin_last_a, cos_last_b, a, b
+        return sin_last_a, cos_last_b
     if a == b and a != 0.0:
         x = a
-        return np.sin(x), np.cos(x), a, b
-    return np.sin(a), np.cos(b), a, b
+        return np.sin(x), np.cos(x)
+    return np.sin(a), np.cos(b)
 
 
 @inline_kernel
