@@ -99,7 +99,7 @@ def alternating_paths(n: int, chunk: int, root: Path, blocks: int) -> None:
     alike. The ratio is that of the summed running rates; 1000 landings are projected from the
     default path's running rate and its mean start-up."""
     size = n // blocks
-    sums = {"fixed": [0.0, 0.0, 0], "predicted": [0.0, 0.0, 0]}  # running s, startup s, runs
+    sums = {"fixed": [0.0, 0.0], "predicted": [0.0, 0.0]}  # running s, startup s
     for b in range(blocks):
         for path, overrides in (("fixed", OVERRIDES), ("predicted", PREDICTED)):
             t = measure(f"{path}-{b}", size, root, overrides, master_seed=1 + b, workers=2,
@@ -107,8 +107,7 @@ def alternating_paths(n: int, chunk: int, root: Path, blocks: int) -> None:
             report(t)
             sums[path][0] += t["wall_s"] - t["startup_s"]
             sums[path][1] += t["startup_s"]
-            sums[path][2] += size
-    rate = {path: v[2] / v[0] for path, v in sums.items()}
+    rate = {path: blocks * size / v[0] for path, v in sums.items()}
     startup = sums["predicted"][1] / blocks
     print(f"alternating, {blocks} x {size} runs per path: running {rate['predicted']:.2f} "
           f"(default) vs {rate['fixed']:.2f} (fixed t0) landings/s, ratio "
