@@ -480,3 +480,95 @@ def test_decision_only_search_gives_the_same_t0_with_fewer_fits(scenario):
     assert skipped >= 3  # the roll window fails first in these scenarios: fits were saved
     if scenario == "A":
         assert full.t0_s is not None
+
+
+def test_compiled_triangular_solves_against_scipy():
+    """The in-place solves of the norm estimate and the certificate against scipy's
+    ``solve_triangular`` on a leading block of a larger Fortran array (as the scan reads R)."""
+    import scipy.linalg
+
+    from shipland.prediction.ar import _upper_solve_into, _upper_transpose_solve_into
+
+    rng = np.random.default_rng(7)
+    for m in (1, 3, 4, 5, 37, 300):
+        r = np.asfortranarray(np.triu(rng.normal(size=(m + 1, m + 1))) + 4.0 * np.eye(m + 1))
+        block = np.triu(r[:m, :m])
+        rhs = rng.normal(size=m)
+        forward = rhs.copy()
+        _upper_solve_into(r, m, forward)
+        np.testing.assert_allclose(forward, scipy.linalg.solve_triangular(block, rhs),
+                                   rtol=1e-12, atol=1e-14)
+        backward = rhs.copy()
+        _upper_transpose_solve_into(r, m, backward)
+        np.testing.assert_allclose(backward,
+                                   scipy.linalg.solve_triangular(block, rhs, trans="T"),
+                                   rtol=1e-12, atol=1e-14)
+
+
+def _certified_reference(scan, n_rows, n_samples, criterion):
+    """The certificate written with numpy arrays throughout (information_criterion)."""
+    from shipland.prediction.ar import _candidate_coef_l1, information_criterion
+
+    rss = scan.rss[1:]
+
+    def crit(values):
+        return information_criterion(np.maximum(values, 0.0), n_rows, n_samples, criterion)
+
+    best = int(np.argmin(crit(rss)))
+    error = np.full(rss.size, scan.unit_error * (1.0 + scan.coef_l1_bound) ** 2)
+    candidates = np.flatnonzero(crit(rss - error) <= crit(rss + error)[best])
+    coef_l1 = _candidate_coef_l1(scan.r_factor, candidates)
+    if coef_l1 is None or np.any(coef_l1 > scan.coef_l1_bound):
+        return False, candidates
+    error[candidates] = scan.unit_error * (1.0 + coef_l1) ** 2
+    low = crit(rss - error)[candidates]
+    return bool(np.all(low[candidates != best] > crit(rss + error)[best])), candidates
+
+
+@pytest.mark.parametrize("criterion", ["aic", "paper"])
+def test_compiled_certificate_matches_numpy_reference(criterion):
+    """The compiled coarse pass and refined test give the numpy version's candidates and
+    decision, on scans that pass and on scans made into near ties (which must fail)."""
+    from dataclasses import replace
+
+    from shipland.prediction.ar import (
+        _certified_choice,
+        _coarse_candidates,
+        _criterion_value,
+        _rss_cholesky,
+        information_criterion,
+    )
+
+    decisions = []
+    for seed, n in ((2, 400), (5, 600), (8, 900)):
+        y = noisy_series(n, seed=seed)
+        kmax = n // 3
+        scan = _rss_cholesky(y, kmax)
+        assert scan is not None
+        n_rows = n - kmax
+        ic = information_criterion(scan.rss[1:], n_rows, n, criterion)
+        compiled = [_criterion_value(v, k + 1, n_rows, n, criterion == "aic")
+                    for k, v in enumerate(scan.rss[1:])]
+        np.testing.assert_allclose(compiled, ic, rtol=1e-13)
+        cases = [scan]
+        if criterion == "aic":
+            # a near tie: the second-best order's RSS set so that its criterion equals the
+            # best one's (RSS ratio exp(2 (k_best - k_second) / n)). The paper's criterion
+            # ln(RSS/N + 2k/N) is decided by its penalty on these signals: no tie to make.
+            rss = scan.rss.copy()
+            best, second = np.argsort(ic)[:2] + 1
+            rss[second] = rss[best] * np.exp(2.0 * (best - second) / n_rows)
+            cases.append(replace(scan, rss=rss))
+        for case in cases:
+            want, want_candidates = _certified_reference(case, n_rows, n, criterion)
+            coarse = case.unit_error * (1.0 + case.coef_l1_bound) ** 2
+            _best, got_candidates = _coarse_candidates(case.rss[1:], coarse, n_rows, n,
+                                                       criterion == "aic")
+            np.testing.assert_array_equal(got_candidates, want_candidates)
+            assert _certified_choice(case, n_rows, n, criterion) == want
+            decisions.append(want)
+    if criterion == "aic":
+        assert decisions[1::2] == [False] * 3  # every near tie fails
+        assert all(decisions[0::2])  # and the noisy scans pass
+    else:
+        assert all(decisions)

@@ -66,6 +66,7 @@ The ordinary recursion: ``yhat[N+c] = sum_i a_i y~[N+c-i]`` with ``y~`` the meas
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -96,6 +97,7 @@ ScanMethod = Literal["auto", "householder"]
 _CRITERIA = ("aic", "paper")
 _METHODS = ("auto", "householder")
 _UNIT_ROUNDOFF = np.finfo(np.float64).eps / 2.0
+_TINY = float(np.finfo(np.float64).tiny)  # smallest normal number
 _ESTIMATE_SAFETY = 4.0  # on LAPACK's 1-norm estimate of ||R^-1||_1 (a lower bound)
 _SOLVE_COST_RATIO = 4.0  # compiled back substitution vs BLAS-3 dtrtri, cost per flop
 
@@ -191,18 +193,20 @@ def _lag_gram_upper_kernel(y: np.ndarray, m: int) -> np.ndarray:  # pragma: no c
     target = y[m:]
     for j in range(m + 1):
         gram[j - 1 if j >= 1 else m, m] = np.dot(target, y[m - j : n_samples - j])
-    head = y[m - 1]
-    tail = y[n_samples - 1]
+    # head[p] = y[m-1-p], tail[p] = y[N-1-p]: forward copies, so that the inner loop runs
+    # over contiguous columns and vectorises (the same products and sums, bit for bit)
+    head = y[m - 1 :: -1][:m].copy()
+    tail = y[n_samples - 1 :: -1][:m].copy()
     for q in range(m):
         # g[0, q] = h[1, q+1] = h[0, q] + ...; h[0, q] is g[q-1, m] (or g[m, m] for q = 0)
         h0q = gram[q - 1, m] if q >= 1 else gram[m, m]
-        gram[0, q] = h0q + head * y[m - 1 - q] - tail * y[n_samples - 1 - q]
+        gram[0, q] = h0q + head[0] * head[q] - tail[0] * tail[q]
+        head_q = head[q]
+        tail_q = tail[q]
+        previous = gram[:, q - 1] if q >= 1 else gram[:, 0]  # unread for q = 0
+        column = gram[:, q]
         for p in range(1, q + 1):
-            gram[p, q] = (
-                gram[p - 1, q - 1]
-                + y[m - 1 - p] * y[m - 1 - q]
-                - y[n_samples - 1 - p] * y[n_samples - 1 - q]
-            )
+            column[p] = previous[p - 1] + head[p] * head_q - tail[p] * tail_q
     return gram
 
 
@@ -246,12 +250,25 @@ def _upper_solve_into(r: np.ndarray, m: int, x: np.ndarray) -> None:  # pragma: 
 
 @njit(cache=True)
 def _upper_transpose_solve_into(r: np.ndarray, m: int, x: np.ndarray) -> None:  # pragma: no cover
-    """``x <- R^-T x`` for the upper triangle ``R = r[:m, :m]`` (column dot products)."""
+    """``x <- R^-T x`` for the upper triangle ``R = r[:m, :m]`` (column dot products, each in
+    four interleaved partial sums so that it vectorises; only the norm estimate and the
+    certificate's coefficient norms use it)."""
     for j in range(m):
-        total = x[j]
-        for i in range(j):
-            total -= r[i, j] * x[i]
-        x[j] = total / r[j, j]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        i = 0
+        while i + 4 <= j:
+            s0 += r[i, j] * x[i]
+            s1 += r[i + 1, j] * x[i + 1]
+            s2 += r[i + 2, j] * x[i + 2]
+            s3 += r[i + 3, j] * x[i + 3]
+            i += 4
+        while i < j:
+            s0 += r[i, j] * x[i]
+            i += 1
+        x[j] = (x[j] - ((s0 + s1) + (s2 + s3))) / r[j, j]
 
 
 @njit(cache=True)
@@ -326,7 +343,7 @@ def _inverse_norm1_estimate(r: np.ndarray, m: int) -> float:  # pragma: no cover
 @dataclass(frozen=True)
 class _CholeskyScan:
     rss: np.ndarray  # orders 0..kmax
-    r_factor: np.ndarray  # upper Cholesky factor R of X^T X, (kmax+1, kmax+1)
+    r_factor: np.ndarray  # upper Cholesky factor R of X^T X, (kmax+1, kmax+1); lower unset
     unit_error: float  # gamma * s: |dRSS_k| <= unit_error * (1 + ||a_k||_1)^2
     coef_l1_bound: float  # estimate of max_k ||a_k||_1 <= ||R_lag^-1||_1 ||r||_1
 
@@ -338,7 +355,7 @@ def _rss_cholesky(y: np.ndarray, kmax: int) -> _CholeskyScan | None:
     """
     gram = _lag_gram_upper_kernel(y, kmax)
     scale = float(np.max(np.diag(gram)))
-    r_factor, info = lapack.dpotrf(gram, lower=0, clean=1, overwrite_a=1)
+    r_factor, info = lapack.dpotrf(gram, lower=0, clean=0, overwrite_a=1)
     if info != 0:
         return None
     # Hager-Higham estimate of ||R_lag^-1||_1 (a leading block of R^-1 is the inverse of the
@@ -409,7 +426,7 @@ def information_criterion(
     -------
     ndarray, shape (kmax,)
     """
-    rss = np.maximum(np.asarray(rss, dtype=np.float64), np.finfo(np.float64).tiny)
+    rss = np.maximum(np.asarray(rss, dtype=np.float64), _TINY)
     orders = np.arange(1, rss.size + 1, dtype=np.float64)
     if criterion == "aic":
         return n_rows * (np.log(2.0 * np.pi * rss / n_rows) + 1.0) + 2.0 * (orders + 1.0)
@@ -469,32 +486,79 @@ def _candidate_coef_l1(r_factor: np.ndarray, candidates: np.ndarray) -> np.ndarr
     return out if np.all(np.isfinite(out)) else None
 
 
+@njit(cache=True)
+def _criterion_value(rss_k: float, order: int, n_rows: int, n_samples: int,
+                     aic: bool) -> float:  # pragma: no cover - compiled
+    """:func:`information_criterion` of one order, ``rss_k`` clipped below at the smallest
+    normal number (so a negative lower value is a zero residual)."""
+    value = max(rss_k, _TINY)
+    if aic:
+        return n_rows * (math.log(2.0 * math.pi * value / n_rows) + 1.0) + 2.0 * (order + 1.0)
+    return math.log(value / n_samples + 2.0 * order / n_samples)
+
+
+@njit(cache=True)
+def _coarse_candidates(rss: np.ndarray, error: float, n_rows: int, n_samples: int,
+                       aic: bool) -> tuple[int, np.ndarray]:  # pragma: no cover - compiled
+    """The best order (index ``k - 1``, first minimum) and the orders whose lower criterion
+    value, with the common RSS error bound ``error``, reaches the best one's upper value."""
+    best = 0
+    best_value = np.inf
+    for i in range(rss.size):
+        value = _criterion_value(rss[i], i + 1, n_rows, n_samples, aic)
+        if value < best_value:
+            best_value = value
+            best = i
+    high = _criterion_value(rss[best] + error, best + 1, n_rows, n_samples, aic)
+    candidates = np.empty(rss.size, dtype=np.int64)
+    count = 0
+    for i in range(rss.size):
+        if _criterion_value(rss[i] - error, i + 1, n_rows, n_samples, aic) <= high:
+            candidates[count] = i
+            count += 1
+    return best, candidates[:count]
+
+
+@njit(cache=True)
+def _refined_certificate(rss: np.ndarray, best: int, candidates: np.ndarray,
+                         coef_l1: np.ndarray, unit_error: float, n_rows: int, n_samples: int,
+                         aic: bool) -> bool:  # pragma: no cover - compiled
+    """Whether every candidate but the best lies above the best one's upper value, each with
+    its own bound ``unit_error (1 + ||a_k||_1)^2``."""
+    high = np.inf
+    for j in range(candidates.size):
+        if candidates[j] == best:
+            error = unit_error * (1.0 + coef_l1[j]) ** 2
+            high = _criterion_value(rss[best] + error, best + 1, n_rows, n_samples, aic)
+    for j in range(candidates.size):
+        k = candidates[j]
+        if k != best:
+            error = unit_error * (1.0 + coef_l1[j]) ** 2
+            if not _criterion_value(rss[k] - error, k + 1, n_rows, n_samples, aic) > high:
+                return False
+    return True
+
+
 def _certified_choice(
     scan: _CholeskyScan, n_rows: int, n_samples: int, criterion: Criterion
 ) -> bool:
     """Whether the best order beats every other one by more than the rounding bounds.
 
     ``|dRSS_k| <= gamma s (1 + ||a_k||_1)^2``. A coarse pass with the common bound of
-    ``||a_k||_1`` clears most orders; those that remain within reach of the best one
-    (candidates) get their own ``||a_k||_1`` (:func:`_candidate_coef_l1`).
+    ``||a_k||_1`` clears most orders (:func:`_coarse_candidates`); those that remain within
+    reach of the best one (candidates) get their own ``||a_k||_1`` (:func:`_candidate_coef_l1`)
+    and are tested again (:func:`_refined_certificate`). Orders outside the candidates lie
+    above the coarse upper value of the best order, which is at least its refined one.
     """
     rss = scan.rss[1:]
-
-    def criterion_of(values: np.ndarray) -> np.ndarray:
-        return information_criterion(np.maximum(values, 0.0), n_rows, n_samples, criterion)
-
-    best = int(np.argmin(criterion_of(rss)))
-    error = np.full(rss.size, scan.unit_error * (1.0 + scan.coef_l1_bound) ** 2)
-    candidates = np.flatnonzero(criterion_of(rss - error) <= criterion_of(rss + error)[best])
+    aic = criterion == "aic"
+    coarse_error = scan.unit_error * (1.0 + scan.coef_l1_bound) ** 2
+    best, candidates = _coarse_candidates(rss, coarse_error, n_rows, n_samples, aic)
     coef_l1 = _candidate_coef_l1(scan.r_factor, candidates)
     if coef_l1 is None or np.any(coef_l1 > scan.coef_l1_bound):  # estimate too low: no trust
         return False
-    error[candidates] = scan.unit_error * (1.0 + coef_l1) ** 2
-    # Orders outside the candidates lie above the coarse upper value of the best order, which
-    # is at least its refined one.
-    low = criterion_of(rss - error)[candidates]
-    high = criterion_of(rss + error)[best]
-    return bool(np.all(low[candidates != best] > high))
+    return bool(_refined_certificate(rss, best, candidates, coef_l1, scan.unit_error, n_rows,
+                                     n_samples, aic))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -521,7 +585,7 @@ def _refit_seminormal(y: np.ndarray, order: int) -> np.ndarray | None:
     is not positive definite or ``kappa_1(R) > 1e6``.
     """
     gram = _lag_gram_upper_kernel(y, order)
-    r_factor, info = lapack.dpotrf(gram, lower=0, clean=1, overwrite_a=1)
+    r_factor, info = lapack.dpotrf(gram, lower=0, clean=0, overwrite_a=1)
     if info != 0:
         return None
     r_lag = r_factor[:order, :order]
