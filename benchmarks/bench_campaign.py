@@ -27,10 +27,17 @@ With ``--paths-only --blocks K`` the two paths run in K alternating pairs of cam
 runs, so that a change of the machine's speed during the measurement (a shared host's drifts
 reach tens of per cent over minutes) falls on both paths alike.
 
+With ``--paths-only --paired`` the two paths share one campaign of N runs on 2 workers: runs
+``2k`` (default path) and ``2k+1`` (t0 = 95 s) form one task and run back to back on the same
+worker, so every pair meets the same machine. Each path's campaign cost per landing is its mean
+run time (measured in the worker) plus the campaign's overhead per run; their ratio is given
+with a 95 % interval from the pairs' differences.
+
 Usage::
 
     python benchmarks/bench_campaign.py [N] [--chunk-size RUNS] [--skip-dask]
                                         [--paths-only] [--thousand] [--same-t0] [--blocks K]
+                                        [--paired]
 """
 
 from __future__ import annotations
@@ -116,6 +123,45 @@ def alternating_paths(n: int, chunk: int, root: Path, blocks: int) -> None:
           "goal <= 60 s)")
 
 
+def paired_chunk(base, tasks):
+    """The campaign's chunk function with the fixed t0 on odd run indices (``--paired``)."""
+    from shipland.campaign.executors import run_one
+
+    return [run_one(base, index, overrides if index % 2 == 0
+                    else {**overrides, "simulation.t0_s": OVERRIDES["simulation.t0_s"]})
+            for index, overrides in tasks]
+
+
+def paired_paths(n: int, root: Path) -> None:
+    """Both paths in one campaign of ``n`` runs on 2 workers, a pair of runs per task."""
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    t = measure("paired", n - n % 2, root, PREDICTED, workers=2, chunk_size=2,
+                chunk_fn=paired_chunk)
+    report(t)
+    rows = pq.read_table(root / "paired" / "runs").to_pydict()
+    order = np.argsort(rows["index"])
+    source = np.asarray(rows["t0_source"])[order]
+    wall = np.asarray(rows["wall_time_s"], dtype=float)[order]
+    if not (np.all(source[0::2] == "predicted") and np.all(source[1::2] == "fixed")):
+        raise SystemExit("paired campaign: a run did not take its path (failed runs?)")
+    predicted, fixed = wall[0::2], wall[1::2]
+    overhead = t["overhead_s"]
+    cost_predicted, cost_fixed = predicted.mean() + overhead, fixed.mean() + overhead
+    difference = predicted - fixed
+    half_width = 1.96 * difference.std(ddof=1) / np.sqrt(difference.size)
+    ratio = cost_fixed / cost_predicted
+    low = cost_fixed / (cost_predicted + half_width)
+    high = cost_fixed / (cost_predicted - half_width)
+    print(f"paired, {difference.size} pairs: run {1e3 * predicted.mean():.1f} (default) vs "
+          f"{1e3 * fixed.mean():.1f} ms (fixed t0), difference {1e3 * difference.mean():.2f} "
+          f"+- {1e3 * half_width:.2f} ms, overhead {1e3 * overhead:+.1f} ms/run: default path "
+          f"at {ratio:.1%} of the fixed-t0 rate (95 % interval {low:.1%}-{high:.1%}; "
+          f"goal >= 95 %); 1000 default-path landings at this campaign's speed "
+          f"{t['startup_s'] + 500 * cost_predicted:.1f} s (goal <= 60 s)")
+
+
 def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: bool,
                  same_t0: bool = False) -> None:
     """The predicted-t0 campaign of ``n`` runs on 2 local workers beside the fixed-t0 one (run
@@ -163,6 +209,8 @@ def main() -> None:
                         help="also a campaign fixed at the t0 the predictor finds (100 s)")
     parser.add_argument("--blocks", type=int, default=0, metavar="K",
                         help="with --paths-only: the two paths in K alternating pairs of N/K runs")
+    parser.add_argument("--paired", action="store_true",
+                        help="with --paths-only: both paths in one campaign, a pair per task")
     args = parser.parse_args()
     n, chunk = args.runs, args.chunk_size
     print(f"N = {n} landings of 20 s (Scenario A, visibility on, dt 1 ms, t0 95 s unless "
@@ -172,6 +220,9 @@ def main() -> None:
           f"processes at once: at most {one / two:.0%} 2-worker efficiency on this machine")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
+        if args.paths_only and args.paired:
+            paired_paths(n, root)
+            return
         if args.paths_only and args.blocks > 1:
             alternating_paths(n, chunk, root, args.blocks)
             return
