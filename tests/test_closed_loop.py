@@ -202,10 +202,10 @@ def test_compile_notice_speaks_only_when_compiling_is_slow():
     from shipland.jit import compile_notice
 
     class Fresh:  # a dispatcher with nothing compiled yet
-        signatures: list = []
+        overloads: dict = {}
 
     class Warm:
-        signatures = ["(float64,)"]
+        overloads = {"(float64,)": None}
 
     for dispatchers, pause, expect in [((Fresh(),), 0.3, True), ((Fresh(),), 0.0, False),
                                        ((Warm(),), 0.3, False)]:

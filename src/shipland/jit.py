@@ -185,7 +185,8 @@ def compile_notice(dispatchers: Sequence[Any], delay_s: float = 3.0,
     takes longer than ``delay_s`` while none of ``dispatchers`` has been compiled or loaded in
     this process yet. On a fresh machine that is about a minute, once: numba's on-disk cache
     makes later runs load it in about a second, and say nothing."""
-    if any(getattr(d, "signatures", ()) for d in dispatchers):
+    # the number of overloads: numba's ``signatures`` list costs about 0.2 ms per call here
+    if any(len(getattr(d, "overloads", ())) for d in dispatchers):
         yield
         return
     out = stream if stream is not None else sys.stderr

@@ -66,7 +66,8 @@ def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
     from shipland.prediction.evaluate import evaluate_predictors
     from shipland.prediction.schedule import ship_measurement_noise
     from shipland.ship.deck import scenario_motion, scenario_roll_pitch
-    from shipland.sim.noise import run_streams, uniform_noise
+    from shipland.sim.noise import uniform_noise
+    from shipland.streams import run_stream
 
     if not (math.isfinite(args.duration) and 400.0 <= args.duration <= 86400.0):
         raise ConfigError(f"--duration: must be in [400, 86400] s for --evaluate (got "
@@ -86,7 +87,7 @@ def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
     measured["pitch"] = truth["pitch"] + noise[1]
     if "heave" in truth:  # a motion sensor's heave, with its noise
         measured["heave"] = truth["heave"] + uniform_noise(
-            run_streams(cfg.simulation.seed)["feature"], cfg.simulation.noise,
+            run_stream(cfg.simulation.seed, "feature"), cfg.simulation.noise,
             HEAVE_NOISE_M, time_s.size)
     thresholds = {"roll": math.radians(pc.roll_threshold_deg),
                   "pitch": math.radians(pc.pitch_threshold_deg)}

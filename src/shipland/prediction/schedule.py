@@ -18,7 +18,8 @@ import numpy as np
 from shipland.config.schema import ScenarioConfig
 from shipland.prediction.window import WindowResult, find_landing_window
 from shipland.ship.deck import scenario_motion, scenario_roll_pitch
-from shipland.sim.noise import run_streams, uniform_noise
+from shipland.sim.noise import uniform_noise
+from shipland.streams import run_stream
 
 
 def ship_measurement_noise(cfg: ScenarioConfig, n: int, *, heave_rate: bool = False):
@@ -26,7 +27,7 @@ def ship_measurement_noise(cfg: ScenarioConfig, n: int, *, heave_rate: bool = Fa
     and pitch (rad, shape (2, n), the attitude noise of docs/paper-corrections.md §4) first, then,
     with ``heave_rate``, the deck heave rate's (m/s, shape (n,); else None), so that the roll
     and pitch samples are the same either way."""
-    rng = run_streams(cfg.simulation.seed)["ship"]
+    rng = run_stream(cfg.simulation.seed, "ship")
     attitude = uniform_noise(rng, cfg.simulation.noise, cfg.noise.attitude_amplitude_rad, (2, n))
     if not heave_rate:
         return attitude, None

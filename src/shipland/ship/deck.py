@@ -45,8 +45,9 @@ GRID_COLUMNS = 15
 
 
 def sea_stream(seed: int) -> np.random.Generator:
-    """The run's generator of its sea (a fourth child of its seed, beside the noise streams
-    of :func:`shipland.sim.noise.run_streams`, which it leaves unchanged)."""
+    """The run's generator of its sea (a fourth child of its seed, beside the feature,
+    attitude and ship-sensor noise streams of :mod:`shipland.streams`, which it leaves
+    unchanged)."""
     return run_stream(seed, "sea")
 
 

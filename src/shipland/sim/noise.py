@@ -26,18 +26,12 @@ def uniform_noise(rng: np.random.Generator, mode: str, amplitude: float, shape) 
     return samples
 
 
-def run_streams(seed: int) -> dict[str, np.random.Generator]:
-    """Independent generators of one run: feature, attitude, ship-attitude samples."""
-    return {name: run_stream(seed, name) for name in ("feature", "attitude", "ship")}
-
-
 def step_noise(seed: int, mode: str, n_rows: int, feature_amplitude_m: float,
                attitude_amplitude_rad: float) -> np.ndarray:
     """Held per-step noise of the landing phase, shape (n_rows, HELD_SIZE)."""
-    streams = run_streams(seed)
     held = np.zeros((n_rows, HELD_SIZE))
     held[:, H_FEATURE_NOISE:H_FEATURE_NOISE + 2] = uniform_noise(
-        streams["feature"], mode, feature_amplitude_m, (n_rows, 2))
+        run_stream(seed, "feature"), mode, feature_amplitude_m, (n_rows, 2))
     held[:, H_ATTITUDE_NOISE:H_ATTITUDE_NOISE + 3] = uniform_noise(
-        streams["attitude"], mode, attitude_amplitude_rad, (n_rows, 3))
+        run_stream(seed, "attitude"), mode, attitude_amplitude_rad, (n_rows, 3))
     return held
