@@ -1,4 +1,5 @@
-"""The fast forms of the metrics' row norms and command tilt against numpy's, bit for bit."""
+"""The fast forms of the metrics' row norms, command tilt and RMS errors against numpy's, bit for
+bit."""
 
 from __future__ import annotations
 
@@ -32,3 +33,25 @@ def test_command_tilt_is_the_largest_angle_of_every_row():
     assert np.isnan(command_tilt_deg(np.full((3, 3), np.nan)))
     level = np.tile([0.0, 0.0, 9.81], (4, 1))
     assert command_tilt_deg(level) == 0.0
+
+
+def test_rms_errors_are_numpys_bit_for_bit():
+    """``_rmse_after`` against numpy's mean of squares on strided log columns, with and
+    without an estimate, from several start rows, and with a diverged run's inf and NaN."""
+    from shipland.analysis.metrics import _rmse_after
+
+    rng = np.random.default_rng(8)
+    time = np.arange(4001) * 1e-3
+    estimate, truth = _strided(rng, 4001), _strided(rng, 4001)
+    diverged = estimate.copy()
+    diverged[3000, 0] = np.inf
+    diverged[3500, 1] = np.nan
+    for after_s in (0.0, 0.5, 1.0, 3.9995, 4.0):
+        start = int(np.searchsorted(time, after_s))
+        with np.errstate(over="ignore", invalid="ignore"):
+            for est in (estimate, diverged):
+                want = np.sqrt(np.mean((est[start:] - truth[start:]) ** 2, axis=0))
+                np.testing.assert_array_equal(_rmse_after(est, truth, time, after_s), want)
+            want = np.sqrt(np.mean((np.zeros_like(truth) - truth)[start:] ** 2, axis=0))
+            np.testing.assert_array_equal(_rmse_after(None, truth, time, after_s), want)
+    assert _rmse_after(estimate, truth, time, 4.1) is None  # no row at or after 4.1 s

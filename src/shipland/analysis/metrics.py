@@ -10,17 +10,25 @@ import numpy as np
 from shipland.control.safety import barrier_gradient_into, barrier_value
 from shipland.dynamics.contact import first_touchdown
 from shipland.frames.quaternion import body_z_axis, rotation_zyx
+from shipland.numerics.arrays import column_rms_into
 
 CONVERGED_RADIUS_M = 0.05
 
 
-def _rmse_after(estimate: np.ndarray, truth: np.ndarray, time: np.ndarray, after_s: float):
+def _rmse_after(estimate: np.ndarray | None, truth: np.ndarray, time: np.ndarray,
+                after_s: float):
+    """RMS per column of ``estimate - truth`` (of ``truth`` alone for ``estimate=None``) over
+    the rows at or after ``after_s``; None without such rows. A diverged run gives inf or NaN
+    (then JSON null)."""
     start = int(np.searchsorted(time, after_s, side="left"))  # time is increasing
     if start >= time.size:
         return None
-    err = estimate[start:] - truth[start:]
-    with np.errstate(over="ignore", invalid="ignore"):  # a diverged run: inf, then JSON null
-        return [float(v) for v in np.sqrt(np.mean(err**2, axis=0))]
+    out = np.empty(truth.shape[1])
+    if estimate is None:
+        column_rms_into(truth, truth, start, False, out)
+    else:
+        column_rms_into(estimate, truth, start, True, out)
+    return [float(v) for v in out]
 
 
 def _duration(mask: np.ndarray, dt_s: float) -> float:
@@ -184,8 +192,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         "max_barrier_slack_mps2": _max_finite(signals["barrier_slack"]),
         "barrier_at_start": barrier_at_start(signals, fov_radius_m, barrier_k1, focal_length_m),
         "d_hat_rmse_after_3s": _rmse_after(signals["d_hat"], signals["d_true"], time, 3.0),
-        "d_rms_after_3s": _rmse_after(np.zeros_like(signals["d_true"]), signals["d_true"], time,
-                                      3.0),
+        "d_rms_after_3s": _rmse_after(None, signals["d_true"], time, 3.0),
         "v_hat_rmse_after_1s": _rmse_after(signals["v_a_hat"], signals["v_a"], time, 1.0),
         "peak_tilt_deg": peak_tilt,
         "thrust_margin": (None if thrust_max_n is None
