@@ -797,3 +797,17 @@ def test_non_finite_numbers_are_written_as_json_null(tmp_path):
     write_json(tmp_path / "summary.json", summary)
     written = _strict_json((tmp_path / "summary.json").read_text())
     assert written["timing"]["first_result_s"] is None and written["rows"] == 4
+
+
+def test_campaign_without_plots_does_not_import_matplotlib(tmp_path):
+    """matplotlib (about 0.7 s to import) is loaded by the figures only."""
+    code = ("import sys\n"
+            "from shipland.campaign import run_campaign\n"
+            f"run_campaign('A', 1, out_dir={str(tmp_path / 'c')!r}, workers=0, progress=False,\n"
+            "             plots=False, overrides={'simulation.t0_s': 95.0,\n"
+            "                                     'simulation.duration_s': 0.01})\n"
+            "print('matplotlib' in sys.modules)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "False"

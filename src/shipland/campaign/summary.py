@@ -11,14 +11,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from shipland.sim.result import RunStatus
+
+if TYPE_CHECKING:  # matplotlib is imported by the figures only: a campaign without plots
+    from matplotlib.figure import Figure  # does not pay for it
 
 FAILED = "failed"
 STATUSES = (*(str(s) for s in RunStatus), FAILED)
@@ -150,6 +151,9 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
 
 def landing_points_figure(table: pa.Table, target_half_side_m: float) -> Figure:
     """Fig. 18: the horizontal landing points at 10 s on the deck, with the landing square."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
     x, y = column(table, "landing_point_10s_m_x"), column(table, "landing_point_10s_m_y")
     ok = np.isfinite(x) & np.isfinite(y)
     inside = ok & (np.abs(x) <= target_half_side_m) & (np.abs(y) <= target_half_side_m)
@@ -176,6 +180,8 @@ def landing_points_figure(table: pa.Table, target_half_side_m: float) -> Figure:
 def histogram_figure(values: np.ndarray, xlabel: str, title: str,
                      marker: float | None = None) -> Figure:
     """A histogram of the finite ``values``, with an optional vertical line at ``marker``."""
+    from matplotlib.figure import Figure
+
     finite = values[np.isfinite(values)]
     fig = Figure(figsize=(5.5, 4.0), layout="constrained")
     ax = fig.add_subplot()
