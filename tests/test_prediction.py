@@ -505,14 +505,23 @@ def test_compiled_triangular_solves_against_scipy():
                                    rtol=1e-12, atol=1e-14)
 
 
+def _criterion_numpy(rss, n_rows, n_samples, criterion):
+    """Criterion (18) written with numpy's arrays and log, as the reference of the compiled one."""
+    rss = np.maximum(rss, np.finfo(np.float64).tiny)
+    orders = np.arange(1, rss.size + 1, dtype=np.float64)
+    if criterion == "aic":
+        return n_rows * (np.log(2.0 * np.pi * rss / n_rows) + 1.0) + 2.0 * (orders + 1.0)
+    return np.log(rss / n_samples + 2.0 * orders / n_samples)
+
+
 def _certified_reference(scan, n_rows, n_samples, criterion):
-    """The certificate written with numpy arrays throughout (information_criterion)."""
-    from shipland.prediction.ar import _candidate_coef_l1, information_criterion
+    """The certificate written with numpy arrays throughout."""
+    from shipland.prediction.ar import _candidate_coef_l1
 
     rss = scan.rss[1:]
 
     def crit(values):
-        return information_criterion(np.maximum(values, 0.0), n_rows, n_samples, criterion)
+        return _criterion_numpy(np.maximum(values, 0.0), n_rows, n_samples, criterion)
 
     best = int(np.argmin(crit(rss)))
     error = np.full(rss.size, scan.unit_error * (1.0 + scan.coef_l1_bound) ** 2)
@@ -546,10 +555,12 @@ def test_compiled_certificate_matches_numpy_reference(criterion):
         scan = _rss_cholesky(y, kmax)
         assert scan is not None
         n_rows = n - kmax
-        ic = information_criterion(scan.rss[1:], n_rows, n, criterion)
+        ic = _criterion_numpy(scan.rss[1:], n_rows, n, criterion)
         compiled = [_criterion_value(v, k + 1, n_rows, n, criterion == "aic")
                     for k, v in enumerate(scan.rss[1:])]
         np.testing.assert_allclose(compiled, ic, rtol=1e-13)
+        np.testing.assert_allclose(information_criterion(scan.rss[1:], n_rows, n, criterion),
+                                   ic, rtol=1e-13)
         cases = [scan]
         if criterion == "aic":
             # a near tie: the second-best order's RSS set so that its criterion equals the

@@ -426,13 +426,10 @@ def information_criterion(
     -------
     ndarray, shape (kmax,)
     """
-    rss = np.maximum(np.asarray(rss, dtype=np.float64), _TINY)
-    orders = np.arange(1, rss.size + 1, dtype=np.float64)
-    if criterion == "aic":
-        return n_rows * (np.log(2.0 * np.pi * rss / n_rows) + 1.0) + 2.0 * (orders + 1.0)
-    if criterion == "paper":
-        return np.log(rss / n_samples + 2.0 * orders / n_samples)
-    raise ValueError(f"criterion must be one of {_CRITERIA}, got {criterion!r}")
+    if criterion not in _CRITERIA:
+        raise ValueError(f"criterion must be one of {_CRITERIA}, got {criterion!r}")
+    return _criterion_values(np.ascontiguousarray(rss, dtype=np.float64), int(n_rows),
+                             int(n_samples), criterion == "aic")
 
 
 @njit(cache=True)
@@ -489,12 +486,22 @@ def _candidate_coef_l1(r_factor: np.ndarray, candidates: np.ndarray) -> np.ndarr
 @njit(cache=True)
 def _criterion_value(rss_k: float, order: int, n_rows: int, n_samples: int,
                      aic: bool) -> float:  # pragma: no cover - compiled
-    """:func:`information_criterion` of one order, ``rss_k`` clipped below at the smallest
-    normal number (so a negative lower value is a zero residual)."""
-    value = max(rss_k, _TINY)
+    """Criterion (18) of one order (:func:`information_criterion`), ``rss_k`` clipped below at
+    the smallest normal number (so a negative lower value is a zero residual; NaN stays NaN)."""
+    value = _TINY if rss_k < _TINY else rss_k
     if aic:
         return n_rows * (math.log(2.0 * math.pi * value / n_rows) + 1.0) + 2.0 * (order + 1.0)
     return math.log(value / n_samples + 2.0 * order / n_samples)
+
+
+@njit(cache=True)
+def _criterion_values(rss: np.ndarray, n_rows: int, n_samples: int,
+                      aic: bool) -> np.ndarray:  # pragma: no cover - compiled
+    """:func:`_criterion_value` of the orders ``1..len(rss)``."""
+    out = np.empty(rss.size)
+    for i in range(rss.size):
+        out[i] = _criterion_value(rss[i], i + 1, n_rows, n_samples, aic)
+    return out
 
 
 @njit(cache=True)
