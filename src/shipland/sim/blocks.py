@@ -332,8 +332,7 @@ def _sin_cos_reused(a, b, last_a, last_b, sin_last_a, cos_last_b):
     if a == last_a and b == last_b and a != 0.0:
         return sin_last_a, cos_last_b
     if a == b and a != 0.0:
-        x = a
-        return np.sin(x), np.cos(x)
+        return np.sin(a), np.cos(a)
     return np.sin(a), np.cos(b)
 
 
