@@ -159,7 +159,7 @@ def paired_paths(n: int, root: Path) -> None:
           f"+- {1e3 * half_width:.2f} ms, overhead {1e3 * overhead:+.1f} ms/run: default path "
           f"at {ratio:.1%} of the fixed-t0 rate (95 % interval {low:.1%}-{high:.1%}; "
           f"goal >= 95 %); 1000 default-path landings at this campaign's speed "
-          f"{t['startup_s'] + 500 * cost_predicted:.1f} s (goal <= 60 s)")
+          f"{t['startup_s'] + 1000 / t['workers'] * cost_predicted:.1f} s (goal <= 60 s)")
 
 
 def default_path(n: int, chunk: int, root: Path, fixed: dict | None, thousand: bool,
