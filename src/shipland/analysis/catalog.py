@@ -116,6 +116,8 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
     OutputField("tilt_margin_deg", "deg", "controller.limits.max_tilt_deg - peak_tilt_deg"),
     OutputField("seed", "", "noise seed (simulation.seed)", "int"),
     _text("profile", "controller profile: paper or improved"),
+    _text("controller", "the controller that flew: built-in (the profile's), or the class of "
+                        "a controller of one's own (simulation.controller)"),
     _flag("visibility", "the visibility safety filter was on"),
     _text("noise", "measurement-noise model: paper, centered or none"),
     OutputField("dt_s", "s", "integration step"),

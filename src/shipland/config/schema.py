@@ -59,6 +59,12 @@ class SimulationConfig(_Model):
         default="paper",
         description="paper: as published; improved: the presets of shipland/config/profiles.py",
     )
+    controller: Annotated[str | None, Field(min_length=1, max_length=4096)] = Field(
+        default=None,
+        description="a controller of one's own (docs/controller.md): module:Class, or a path "
+                    "to a .py file (FILE.py or FILE.py:Class); null: the profile's built-in "
+                    "controller",
+    )
     noise: NoiseMode = "paper"
     stop_at_contact: bool | None = Field(
         default=None,

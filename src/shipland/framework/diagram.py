@@ -382,7 +382,7 @@ class Diagram:
         for signal in self.unwritten:
             r0, r1 = self.row_slices[signal]
             out.append(f"    for i in range({r0}, {r1}):  # {signal}: no block writes it here")
-            out.append(f"        y[i] = {self.defaults[signal]!r}")
+            out.append(f"        y[i] = {_literal(self.defaults[signal])}")
         for b in self.blocks:
             if b.name in self.log_only and b.output is not None:
                 out.append("    " + self._call(b, "output", b.output, "point", "rates",
@@ -649,6 +649,16 @@ class Diagram:
         for (a, c), signals in edges.items():
             lines.append(f"    {a} -->|{', '.join(sorted(signals))}| {c}")
         return "\n".join(lines) + "\n"
+
+
+def _literal(value: float) -> str:
+    """A default's value as source text (NaN and the infinities as numpy's names)."""
+    value = float(value)
+    if value != value:
+        return "np.nan"
+    if value in (float("inf"), float("-inf")):
+        return "np.inf" if value > 0 else "-np.inf"
+    return repr(value)
 
 
 def _overlaps(a: tuple[int, int], b: tuple[int, int]) -> bool:

@@ -105,6 +105,13 @@ def initial_state(cfg: ScenarioConfig, loop: Loop, first_noise: np.ndarray) -> n
     yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
     x[at("quaternion")] = quat_from_euler_zyx(yaw, pitch, roll)
     x[at("omega")] = heli.initial_angular_velocity_radps
+    if "controller" in loop.diagram.index:  # a controller of one's own: its attitude loop's
+        if "attitude" in loop.diagram.index:  # filter starts at the first command's Q_c (for
+            # a controller in Python, at the command the World is given at tau = 0)
+            x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+            x[at("filter_x1")] = first_evaluation(x, first_noise, loop,
+                                                  cfg.simulation.dt_s).attitude.q_c
+        return x
     # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
     q0 = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).camera.q_meas.copy()
     x[at("feature_filtered")] = q0
@@ -156,6 +163,15 @@ def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
     return prediction.t0_s, "predicted", prediction
 
 
+def run_rule(cfg: ScenarioConfig, stop_at_contact: bool | None) -> bool:
+    """Whether a run ends at contact: ``stop_at_contact``, else ``simulation.stop_at_contact``,
+    else the profile's rule (``improved`` stops)."""
+    sim = cfg.simulation
+    if stop_at_contact is not None:
+        return bool(stop_at_contact)
+    return sim.stop_at_contact if sim.stop_at_contact is not None else sim.profile == "improved"
+
+
 def simulate(
     scenario: str | Path | ScenarioConfig = "A",
     *,
@@ -163,6 +179,7 @@ def simulate(
     stop_at_contact: bool | None = None,
     full_prediction: bool = True,
     keep_frames: bool = False,
+    controller: Any = None,
 ) -> SimResult:
     """Simulate one landing phase of a scenario.
 
@@ -184,10 +201,21 @@ def simulate(
     keep_frames : bool
         With a rendered camera, keep every frame at half size (``SimResult.video_frames``, for
         the video of ``shipland run``); otherwise only the contact sheet's twelve.
+    controller : object or str, optional
+        A controller of one's own (:mod:`shipland.control.interface`), or its ``module:Class``
+        or ``.py`` file; default ``simulation.controller`` (none: the profile's built-in
+        controller). In Python it runs between the steps of the compiled world
+        (:class:`~shipland.sim.world.World`); compiled, inside the loop.
 
     Returns
     -------
     SimResult
+
+    Raises
+    ------
+    ControllerError
+        The controller could not be loaded, raised, or gave a command that is not four
+        finite numbers (one line naming it).
     """
     wall_start = _time.perf_counter()
     cfg = load_scenario(scenario, overrides)
@@ -196,13 +224,29 @@ def simulate(
         from shipland.metadata import require
 
         require("cv2", "vision", "camera.perception = \"rendered\"")
+    plan = None
+    if controller is None and sim.controller is not None:
+        controller = sim.controller
+    if controller is not None:  # named (loaded, checked, reset) before anything is computed
+        from shipland.control.interface import (
+            compiled_control,
+            controller_name,
+            load_controller,
+            plan_of,
+        )
+
+        if isinstance(controller, str):
+            controller = load_controller(controller)
+        if compiled_control(controller) is None:
+            return _simulate_python(cfg, controller, stop_at_contact, full_prediction,
+                                    keep_frames, wall_start)
+        plan = plan_of(controller, cfg)
+        name = controller_name(controller)
     t0_s, t0_source, prediction = resolve_t0(cfg, full_prediction=full_prediction)
     if t0_s is None:
-        return _no_window_result(cfg, prediction, wall_start)
+        return _no_window_result(cfg, prediction, wall_start, None if plan is None else name)
     cfg = cfg.model_copy(update={"simulation": sim.model_copy(update={"t0_s": float(t0_s)})})
-    if stop_at_contact is None:
-        stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
-                           else sim.profile == "improved")
+    stop_at_contact = run_rule(cfg, stop_at_contact)
     n_steps = int(round(sim.duration_s / sim.dt_s))
     log_every = sim.log_every_steps
     check_run_size(n_steps, log_every, available_memory_bytes())
@@ -211,15 +255,70 @@ def simulate(
     # one row every log_every steps and the last step's; rows past the last logged are dropped
     log = np.empty((n_steps // log_every + 2, SIGNAL_SIZE))
     camera = None
-    loop = build_loop(cfg, t0_s, stop_at_contact)
+    loop = build_loop(cfg, t0_s, stop_at_contact, plan)
     with compile_notice((loop.module.integrate_from,)):  # the first call compiles (or loads)
         x0 = initial_state(cfg, loop, noise[0])
+    carry = loop.new_carry(x0)
+    if plan is not None:
+        from shipland.sim.world import _forecast
+
+        _fill_forecast(carry.work.controller, *_forecast(cfg, prediction, float(t0_s)))
     if cfg.camera.perception == "rendered":
-        camera, n_logged, code = _integrate_rendered(cfg, loop, x0, noise, n_steps, keep_frames,
-                                                     log, log_every)
+        camera, n_logged, code = _integrate_rendered(cfg, loop, carry, noise, n_steps,
+                                                     keep_frames, log, log_every)
     else:
-        n_logged, code = loop.integrate(loop.new_carry(x0), noise, sim.dt_s, n_steps, log,
-                                        log_every)
+        n_logged, code = loop.integrate(carry, noise, sim.dt_s, n_steps, log, log_every)
+    if plan is not None and carry.work.controller.fault[0] > 0.0:
+        from shipland.control.interface import ControllerError
+
+        tau = float(log[n_logged - 1, SIGNAL_SLICES["time"].start]) if n_logged else 0.0
+        raise ControllerError(f"controller {name} gave a command that is not finite "
+                              f"({np.array2string(carry.work.controller.command, precision=4)})"
+                              f" at tau = {tau:.3f} s")
+    return finish_run(cfg, float(t0_s), t0_source, prediction, log, n_logged, code, camera,
+                      wall_start, None if plan is None else name)
+
+
+def _fill_forecast(work, times: np.ndarray, values: np.ndarray, window: np.ndarray) -> None:
+    k = min(work.forecast_time.size, times.size)
+    work.forecast_time[:k] = times[:k]
+    work.forecast[:, :k] = values[:, :k]
+    work.window[:] = window
+
+
+def _simulate_python(cfg: ScenarioConfig, controller: Any, stop_at_contact: bool | None,
+                     full_prediction: bool, keep_frames: bool, wall_start: float) -> SimResult:
+    """A controller in Python flies the World: a call at each of its samples, its command held
+    in between."""
+    from shipland.control.interface import checked_command, controller_name, plan_of
+    from shipland.sim.world import World
+
+    name = controller_name(controller)
+    plan = plan_of(controller, cfg)  # checked and reset, before anything is computed
+    world = World(cfg, command="thrust_torque" if plan.torque else "thrust_attitude",
+                  rate_hz=plan.rate_hz, stop_at_contact=stop_at_contact,
+                  keep_frames=keep_frames, full_prediction=full_prediction, name=name)
+    resolved = resolve_t0(cfg, full_prediction=full_prediction)
+    if resolved[0] is None:
+        return _no_window_result(cfg, resolved[2], wall_start, name)
+    world._resolved = resolved
+    observation = world.reset()
+    command = np.empty(4)
+    while not world.done:
+        checked_command(controller, observation, command, name)
+        observation = world.step(command)
+    result = world.result(name)
+    result.metrics["wall_time_s"] = _time.perf_counter() - wall_start
+    return result
+
+
+def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log: np.ndarray,
+               n_logged: int, code: int, camera, wall_start: float,
+               controller: str | None = None) -> SimResult:
+    """The :class:`SimResult` of a run from its log (``n_logged`` rows) and end code: status,
+    message and metrics; ``controller`` names a controller of one's own."""
+    sim = cfg.simulation
+    log_every = sim.log_every_steps
     log = log[:n_logged]
     # named views into the one log array (no copies)
     signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
@@ -255,6 +354,7 @@ def simulate(
         **metrics,
         "seed": sim.seed,
         "profile": sim.profile,
+        "controller": controller or "built-in",
         "visibility": cfg.controller.safety.enabled,
         "noise": sim.noise,
         "dt_s": sim.dt_s,
@@ -277,16 +377,15 @@ def simulate(
     return result
 
 
-def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, x0: np.ndarray, noise: np.ndarray,
+def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, carry, noise: np.ndarray,
                         n_steps: int, keep_frames: bool, log: np.ndarray, log_every: int):
-    """The run with a rendered camera: the compiled loop pauses at every frame's capture
-    (the camera block's update), which :class:`shipland.perception.perception.RenderedCamera`
-    renders and detects, and goes on with it queued for its release. Returns
+    """The run (from ``carry``) with a rendered camera: the compiled loop pauses at every
+    frame's capture (the camera block's update), which :class:`shipland.perception.perception.
+    RenderedCamera` renders and detects, and goes on with it queued for its release. Returns
     ``(camera, n_logged, code)``."""
     from shipland.perception.perception import RenderedCamera, perception_params
 
     camera = RenderedCamera(cfg, perception_params(cfg), keep_frames=keep_frames)
-    carry = loop.new_carry(x0)
     dt = cfg.simulation.dt_s
     latency_s = cfg.camera.latency_s
     work = carry.work.camera
@@ -306,9 +405,11 @@ def camera_instant(loop: Loop, carry):
 
     x, w = carry.x, carry.work
     at = loop.state_slice
+    # the observer's estimate, or with a controller of one's own the features it saw last
+    q_hat = w.controller.q_hat if "controller" in loop.diagram.index else x[at("q_hat")]
     return CameraInstant(
         position_m=x[at("position")], quaternion=x[at("quaternion")],
-        velocity_mps=x[at("velocity")], omega_radps=x[at("omega")], q_hat_m=x[at("q_hat")],
+        velocity_mps=x[at("velocity")], omega_radps=x[at("omega")], q_hat_m=q_hat,
         corners_m=w.ship.corners, deck_velocity_mps=w.ship.deck_motion[3:6],
         deck_euler_rad=w.ship.ship_euler, r_measured=w.camera.r_meas)
 
@@ -320,7 +421,8 @@ def _made_by() -> dict[str, Any]:
     return {"shipland_version": __version__, "git_commit": commit, "git_tree_modified": modified}
 
 
-def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> SimResult:
+def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float,
+                      controller: str | None = None) -> SimResult:
     limit = cfg.prediction.search_limit_s
     message = f"no landing window predicted before t = {limit:g} s"
     metrics = {
@@ -331,6 +433,7 @@ def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> Sim
         "t0_source": "predicted",
         "seed": cfg.simulation.seed,
         "profile": cfg.simulation.profile,
+        "controller": controller or "built-in",
         "visibility": cfg.controller.safety.enabled,
         "prediction": prediction.to_dict(),
         "wall_time_s": _time.perf_counter() - wall_start,

@@ -15,23 +15,35 @@ Order of evaluation (time-only blocks once per distinct time)::
 
 The observer's output is formed before the controller, so that a camera's latency can be
 compensated from it before the controller reads the features.
+
+A controller of one's own (:class:`~shipland.control.user_block.ControllerPlan`) takes the place
+of the translational controller, the visibility filter and the attitude loop (a command of thrust
+and torques) or of the first two (thrust and attitude, with the attitude loop turned to the
+commanded yaw); the view block judges the target's visibility as the filter does::
+
+    ship -> disturbance -> camera -> controller -> [attitude] -> [wind] -> plant -> contact,
+         view, log
+
+A World that looks at the loop with the built-in controller adds the clock block, a pause at
+its period that changes nothing.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from shipland.control.attitude_block import ATTITUDE
+from shipland.control.attitude_block import ATTITUDE, attitude_params
 from shipland.control.feature_filter_block import FEATURE_FILTER
 from shipland.control.latency_block import LATENCY
 from shipland.control.observer_block import OBSERVER, compensates_latency
 from shipland.control.set_point_block import SET_POINT
 from shipland.control.translational_block import translational_block
+from shipland.control.user_block import CLOCK, ControllerPlan, clock_params, user_params
 from shipland.control.visibility_block import visibility_block
 from shipland.dynamics.contact_block import CONTACT
 from shipland.dynamics.disturbance_block import SECTION_V_DISTURBANCE
@@ -41,6 +53,7 @@ from shipland.framework.diagram import Diagram
 from shipland.ship.ship_block import ship_block
 from shipland.sim.layout import SIGNAL_FIELDS
 from shipland.sim.log_block import LOG
+from shipland.sim.view_block import view_block
 from shipland.vision.camera_block import camera_block
 from shipland.wind.wind_block import WIND
 
@@ -56,32 +69,72 @@ STATE_LOG = {
 SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0}
 #: Blocks evaluated in logged evaluations only.
 LOG_ONLY = ("contact", "log")
+#: With a controller of one's own: the state fields logged as they are (the attitude loop's
+#: only with a thrust-and-attitude command), the blocks evaluated in logged evaluations only,
+#: and the value of each signal of the built-in controller's blocks (NaN: it has none; 0 for
+#: the flags of a filter that did not act).
+USER_STATE_LOG = {k: v for k, v in STATE_LOG.items() if v.startswith("plant.")}
+USER_ATTITUDE_STATE_LOG = {**USER_STATE_LOG, "quaternion_filtered": "attitude.filter_x1",
+                           "d_tau_hat": "attitude.d_tau_hat"}
+USER_LOG_ONLY = ("contact", "target_view", "log")
+USER_SIGNAL_DEFAULTS = {
+    **SIGNAL_DEFAULTS, **{name: float("nan") for name in (
+        "zeta1", "zeta1_dot", "zeta2", "zeta2_dot", "delta1", "d_hat", "d_hat_raw",
+        "v_a_hat", "u_nominal", "quaternion_cmd", "quaternion_filtered", "omega_cmd",
+        "d_tau_hat", "barrier_bound", "barrier_lhs", "barrier_slack", "feature_control",
+        "q_d")},
+    "qp_active": 0.0, "command_limited": 0.0, "barrier_relaxed": 0.0, "frozen_rows": 0.0,
+}
 
 
-def loop_blocks(cfg) -> tuple[Block, ...]:
-    """The blocks of a validated scenario's loop, in the order of evaluation."""
+def _user_attitude_params(cfg, context: RunContext):
+    """The attitude loop of a thrust-and-attitude command: turned to the commanded yaw."""
+    return attitude_params(cfg, context)._replace(align_yaw=True)
+
+
+#: The attitude loop (46)-(53) tracking a controller's commanded attitude, yaw included.
+USER_ATTITUDE = replace(ATTITUDE, variant="(46)-(53), the commanded yaw",
+                        make_params=_user_attitude_params)
+
+
+def loop_blocks(cfg, plan: ControllerPlan | None = None,
+                clock: bool = False) -> tuple[Block, ...]:
+    """The blocks of a validated scenario's loop, in the order of evaluation: the built-in
+    controller's, or with ``plan`` a controller of one's own; ``clock`` adds the World's pause
+    at its period (:data:`~shipland.control.user_block.CLOCK`)."""
     wind = cfg.disturbance.model == "wind"
     blocks = [ship_block(cfg)]
     if not wind:
         blocks.append(SECTION_V_DISTURBANCE)
-    blocks += [camera_block(cfg), FEATURE_FILTER, OBSERVER]
-    if compensates_latency(cfg):
-        blocks.append(LATENCY)
-    blocks += [SET_POINT, translational_block(cfg), visibility_block(cfg), ATTITUDE]
+    if plan is None:
+        blocks += [camera_block(cfg), FEATURE_FILTER, OBSERVER]
+        if compensates_latency(cfg):
+            blocks.append(LATENCY)
+        blocks += [SET_POINT, translational_block(cfg), visibility_block(cfg), ATTITUDE]
+    else:
+        blocks += [camera_block(cfg), plan.block()]
+        if not plan.torque:
+            blocks.append(USER_ATTITUDE)
     if wind:
         blocks.append(WIND)
-    blocks += [PLANT, CONTACT, LOG]
+    blocks += [PLANT, CONTACT, LOG] if plan is None else [PLANT, CONTACT, view_block(cfg), LOG]
+    if clock:
+        blocks.append(CLOCK)
     return tuple(blocks)
 
 
 @lru_cache(maxsize=64)
 def _diagram(blocks: tuple[Block, ...]) -> Diagram:
-    return Diagram(blocks, SIGNAL_FIELDS, STATE_LOG, SIGNAL_DEFAULTS, LOG_ONLY)
+    names = {b.name for b in blocks}
+    if "controller" not in names:
+        return Diagram(blocks, SIGNAL_FIELDS, STATE_LOG, SIGNAL_DEFAULTS, LOG_ONLY)
+    state_log = USER_ATTITUDE_STATE_LOG if "attitude" in names else USER_STATE_LOG
+    return Diagram(blocks, SIGNAL_FIELDS, state_log, USER_SIGNAL_DEFAULTS, USER_LOG_ONLY)
 
 
-def loop_diagram(cfg) -> Diagram:
-    """The wired diagram of a validated scenario's loop."""
-    return _diagram(loop_blocks(cfg))
+def loop_diagram(cfg, plan: ControllerPlan | None = None, clock: bool = False) -> Diagram:
+    """The wired diagram of a validated scenario's loop (arguments of :func:`loop_blocks`)."""
+    return _diagram(loop_blocks(cfg, plan, clock))
 
 
 @dataclass
@@ -139,11 +192,22 @@ class Loop:
         return getattr(carry.work, block)
 
 
-def build_loop(cfg, t0_s: float, stop_at_contact: bool) -> Loop:
-    """The compiled loop of a validated scenario and the parameters of its run."""
-    diagram = loop_diagram(cfg)
+def build_loop(cfg, t0_s: float, stop_at_contact: bool, plan: ControllerPlan | None = None,
+               clock_hz: float | None = None) -> Loop:
+    """The compiled loop of a validated scenario and the parameters of its run: with the
+    built-in controller, or with ``plan`` a controller of one's own; ``clock_hz`` adds the
+    World's pause at that rate (Hz)."""
+    diagram = loop_diagram(cfg, plan, clock_hz is not None)
     module = diagram.compile()
     context = RunContext(float(t0_s), cfg.simulation.dt_s, cfg.simulation.duration_s,
                          bool(stop_at_contact))
-    params = module.Params(*(b.make_params(cfg, context) for b in diagram.blocks))
+
+    def params_of(b: Block):
+        if b.name == "controller":
+            return user_params(cfg, context, plan.memory, plan.rate_hz, plan.torque)
+        if b.name == "clock":
+            return clock_params(cfg, context, clock_hz)
+        return b.make_params(cfg, context)
+
+    params = module.Params(*(params_of(b) for b in diagram.blocks))
     return Loop(diagram, module, params)

@@ -1,0 +1,318 @@
+"""``World``: the compiled world of a scenario (sea, wind, camera, plant, contact) that one steps
+from Python: ``reset``, ``step``, ``observe``, on the same loop as :func:`~shipland.sim.simulate.
+simulate`.
+
+Two ways to hold it:
+
+- ``World(config, seed, command="thrust_torque" | "thrust_attitude", rate_hz=50)``: a controller
+  of one's own flies it. :meth:`World.step` holds the command given (four numbers,
+  :mod:`shipland.control.observation`) and runs the world to the next sample time, the first
+  step at or after ``j / rate_hz``, where it returns the observation. The loop is the one a
+  controller in Python flies in ``simulate(..., controller=...)``: the same numbers.
+- ``World(config, seed)``: the built-in controller of the scenario's profile flies it;
+  :meth:`World.step` takes no command and runs to the next sample time, where one can look at
+  it. Its signals are ``simulate``'s, bit for bit (its clock block pauses the loop and changes
+  nothing).
+
+With the rendered camera, the frames are rendered and detected in Python as ``simulate`` does.
+:meth:`World.result` gives the run's :class:`~shipland.sim.result.SimResult`, with the same
+metrics, once the run has ended (or the part run so far).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shipland.config.loader import ConfigError, load_scenario
+from shipland.config.schema import ScenarioConfig
+from shipland.control.interface import Observation
+from shipland.control.observation import COMMAND_KINDS, OBSERVATION_SIZE, THRUST_TORQUE
+from shipland.control.user_block import ControllerPlan, apply_command_into, observe_into
+from shipland.framework.runtime import RUN_COMPLETED, RUN_PAUSED
+from shipland.jit import compile_notice
+from shipland.sim.layout import SIGNAL_SIZE
+from shipland.sim.noise import step_noise
+from shipland.sim.wiring import Loop, build_loop
+
+
+class World:
+    """The compiled world of one scenario, stepped from Python (module docstring).
+
+    Parameters
+    ----------
+    scenario : str, Path or ScenarioConfig
+        ``"A"``, ``"B"``, ``"SS4"``, a TOML file or a validated configuration.
+    seed : int, optional
+        The run's noise seed (``simulation.seed``; default the scenario's).
+    overrides : dict, optional
+        Dotted field names to values (as ``--set``).
+    command : str, optional
+        ``"thrust_torque"`` or ``"thrust_attitude"``: the command :meth:`step` takes. None:
+        the built-in controller flies.
+    rate_hz : float
+        Samples per second (Hz): where :meth:`step` returns.
+    stop_at_contact : bool, optional
+        End the run when the gear meets the deck (default: the profile's rule, as
+        ``simulate``).
+    keep_frames : bool
+        With the rendered camera, keep every frame (for a video, :meth:`render`).
+    full_prediction : bool
+        With a predicted t0, fit both roll and pitch in every cycle (as ``simulate``'s
+        default; the same t0); False fits what the decision needs, as campaigns do.
+    name : str
+        How errors name the controller that gives the commands.
+    """
+
+    def __init__(self, scenario: str | Path | ScenarioConfig = "A", seed: int | None = None, *,
+                 overrides: dict[str, Any] | None = None, command: str | None = None,
+                 rate_hz: float = 50.0, stop_at_contact: bool | None = None,
+                 keep_frames: bool = False, full_prediction: bool = False,
+                 name: str = "the World's caller") -> None:
+        if command is not None and command not in COMMAND_KINDS:
+            raise ConfigError(f"World: command must be one of {', '.join(COMMAND_KINDS)} "
+                              f"(got {command!r})")
+        if not (isinstance(rate_hz, int | float) and math.isfinite(rate_hz) and rate_hz > 0):
+            raise ConfigError(f"World: rate_hz must be a positive number of Hz (got {rate_hz!r})")
+        self.scenario = scenario
+        self.overrides = dict(overrides or {})
+        self.command_kind = command
+        self.rate_hz = float(rate_hz)
+        self.stop_at_contact = stop_at_contact
+        self.keep_frames = keep_frames
+        self.full_prediction = full_prediction
+        self.name = name
+        self.seed = seed
+        self.observation = Observation(np.full(OBSERVATION_SIZE, np.nan))
+        self.done = True
+        self.code: int | None = None
+        self.loop: Loop | None = None
+
+    # ------------------------------------------------------------------------------ reset
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Start a run (with noise seed ``seed``, else the World's) at tau = 0 and return its
+        first observation.
+
+        Raises
+        ------
+        ConfigError
+            A bad scenario or override; no landing window predicted.
+        """
+        from shipland.sim.simulate import initial_state, resolve_t0, run_rule
+
+        self.wall_start = _time.perf_counter()
+        if seed is not None:
+            self.seed = seed
+        over = dict(self.overrides)
+        if self.seed is not None:
+            over["simulation.seed"] = int(self.seed)
+        cfg = load_scenario(self.scenario, over)
+        if cfg.camera.perception == "rendered":
+            from shipland.metadata import require
+
+            require("cv2", "vision", "camera.perception = \"rendered\"")
+        resolved = self.__dict__.pop("_resolved", None)  # simulate's, already made
+        t0_s, self.t0_source, self.prediction = resolved or resolve_t0(
+            cfg, full_prediction=self.full_prediction)
+        if t0_s is None:
+            raise ConfigError(f"World: no landing window predicted before t = "
+                              f"{cfg.prediction.search_limit_s:g} s (give simulation.t0_s)")
+        sim = cfg.simulation
+        self.config = cfg = cfg.model_copy(update={"simulation": sim.model_copy(
+            update={"t0_s": float(t0_s)})})
+        self.t0_s = float(t0_s)
+        stop = run_rule(cfg, self.stop_at_contact)
+        self.n_steps = int(round(sim.duration_s / sim.dt_s))
+        self.log_every = sim.log_every_steps
+        self.noise = step_noise(sim.seed, sim.noise, self.n_steps + 1,
+                                cfg.noise.feature_amplitude_m, cfg.noise.attitude_amplitude_rad)
+        self.log = np.empty((self.n_steps // self.log_every + 2, SIGNAL_SIZE))
+        plan = None
+        if self.command_kind is not None:
+            plan = ControllerPlan(self.command_kind == THRUST_TORQUE, self.rate_hz,
+                                  name=self.name)
+        self.plan = plan
+        self.loop = loop = build_loop(cfg, t0_s, stop, plan,
+                                      None if plan is not None else self.rate_hz)
+        with compile_notice((loop.module.integrate_from,)):
+            x0 = initial_state(cfg, loop, self.noise[0])
+        self.carry = loop.new_carry(x0)
+        self.forecast_time, self.forecast, self.window = _forecast(cfg, self.prediction,
+                                                                   self.t0_s)
+        if plan is not None:
+            work = self.carry.work.controller
+            self._work = work
+            self._params = self.loop.params.controller
+            k = min(work.forecast_time.size, self.forecast_time.size)
+            work.forecast_time[:k] = self.forecast_time[:k]
+            work.forecast[:, :k] = self.forecast[:, :k]
+            work.window[:] = self.window
+            self.observation = Observation(work.observation)
+        else:
+            self.observation = Observation(np.full(OBSERVATION_SIZE, np.nan))
+        self.camera = None
+        if cfg.camera.perception == "rendered":
+            from shipland.perception.perception import RenderedCamera, perception_params
+
+            self.camera = RenderedCamera(cfg, perception_params(cfg),
+                                         keep_frames=self.keep_frames)
+        self.n_logged = 0
+        self.code = None
+        self.done = False
+        self.first = True
+        self._advance()
+        return self.observation
+
+    # ------------------------------------------------------------------------------- step
+
+    def step(self, command: Any = None) -> Observation:
+        """Hold ``command`` (with a controller of one's own: four numbers, checked) and run the
+        world to the next sample time; returns the observation there (the last one once the
+        run has ended: :attr:`done`).
+
+        Raises
+        ------
+        ControllerError
+            The command is not four finite numbers.
+        RuntimeError
+            The run has ended, or :meth:`reset` was not called.
+        """
+        if self.done:
+            raise RuntimeError("World.step: the run has ended (or was never started): call "
+                               "reset()")
+        if self.plan is not None:
+            from shipland.control.interface import ControllerError
+
+            if command is None:
+                raise ControllerError(f"World.step: {self.name} gave no command (four numbers "
+                                      f"of {self.command_kind})")
+            value = np.asarray(command, dtype=np.float64)
+            if value.shape != (4,) or not np.isfinite(value).all():
+                raise ControllerError(
+                    f"controller {self.name} returned a command of shape {value.shape}, not "
+                    f"four finite numbers, at tau = {self.observation.vector[0]:.3f} s"
+                    if value.shape != (4,) else
+                    f"controller {self.name} returned a command that is not finite "
+                    f"({np.array2string(value, precision=4)}) at tau = "
+                    f"{self.observation.vector[0]:.3f} s")
+            self._hold(value)
+        self._advance()
+        return self.observation
+
+    def _hold(self, value: np.ndarray) -> None:
+        """The command into the controller block's held outputs (checked already)."""
+        work = self._work
+        work.command[:] = value
+        apply_command_into(self._params, work)
+        if self.first and not self.plan.torque:
+            # the command filter (49) starts at the first command's attitude, as the built-in
+            # loop's starts at its Q_c(0)
+            from shipland.control.attitude import command_attitude_into, yaw_command_into
+
+            q_c = np.empty(4)
+            command_attitude_into(work.u_applied, q_c)
+            yaw_command_into(q_c, work.target_yaw[0])
+            self.carry.x[self.loop.state_slice("filter_x1")] = q_c
+        self.first = False
+
+    def _advance(self) -> None:
+        """Run the loop to its next pause for the controller (or the clock), or to its end."""
+        loop, carry, dt = self.loop, self.carry, self.config.simulation.dt_s
+        while True:
+            n_logged, code = loop.integrate(carry, self.noise, dt, self.n_steps, self.log,
+                                            self.log_every, True)
+            self.n_logged = n_logged
+            if code != RUN_PAUSED:
+                self.code = code
+                self.done = True
+                break
+            block, _ = loop.paused_update(carry)
+            if block == "camera":  # a rendered frame, then on
+                from shipland.sim.simulate import camera_instant
+                from shipland.vision.camera_block import queue_frame_into
+
+                k = int(carry.cursor[0])
+                work = carry.work.camera
+                frame = self.camera.capture(k * dt, camera_instant(loop, carry), work.frame)
+                queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt,
+                                 self.config.camera.latency_s)
+                continue
+            break
+        if self.plan is None:
+            self._observe_builtin()
+
+    def _observe_builtin(self) -> None:
+        """The observation of the built-in loop, from its records at the pause (the same
+        function as the controller block's)."""
+        x, w, at = self.carry.x, self.carry.work, self.loop.state_slice
+        disturbance = w.wind if hasattr(w, "wind") else w.disturbance
+        k = int(self.carry.cursor[0]) - (1 if self.done else 0)  # the step last evaluated
+        observe_into(self.observation.vector, k * self.config.simulation.dt_s, w.camera.q_meas,
+                     w.camera.seen_u, w.camera.seen_n, w.camera.blind, w.camera.q_meas_att,
+                     np.ascontiguousarray(x[at("omega")]), w.plant.thrust,
+                     self.config.helicopter.mass_kg, disturbance.d_t,
+                     np.ascontiguousarray(x[at("quaternion")]),
+                     np.ascontiguousarray(x[at("position")]),
+                     np.ascontiguousarray(x[at("velocity")]), w.ship.deck_motion,
+                     w.ship.ship_euler, w.camera.q_true, np.empty((3, 3)), self.forecast_time,
+                     self.forecast, self.window)
+
+    # --------------------------------------------------------------------------- observe
+
+    def observe(self) -> Observation:
+        """The observation at the current sample time (refilled in place by each step)."""
+        return self.observation
+
+    @property
+    def time_s(self) -> float:
+        """The landing-phase time of the current sample (s)."""
+        return float(self.observation.vector[0])
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """The logged signals so far, by name (views into the log)."""
+        from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SLICES
+
+        log = self.log[:self.n_logged]
+        return {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
+                         else log[:, SIGNAL_SLICES[f.name].start]) for f in SIGNAL_FIELDS}
+
+    def last_row(self) -> dict[str, np.ndarray]:
+        """The signals of the last logged row (the loop's logged row of the current step)."""
+        from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SLICES
+
+        row = self.carry.row
+        return {f.name: row[SIGNAL_SLICES[f.name]] for f in SIGNAL_FIELDS}
+
+    def result(self, controller: str | None = None):
+        """The run's :class:`~shipland.sim.result.SimResult` (status, metrics, signals) as far
+        as it has run; ``controller`` names the controller in its metrics."""
+        from shipland.sim.simulate import finish_run
+
+        code = self.code if self.code is not None else RUN_COMPLETED
+        return finish_run(self.config, self.t0_s, self.t0_source, self.prediction,
+                          self.log.copy(), self.n_logged, code, self.camera, self.wall_start,
+                          controller or (self.name if self.plan is not None else None))
+
+
+def _forecast(cfg, prediction, t0_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The deck forecast of the predictor's cycle that chose t0 (landing-phase time (s), roll
+    and pitch (rad)) and its window (s), NaN without one."""
+    from shipland.control.user_block import forecast_samples
+
+    k = forecast_samples(cfg)
+    times, values, window = np.full(k, np.nan), np.full((2, k), np.nan), np.full(2, np.nan)
+    cycles = [] if prediction is None else [c for c in prediction.predictions if c.passed]
+    if cycles and prediction.t0_s is not None:
+        chosen = cycles[-1]
+        n = min(k, chosen.forecast_time_s.size, chosen.roll_forecast_rad.size)
+        times[:n] = chosen.forecast_time_s[:n] - t0_s
+        values[0, :n] = chosen.roll_forecast_rad[:n]
+        if chosen.pitch_forecast_rad.size >= n:
+            values[1, :n] = chosen.pitch_forecast_rad[:n]
+        window[:] = (chosen.forecast_time_s[0] - t0_s, chosen.forecast_time_s[-1] - t0_s)
+    return times, values, window
