@@ -458,6 +458,10 @@ def run_campaign(
     overrides = dict(overrides or {})
     _check_arguments(runs, master_seed, overrides)
     base = load_scenario(scenario, overrides)
+    if base.simulation.controller is not None:  # a wrong controller is named before any run
+        from shipland.control.interface import load_controller
+
+        load_controller(base.simulation.controller)
     specs = [v if isinstance(v, VarySpec) else parse_vary(v, base) for v in vary]
     if scheduler is None:  # a cluster's memory is its own: each run checks its size there
         from shipland.sim.simulate import available_memory_bytes

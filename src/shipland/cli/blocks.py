@@ -18,6 +18,9 @@ def _register_blocks(sub: argparse._SubParsersAction) -> None:
                    help="controller profile (default: the scenario's, paper)")
     p.add_argument("--camera", choices=["gimbal", "strapdown"], default=None,
                    help="gimbal or body-fixed camera (default: the scenario's)")
+    from shipland.cli.common import add_controller_option
+
+    add_controller_option(p)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config field by dotted name (repeatable)")
     p.add_argument("--format", choices=["table", "mermaid", "source"], default="table",
@@ -27,6 +30,7 @@ def _register_blocks(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_blocks(args: argparse.Namespace) -> int:
+    from shipland.cli.common import controller_spec
     from shipland.config import load_scenario, parse_override
     from shipland.sim.wiring import loop_diagram
 
@@ -35,7 +39,15 @@ def _cmd_blocks(args: argparse.Namespace) -> int:
         overrides["simulation.profile"] = args.profile
     if args.camera:
         overrides["camera.model"] = args.camera
-    diagram = loop_diagram(load_scenario(args.scenario, overrides))
+    if args.controller:
+        overrides["simulation.controller"] = controller_spec(args.controller)
+    cfg = load_scenario(args.scenario, overrides)
+    plan = None
+    if cfg.simulation.controller:
+        from shipland.control.interface import load_controller, plan_of
+
+        plan = plan_of(load_controller(cfg.simulation.controller), cfg)
+    diagram = loop_diagram(cfg, plan)
     if args.format == "mermaid":
         print(diagram.mermaid(), end="")
     elif args.format == "source":

@@ -63,6 +63,7 @@ def add_run_options(parser: argparse.ArgumentParser, *, duration: bool = True,
                         help="A, B, SS3-SS6 (sea states) or a scenario TOML file")
     parser.add_argument("--profile", choices=["paper", "improved"], default=None,
                         help="controller profile (default: the scenario's, paper)")
+    add_controller_option(parser)
     vis = parser.add_mutually_exclusive_group()
     vis.add_argument("--visibility", dest="visibility", action="store_true", default=None,
                      help="visibility safety filter on (default: the scenario's, on)")
@@ -88,6 +89,35 @@ def add_run_options(parser: argparse.ArgumentParser, *, duration: bool = True,
                         "e.g. --set helicopter.mass_kg=8.0 (repeatable)")
     if report:
         add_report_option(parser)
+
+
+def add_controller_option(parser: argparse.ArgumentParser) -> None:
+    """``--controller SPEC``: a controller of one's own flies instead of the profile's built-in
+    one (``simulation.controller``)."""
+    parser.add_argument("--controller", default=None, metavar="SPEC",
+                        help="fly a controller of your own instead of the profile's built-in "
+                             "one: module:Class, or a path to a .py file (FILE.py or "
+                             "FILE.py:Class); see docs/controller.md")
+
+
+def controller_spec(text: str) -> str:
+    """A ``--controller`` as it is recorded: a ``.py`` file by its absolute path (so that a
+    campaign's workers and its replay find it from any folder), a ``module:Class`` as given.
+
+    Raises
+    ------
+    ConfigError
+        The controller cannot be loaded (one line naming it).
+    """
+    from shipland.control.interface import load_controller
+
+    where, _, attr = text.rpartition(":") if ":" in text else (text, "", "")
+    if where.endswith(".py"):
+        text = f"{Path(where).resolve()}:{attr}"
+    elif text.endswith(".py"):
+        text = str(Path(text).resolve())
+    load_controller(text)  # named now, before any work
+    return text
 
 
 def add_report_option(parser: argparse.ArgumentParser) -> None:
@@ -160,6 +190,8 @@ def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
         "simulation.seed": args.seed,
         "simulation.duration_s": getattr(args, "duration", None),
         "simulation.dt_s": args.dt,
+        "simulation.controller": (controller_spec(args.controller)
+                                  if getattr(args, "controller", None) else None),
     }
     out.update({k: v for k, v in named.items() if v is not None})
     return out

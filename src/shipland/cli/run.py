@@ -180,12 +180,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                           "(allowed: paper, improved)")
     base = overrides_from_args(args)
     load_scenario(args.scenario, base)
+    own = base.pop("simulation.controller", None)  # a column of its own beside the profiles
     out = output_dir(args, "compare")
     options = figure_options(args)
+    runs = {name: {**base, "simulation.profile": name} for name in profiles}
+    if own is not None:
+        from shipland.control.interface import controller_name, load_controller
+
+        runs[controller_name(load_controller(own)).rpartition(".")[2]] = {
+            **base, "simulation.controller": own}
     results = {}
-    for name in profiles:
-        results[name] = simulate(args.scenario,
-                                 overrides={**base, "simulation.profile": name})
+    for name, over in runs.items():
+        results[name] = simulate(args.scenario, overrides=over)
     columns = {name: compare.comparison_columns(r.metrics) for name, r in results.items()}
     for name, r in results.items():  # each profile's run folder, for the report's overlays
         r.save(out / f"profile-{name}")
@@ -196,10 +202,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         from shipland.campaign.summary import column
 
         points = {}
-        for name in profiles:
-            over = {k: v for k, v in base.items() if k != "simulation.seed"}
+        for name, run_over in runs.items():
+            over = {k: v for k, v in run_over.items() if k != "simulation.seed"}
             camp = run_campaign(args.scenario, args.runs, out_dir=out / f"campaign-{name}",
-                                overrides={**over, "simulation.profile": name},
+                                overrides=over,
                                 master_seed=args.seed or 0, workers=args.workers,
                                 plots=False, resume=(out / f"campaign-{name}").exists(),
                                 command=args.argv)
@@ -216,7 +222,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                         config={name: r.config.model_dump(mode="json")
                                 for name, r in results.items()}, command=args.argv)
     paths = compare.write_comparison(out, columns, figures,
-                                     f"Scenario {args.scenario}: {', '.join(profiles)}",
+                                     f"Scenario {args.scenario}: {', '.join(results)}",
                                      record, options)
     print(compare.comparison_table({k: v for k, v in columns.items() if k in results}))
     for name, r in results.items():  # each profile's goals, in words

@@ -145,7 +145,12 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
     loop has). Campaigns call it before their runs, so that every worker finds the loop in the
     cache."""
     cfg = load_scenario(scenario, {"simulation.t0_s": 0.0, "simulation.duration_s": 0.004})
-    loop = build_loop(cfg, 0.0, False)
+    plan = None
+    if cfg.simulation.controller is not None:  # the loop a controller of one's own flies
+        from shipland.control.interface import load_controller, plan_of
+
+        plan = plan_of(load_controller(cfg.simulation.controller), cfg)
+    loop = build_loop(cfg, 0.0, False, plan)
     noise = np.zeros((1, HELD_SIZE))
     with compile_notice((loop.module.integrate_from,)):
         initial_state(cfg, loop, noise[0])

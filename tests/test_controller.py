@@ -1,0 +1,157 @@
+"""A controller of one's own (``shipland.control.interface``): the World with the built-in
+controller is ``simulate`` bit for bit; the same law in Python and compiled with numba flies the
+same numbers bit for bit; the observation is what the loop logged at each sample; the command is
+held between samples and the plant's limits apply to it; a controller that fails is named in one
+line (``controllers.py`` holds the controllers)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from controllers import (
+    CompiledDamping,
+    CompiledNaN,
+    Damping,
+    FeaturePD,
+    Raises,
+    ReturnsNaN,
+    WrongShape,
+)
+
+from shipland.control.interface import ControllerError, load_controller
+from shipland.control.observation import OBSERVATION_FIELDS, OBSERVATION_SIZE
+from shipland.sim.simulate import simulate
+from shipland.sim.world import World
+
+SHORT = {"simulation.t0_s": 95.0, "simulation.duration_s": 2.0}
+HERE = Path(__file__).resolve().parent
+
+
+def _same(a, b) -> list[str]:
+    return [k for k in a.signals if not np.array_equal(a.signals[k], b.signals[k],
+                                                       equal_nan=True)]
+
+
+def test_the_world_with_the_built_in_controller_is_simulate_bit_for_bit():
+    reference = simulate("A", overrides=SHORT)
+    world = World("A", overrides=SHORT, rate_hz=50.0)
+    obs = world.reset()
+    times = [obs.time]
+    while not world.done:
+        times.append(world.step().time)
+    assert _same(reference, world.result()) == []
+    # a sample every 20 steps, the last step's too, then the observation where the run ended
+    np.testing.assert_allclose(times[:-1], np.arange(101) * 0.02, atol=1e-12)
+    last = reference.signals
+    np.testing.assert_array_equal(obs.truth_position, last["position"][-1])
+    np.testing.assert_array_equal(obs.features, last["feature_measured"][-1])
+    assert world.result().metrics["min_h_m2"] == reference.metrics["min_h_m2"]
+
+
+def test_a_law_in_python_and_compiled_flies_the_same_numbers_bit_for_bit():
+    python = simulate("A", overrides=SHORT, controller=Damping())
+    compiled = simulate("A", overrides=SHORT, controller=CompiledDamping())
+    assert python.metrics["controller"].endswith("Damping")
+    assert _same(python, compiled) == []
+    assert python.metrics["status"] == compiled.metrics["status"]
+
+
+def test_the_command_is_held_between_samples_and_the_plant_limits_apply():
+    controller = Damping()
+    result = simulate("A", overrides=SHORT, controller=controller)
+    assert controller.calls == 101  # 0, 0.02, ..., 2.0 s: 50 Hz over 2 s and the first
+    torque = result["torque_demand"]
+    changes = np.flatnonzero(np.any(np.diff(torque, axis=0) != 0.0, axis=1)) + 1
+    assert set(changes) <= set(range(0, 2001, 20))  # held between the 50 Hz samples
+    assert len(changes) > 50
+
+    class TooStrong(Damping):
+        def __call__(self, obs):
+            return [1e4, 100.0, -100.0, 0.0]
+
+    strong = simulate("A", overrides=SHORT, controller=TooStrong())
+    assert strong["thrust_demand"].max() == pytest.approx(1e4, rel=1e-12)
+    assert strong["thrust"].max() == strong.config.helicopter.thrust_max_n
+    assert np.abs(strong["torque"]).max() == strong.config.helicopter.torque_max_nm
+    assert strong["saturated"].min() == 1.0
+
+
+def test_the_observation_is_the_loop_at_each_sample():
+    world = World("A", overrides=SHORT, command="thrust_torque", rate_hz=25.0)
+    obs = world.reset(seed=3)
+    assert obs.vector.shape == (OBSERVATION_SIZE,)
+    assert set(obs.as_dict()) == {f.name for f in OBSERVATION_FIELDS}
+    hover = world.config.helicopter.mass_kg * world.config.helicopter.gravity_mps2
+    seen = []
+    while not world.done:
+        seen.append(obs.vector.copy())
+        obs = world.step([hover, 0.0, 0.0, 0.0])
+    seen = np.array(seen)
+    signals = world.result().signals
+    rows = np.rint(seen[:, 0] / 1e-3).astype(int)
+    assert rows.size > 10
+    np.testing.assert_array_equal(rows, np.arange(rows.size) * 40)  # 25 Hz at 1 kHz
+    np.testing.assert_array_equal(seen[:, 1:4], signals["feature_measured"][rows])
+    np.testing.assert_array_equal(seen[:, -22:-19], signals["position"][rows])
+    np.testing.assert_array_equal(seen[:, -3:], signals["feature"][rows])
+    assert np.isnan(seen[:, 25:29]).all()  # t0 fixed: no window, no forecast
+    # hover: the accelerometer reads about -g along the body z axis
+    assert abs(seen[1, 22] + world.config.helicopter.gravity_mps2) < 0.5
+    world.reset()
+    with pytest.raises(ControllerError, match=r"shape \(2,\)"):
+        world.step([1.0, 2.0])
+
+
+def test_a_feature_pd_with_an_attitude_command_comes_down_to_the_deck():
+    result = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.duration_s": 12.0},
+                      controller=FeaturePD())
+    assert result.metrics["contact"] is not None
+    assert result.metrics["contact"]["position_error_m"] < 0.2
+
+
+@pytest.mark.parametrize(("controller", "words"), [
+    (Raises(), "controllers.Raises raised ZeroDivisionError: no gain left at tau = 0.060 s"),
+    (ReturnsNaN(), "controllers.ReturnsNaN returned a command that is not finite"),
+    (WrongShape(), r"controllers.WrongShape returned a command of shape \(3,\), not \(4,\)"),
+    (CompiledNaN(), "controllers.CompiledNaN gave a command that is not finite"),
+])
+def test_a_controller_that_fails_is_named_in_one_line(controller, words):
+    with pytest.raises(ControllerError, match=words) as caught:
+        simulate("A", overrides=SHORT, controller=controller)
+    assert "\n" not in str(caught.value)
+
+
+def test_a_rate_above_one_sample_a_step_is_refused():
+    class Fast(Damping):
+        rate_hz = 2000.0
+
+    with pytest.raises(ControllerError, match="more than one sample a step"):
+        simulate("A", overrides=SHORT, controller=Fast())
+
+
+def test_controllers_load_from_a_module_or_a_file():
+    assert type(load_controller("controllers:FeaturePD")).__name__ == "FeaturePD"
+    assert type(load_controller(f"{HERE / 'controllers.py'}:Damping")).__name__ == "Damping"
+    with pytest.raises(ControllerError, match="name the controller class"):
+        load_controller(str(HERE / "controllers.py"))  # it defines several
+    with pytest.raises(ControllerError, match="no such file"):
+        load_controller("nowhere/mine.py")
+    with pytest.raises(ControllerError, match="no module 'nowhere'"):
+        load_controller("nowhere.mine:Mine")
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "shipland", *args], capture_output=True,
+                          text=True, timeout=600, cwd=HERE)
+
+
+def test_a_wrong_controller_on_the_command_line_is_one_line_and_exit_2(tmp_path):
+    done = _cli("run", "A", "--controller", "nowhere/mine.py", "--out", str(tmp_path / "r"))
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0
+    assert "--controller" in done.stderr and "no such file" in done.stderr
+    assert "Traceback" not in done.stderr
