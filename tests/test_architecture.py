@@ -19,7 +19,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
     ("ship", "wind", "dynamics", "vision"),  # the world: sea, air, airframe, camera geometry
     ("control", "prediction", "perception", "analysis"),  # what flies and sees; figures of data
     ("sim",),  # the closed loop, a run and its metrics
-    ("campaign", "report"),  # many runs, their tables and pages
+    ("campaign", "report", "envs"),  # many runs, their tables and pages; Gymnasium
     ("cli",),  # every command
 )
 ROOF = ("shipland", "shipland.__main__")

@@ -23,7 +23,11 @@ from controllers import (
 )
 
 from shipland.control.interface import ControllerError, load_controller
-from shipland.control.observation import OBSERVATION_FIELDS, OBSERVATION_SIZE
+from shipland.control.observation import (
+    OBSERVATION_FIELDS,
+    OBSERVATION_SIZE,
+    OBSERVATION_SLICES,
+)
 from shipland.sim.simulate import simulate
 from shipland.sim.world import World
 
@@ -95,12 +99,16 @@ def test_the_observation_is_the_loop_at_each_sample():
     rows = np.rint(seen[:, 0] / 1e-3).astype(int)
     assert rows.size > 10
     np.testing.assert_array_equal(rows, np.arange(rows.size) * 40)  # 25 Hz at 1 kHz
-    np.testing.assert_array_equal(seen[:, 1:4], signals["feature_measured"][rows])
-    np.testing.assert_array_equal(seen[:, -22:-19], signals["position"][rows])
-    np.testing.assert_array_equal(seen[:, -3:], signals["feature"][rows])
-    assert np.isnan(seen[:, 25:29]).all()  # t0 fixed: no window, no forecast
+    at = OBSERVATION_SLICES
+    np.testing.assert_array_equal(seen[:, at["features"]], signals["feature_measured"][rows])
+    np.testing.assert_array_equal(seen[:, at["truth_position"]], signals["position"][rows])
+    np.testing.assert_array_equal(seen[:, at["truth_features"]], signals["feature"][rows])
+    np.testing.assert_array_equal(seen[:, at["body_rates"]], signals["omega"][rows])
+    assert np.isnan(seen[:, at["window"]]).all()  # t0 fixed: no window, no forecast
+    assert np.isnan(seen[:, at["deck_forecast"]]).all()
     # hover: the accelerometer reads about -g along the body z axis
-    assert abs(seen[1, 22] + world.config.helicopter.gravity_mps2) < 0.5
+    g = world.config.helicopter.gravity_mps2
+    assert abs(seen[1, at["specific_force"]][2] + g) < 0.5
     world.reset()
     with pytest.raises(ControllerError, match=r"shape \(2,\)"):
         world.step([1.0, 2.0])

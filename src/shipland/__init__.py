@@ -15,6 +15,7 @@ from shipland.config import ConfigError, ScenarioConfig, load_scenario
 from shipland.metadata import __version__
 from shipland.sim.result import RunStatus, SimResult
 from shipland.sim.simulate import simulate
+from shipland.sim.world import World
 
-__all__ = ["ConfigError", "RunStatus", "ScenarioConfig", "SimResult", "__version__",
+__all__ = ["ConfigError", "RunStatus", "ScenarioConfig", "SimResult", "World", "__version__",
            "load_scenario", "simulate"]
