@@ -187,7 +187,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if own is not None:
         from shipland.control.interface import controller_name, load_controller
 
-        runs[controller_name(load_controller(own)).rpartition(".")[2]] = {
+        runs[controller_name(load_controller(own)).rpartition(":")[2].rpartition(".")[2]] = {
             **base, "simulation.controller": own}
     results = {}
     for name, over in runs.items():

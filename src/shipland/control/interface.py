@@ -193,6 +193,9 @@ def load_controller(spec: str) -> Any:
 def controller_name(controller: Any) -> str:
     """How errors and outputs name a controller: its class."""
     cls = controller if inspect.isclass(controller) else type(controller)
+    module = sys.modules.get(cls.__module__)
+    if cls.__module__.startswith("shipland_user_") and getattr(module, "__file__", None):
+        return f"{Path(module.__file__).name}:{cls.__qualname__}"  # loaded from its file
     return f"{cls.__module__}.{cls.__qualname__}".removeprefix("__main__.")
 
 
