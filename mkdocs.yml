@@ -29,6 +29,7 @@ nav:
   - Architecture: architecture.md
   - Paper corrections: paper-corrections.md
   - Profiles and ablation: profiles.md
+  - Your own controller: controller.md
   - Results: results.md
   - File formats: file-formats.md
   - Command line: cli.md

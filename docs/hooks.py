@@ -96,6 +96,28 @@ def extras_table() -> str:
     return _table(["extra", "packages", "what needs it"], rows)
 
 
+def observation_table() -> str:
+    from shipland.control.observation import OBSERVATION_FIELDS, OBSERVATION_SLICES
+
+    rows = [[f"`{f.name}`", f"{OBSERVATION_SLICES[f.name].start}"
+             + (f"-{OBSERVATION_SLICES[f.name].stop - 1}" if f.size > 1 else ""), f.size,
+             _unit(f.unit), f.description] for f in OBSERVATION_FIELDS]
+    return _table(["field", "index", "size", "unit", "meaning"], rows)
+
+
+def commands_table() -> str:
+    from shipland.control.observation import COMMAND_FIELDS
+
+    rows = []
+    for kind, fields in COMMAND_FIELDS.items():
+        index = 0
+        for f in fields:
+            where = f"{index}" + (f"-{index + f.size - 1}" if f.size > 1 else "")
+            rows.append([f"`{kind}`", where, f"`{f.name}`", _unit(f.unit), f.description])
+            index += f.size
+    return _table(["command", "index", "value", "unit", "meaning"], rows)
+
+
 # ---- the command line ------------------------------------------------------------------------
 
 def _subcommands():
@@ -414,7 +436,8 @@ def blocks_diagram(argument: str) -> str:
 def part(kind: str, argument: str | None, page: str = "") -> str:
     """The generated Markdown of one marker."""
     makers = {"signals": signals_table, "metrics": metrics_table, "columns": columns_table,
-              "extras": extras_table, "cli": cli_reference}
+              "extras": extras_table, "cli": cli_reference, "observation": observation_table,
+              "commands": commands_table}
     if kind in makers:
         return makers[kind]()
     if kind == "api" and argument:

@@ -163,3 +163,20 @@ def test_a_wrong_controller_on_the_command_line_is_one_line_and_exit_2(tmp_path)
     assert done.stderr.strip().count("\n") == 0
     assert "--controller" in done.stderr and "no such file" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_a_campaign_records_a_failing_controller_as_failed_runs_with_the_reason(tmp_path):
+    from shipland.campaign import run_campaign
+
+    result = run_campaign("A", 2, out_dir=tmp_path / "c", workers=0, progress=False,
+                          plots=False, overrides={**SHORT, "simulation.duration_s": 0.2,
+                                                  "simulation.controller":
+                                                      f"{HERE / 'controllers.py'}:Raises"})
+    rows = result.table.to_pylist()
+    assert [row["status"] for row in rows] == ["failed", "failed"]
+    assert all("controllers.py:Raises raised ZeroDivisionError" in row["error"] for row in rows)
+    good = run_campaign("A", 2, out_dir=tmp_path / "d", workers=0, progress=False, plots=False,
+                        overrides={**SHORT, "simulation.duration_s": 0.2,
+                                   "simulation.controller": f"{HERE / 'controllers.py'}:Damping"})
+    assert [row["controller"] for row in good.table.to_pylist()] == ["controllers.py:Damping"] * 2
+    assert good.replay(1).metrics["min_h_m2"] == good.table.to_pylist()[1]["min_h_m2"]

@@ -44,6 +44,8 @@ EXTRAS = {
     "docs": "mkdocs and its material theme: the documentation site",
     "vision": "OpenCV: camera.perception = \"rendered\" and shipland render",
     "hydro": "Capytaine and meshio: shipland rao (the shipped RAO tables need neither)",
+    "gym": "Gymnasium: the environment shipland/ShipLanding-v0 (shipland.envs)",
+    "rl": "stable-baselines3 (and torch): examples/train_ppo.py",
     "test": "pytest and the reference solvers of the test suite",
     "dev": "all of the above",
 }

@@ -233,7 +233,7 @@ class ShipLandingEnv(gym.Env):
             return None
         from shipland.perception.perception import camera_pose, perception_params
         from shipland.perception.render import FrameRenderer, MarkerBoard
-        from shipland.sim.simulate import camera_instant
+        from shipland.sim.world import camera_instant
 
         if self._renderer is None:
             from shipland.perception.perception import sensor_from_config

@@ -11,36 +11,27 @@ import numpy as np
 
 from shipland.config.loader import ConfigError, load_scenario
 from shipland.config.schema import ScenarioConfig
-from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.framework.runtime import (
-    RUN_DIVERGED,
     RUN_PAUSED,
-    RUN_RAN_AWAY,
-    RUN_SPUN_UP,
-    RUN_TARGET_BEHIND,
-    RUN_TARGET_LOST,
 )
 from shipland.jit import compile_notice
-from shipland.jsonio import finite_or_none
-from shipland.metadata import __version__, git_state
 from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
 from shipland.sim.result import RunStatus, SimResult
 from shipland.sim.wiring import Loop, build_loop
+from shipland.sim.world import (  # noqa: F401  (the run's pieces, shared with the World)
+    END_REASONS,
+    _made_by,
+    camera_instant,
+    finish_run,
+    first_evaluation,
+    initial_state,
+    resolve_t0,
+    run_rule,
+)
 from shipland.vision.camera import HELD_SIZE
-from shipland.vision.camera_block import MIN_DEPTH_M, queue_frame_into
+from shipland.vision.camera_block import queue_frame_into
 
-#: How a failed run ended, by the compiled loop's code: its status and the reason given.
-END_REASONS = {
-    RUN_DIVERGED: (RunStatus.DIVERGED, "the state became non-finite"),
-    RUN_RAN_AWAY: (RunStatus.DIVERGED, "the helicopter ran away from the deck "
-                                       "(simulation.divergence_distance_m)"),
-    RUN_SPUN_UP: (RunStatus.DIVERGED, "a body rate exceeded simulation.divergence_rate_radps"),
-    RUN_TARGET_LOST: (RunStatus.TARGET_LOST, "a target point left the camera's view"),
-    RUN_TARGET_BEHIND: (RunStatus.TARGET_LOST,
-                        f"a target point is at or behind the camera (depth <= "
-                        f"{MIN_DEPTH_M * 1e3:g} mm)"),
-}
 #: Share of the available memory a run may plan to use for its log and noise arrays.
 MEMORY_SHARE = 0.8
 
@@ -90,55 +81,6 @@ def check_run_size(n_steps: int, log_every: int, available: int | None) -> None:
         "simulation.dt_s or shorten simulation.duration_s")
 
 
-def initial_state(cfg: ScenarioConfig, loop: Loop, first_noise: np.ndarray) -> np.ndarray:
-    """Packed initial state (docs/paper-corrections.md §3 and §6-§8), in the loop's layout.
-
-    Helicopter from the scenario; ``zeta1(0) = q(0) - q_d`` (measured), ``zeta1_dot = zeta2 =
-    rho = 0``, ``M = N = 0``; command filter ``X1(0) = Q_c(0)``, ``X2(0) = 0``;
-    ``d_tau_hat(0) = 0``; observer ``q_hat(0) = q_f_hat(0) = q(0)``, ``v_o(0) = 0``.
-    """
-    heli = cfg.helicopter
-    at = loop.state_slice
-    x = np.zeros(loop.diagram.state_size)
-    x[at("position")] = heli.initial_position_m
-    x[at("velocity")] = heli.initial_velocity_mps
-    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
-    x[at("quaternion")] = quat_from_euler_zyx(yaw, pitch, roll)
-    x[at("omega")] = heli.initial_angular_velocity_radps
-    if "controller" in loop.diagram.index:  # a controller of one's own: its attitude loop's
-        if "attitude" in loop.diagram.index:  # filter starts at the first command's Q_c (for
-            # a controller in Python, at the command the World is given at tau = 0)
-            x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
-            x[at("filter_x1")] = first_evaluation(x, first_noise, loop,
-                                                  cfg.simulation.dt_s).attitude.q_c
-        return x
-    # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
-    q0 = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).camera.q_meas.copy()
-    x[at("feature_filtered")] = q0
-    q_d0 = np.array([0.0, 0.0, cfg.camera.desired_depth_m])
-    if cfg.controller.descent.enabled:  # the height set-point starts at the initial height
-        q_d0[2] = q0[2]
-        x[at("descent_ref")] = q0[2]
-    x[at("zeta1")] = q0 - q_d0
-    x[at("q_hat")] = q0
-    x[at("q_f_hat")] = q0
-    # The command filter starts at the attitude command Q_c(0) that the extraction (46) of one
-    # evaluation of the loop gives on this state: the blocks before it do not read the filter's
-    # own state (a unit quaternion here until it is replaced).
-    x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
-    x[at("filter_x1")] = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).attitude.q_c
-    return x
-
-
-def first_evaluation(x: np.ndarray, first_noise: np.ndarray, loop: Loop, dt_s: float):
-    """The blocks' work records after the loop's first evaluation on ``x`` at tau = 0 (with a
-    sampled camera's first frame), ``x`` left as it is: a run of no steps."""
-    carry = loop.new_carry(x)
-    log = np.empty((2, SIGNAL_SIZE))
-    loop.integrate(carry, np.ascontiguousarray(first_noise[None, :]), dt_s, 0, log, 1, False)
-    return carry.work
-
-
 def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
     """Compile the closed loop of a scenario's blocks, or load it from numba's cache: an
     evaluation of no steps (the switching time and the duration do not change which blocks the
@@ -154,27 +96,6 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
     noise = np.zeros((1, HELD_SIZE))
     with compile_notice((loop.module.integrate_from,)):
         initial_state(cfg, loop, noise[0])
-
-
-def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
-    """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
-    predictor (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change
-    ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
-    if cfg.simulation.t0_s is not None:
-        return cfg.simulation.t0_s, "fixed", None
-    from shipland.prediction.schedule import predict_landing_window
-
-    prediction = predict_landing_window(cfg, decision_only=not full_prediction)
-    return prediction.t0_s, "predicted", prediction
-
-
-def run_rule(cfg: ScenarioConfig, stop_at_contact: bool | None) -> bool:
-    """Whether a run ends at contact: ``stop_at_contact``, else ``simulation.stop_at_contact``,
-    else the profile's rule (``improved`` stops)."""
-    sim = cfg.simulation
-    if stop_at_contact is not None:
-        return bool(stop_at_contact)
-    return sim.stop_at_contact if sim.stop_at_contact is not None else sim.profile == "improved"
 
 
 def simulate(
@@ -317,71 +238,6 @@ def _simulate_python(cfg: ScenarioConfig, controller: Any, stop_at_contact: bool
     return result
 
 
-def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log: np.ndarray,
-               n_logged: int, code: int, camera, wall_start: float,
-               controller: str | None = None) -> SimResult:
-    """The :class:`SimResult` of a run from its log (``n_logged`` rows) and end code: status,
-    message and metrics; ``controller`` names a controller of one's own."""
-    sim = cfg.simulation
-    log_every = sim.log_every_steps
-    log = log[:n_logged]
-    # named views into the one log array (no copies)
-    signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
-                        else log[:, SIGNAL_SLICES[f.name].start])
-               for f in SIGNAL_FIELDS}
-    from shipland.sim.metrics import CONVERGED_RADIUS_M, landing_metrics
-
-    metrics = landing_metrics(signals, sim.dt_s * log_every, cfg.camera.fov_radius_m,
-                              cfg.camera.desired_depth_m, cfg.controller.safety.k1,
-                              cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
-                              thrust_max_n=cfg.helicopter.thrust_max_n,
-                              max_tilt_deg=cfg.controller.limits.max_tilt_deg)
-    if code in END_REASONS:
-        status, message = END_REASONS[code]
-        message = f"{message} at tau = {signals['time'][-1]:.3f} s"
-    elif metrics["contact"] is not None:
-        status = RunStatus.LANDED
-        c = metrics["contact"]
-        message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
-                   f"{100 * c['position_error_m']:.1f} cm from the centre")
-    elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
-        status = RunStatus.CONVERGED
-        message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
-    else:
-        status = RunStatus.TIMEOUT
-        message = f"{metrics['final_error_m']:.3f} m from q_d when the time ran out"
-    metrics = {
-        "status": str(status),
-        "message": message,
-        "scenario": cfg.name,
-        "t0_s": float(t0_s),
-        "t0_source": t0_source,
-        **metrics,
-        "seed": sim.seed,
-        "profile": sim.profile,
-        "controller": controller or "built-in",
-        "visibility": cfg.controller.safety.enabled,
-        "noise": sim.noise,
-        "dt_s": sim.dt_s,
-        "duration_s": sim.duration_s,
-        "log_period_s": sim.dt_s * log_every,
-        **_made_by(),
-    }
-    if prediction is not None:
-        metrics["prediction"] = prediction.to_dict()
-    if camera is not None:
-        height = signals["ship_position"][:, 2] - signals["position"][:, 2]
-        metrics["perception"] = camera.metrics(signals["time"], height)
-    metrics["wall_time_s"] = _time.perf_counter() - wall_start
-    metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
-    result = SimResult(cfg, status, message, metrics, signals, prediction)
-    if camera is not None:
-        result.perception = camera.log.as_arrays()
-        result.frames = camera.sheet
-        result.video_frames = camera.video or None
-    return result
-
-
 def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, carry, noise: np.ndarray,
                         n_steps: int, keep_frames: bool, log: np.ndarray, log_every: int):
     """The run (from ``carry``) with a rendered camera: the compiled loop pauses at every
@@ -401,29 +257,6 @@ def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, carry, noise: np.ndarra
         k = int(carry.cursor[0])
         frame = camera.capture(k * dt, camera_instant(loop, carry), work.frame)
         queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt, latency_s)
-
-
-def camera_instant(loop: Loop, carry):
-    """What the rendered camera reads of the paused loop (``perception.CameraInstant``): the
-    state and the blocks' outputs of the instant of its frame."""
-    from shipland.perception.perception import CameraInstant
-
-    x, w = carry.x, carry.work
-    at = loop.state_slice
-    # the observer's estimate, or with a controller of one's own the features it saw last
-    q_hat = w.controller.q_hat if "controller" in loop.diagram.index else x[at("q_hat")]
-    return CameraInstant(
-        position_m=x[at("position")], quaternion=x[at("quaternion")],
-        velocity_mps=x[at("velocity")], omega_radps=x[at("omega")], q_hat_m=q_hat,
-        corners_m=w.ship.corners, deck_velocity_mps=w.ship.deck_motion[3:6],
-        deck_euler_rad=w.ship.ship_euler, r_measured=w.camera.r_meas)
-
-
-def _made_by() -> dict[str, Any]:
-    """The metrics that say which shipland made a run: its version and git commit
-    (:func:`shipland.metadata.git_state`)."""
-    commit, modified = git_state()
-    return {"shipland_version": __version__, "git_commit": commit, "git_tree_modified": modified}
 
 
 def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float,

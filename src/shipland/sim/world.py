@@ -33,11 +33,24 @@ from shipland.config.schema import ScenarioConfig
 from shipland.control.interface import Observation
 from shipland.control.observation import COMMAND_KINDS, OBSERVATION_SIZE, THRUST_TORQUE
 from shipland.control.user_block import ControllerPlan, apply_command_into, observe_into
-from shipland.framework.runtime import RUN_COMPLETED, RUN_PAUSED
+from shipland.frames.quaternion import quat_from_euler_zyx
+from shipland.framework.runtime import (
+    RUN_COMPLETED,
+    RUN_DIVERGED,
+    RUN_PAUSED,
+    RUN_RAN_AWAY,
+    RUN_SPUN_UP,
+    RUN_TARGET_BEHIND,
+    RUN_TARGET_LOST,
+)
 from shipland.jit import compile_notice
-from shipland.sim.layout import SIGNAL_SIZE
+from shipland.jsonio import finite_or_none
+from shipland.metadata import __version__, git_state
+from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
+from shipland.sim.result import RunStatus, SimResult
 from shipland.sim.wiring import Loop, build_loop
+from shipland.vision.camera_block import MIN_DEPTH_M
 
 
 class World:
@@ -103,8 +116,6 @@ class World:
         ConfigError
             A bad scenario or override; no landing window predicted.
         """
-        from shipland.sim.simulate import initial_state, resolve_t0, run_rule
-
         self.wall_start = _time.perf_counter()
         if seed is not None:
             self.seed = seed
@@ -233,7 +244,6 @@ class World:
                 break
             block, _ = loop.paused_update(carry)
             if block == "camera":  # a rendered frame, then on
-                from shipland.sim.simulate import camera_instant
                 from shipland.vision.camera_block import queue_frame_into
 
                 k = int(carry.cursor[0])
@@ -291,8 +301,6 @@ class World:
     def result(self, controller: str | None = None):
         """The run's :class:`~shipland.sim.result.SimResult` (status, metrics, signals) as far
         as it has run; ``controller`` names the controller in its metrics."""
-        from shipland.sim.simulate import finish_run
-
         code = self.code if self.code is not None else RUN_COMPLETED
         return finish_run(self.config, self.t0_s, self.t0_source, self.prediction,
                           self.log.copy(), self.n_logged, code, self.camera, self.wall_start,
@@ -316,3 +324,179 @@ def _forecast(cfg, prediction, t0_s: float) -> tuple[np.ndarray, np.ndarray, np.
             values[1, :n] = chosen.pitch_forecast_rad[:n]
         window[:] = (chosen.forecast_time_s[0] - t0_s, chosen.forecast_time_s[-1] - t0_s)
     return times, values, window
+
+
+# --------------------------------------------------------------------------------------------
+# The pieces of a run that simulate and the World share
+# --------------------------------------------------------------------------------------------
+
+#: How a failed run ended, by the compiled loop's code: its status and the reason given.
+END_REASONS = {
+    RUN_DIVERGED: (RunStatus.DIVERGED, "the state became non-finite"),
+    RUN_RAN_AWAY: (RunStatus.DIVERGED, "the helicopter ran away from the deck "
+                                       "(simulation.divergence_distance_m)"),
+    RUN_SPUN_UP: (RunStatus.DIVERGED, "a body rate exceeded simulation.divergence_rate_radps"),
+    RUN_TARGET_LOST: (RunStatus.TARGET_LOST, "a target point left the camera's view"),
+    RUN_TARGET_BEHIND: (RunStatus.TARGET_LOST,
+                        f"a target point is at or behind the camera (depth <= "
+                        f"{MIN_DEPTH_M * 1e3:g} mm)"),
+}
+
+
+def initial_state(cfg: ScenarioConfig, loop: Loop, first_noise: np.ndarray) -> np.ndarray:
+    """Packed initial state (docs/paper-corrections.md §3 and §6-§8), in the loop's layout.
+
+    Helicopter from the scenario; ``zeta1(0) = q(0) - q_d`` (measured), ``zeta1_dot = zeta2 =
+    rho = 0``, ``M = N = 0``; command filter ``X1(0) = Q_c(0)``, ``X2(0) = 0``;
+    ``d_tau_hat(0) = 0``; observer ``q_hat(0) = q_f_hat(0) = q(0)``, ``v_o(0) = 0``.
+    """
+    heli = cfg.helicopter
+    at = loop.state_slice
+    x = np.zeros(loop.diagram.state_size)
+    x[at("position")] = heli.initial_position_m
+    x[at("velocity")] = heli.initial_velocity_mps
+    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
+    x[at("quaternion")] = quat_from_euler_zyx(yaw, pitch, roll)
+    x[at("omega")] = heli.initial_angular_velocity_radps
+    if "controller" in loop.diagram.index:  # a controller of one's own: its attitude loop's
+        if "attitude" in loop.diagram.index:  # filter starts at the first command's Q_c (for
+            # a controller in Python, at the command the World is given at tau = 0)
+            x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+            x[at("filter_x1")] = first_evaluation(x, first_noise, loop,
+                                                  cfg.simulation.dt_s).attitude.q_c
+        return x
+    # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
+    q0 = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).camera.q_meas.copy()
+    x[at("feature_filtered")] = q0
+    q_d0 = np.array([0.0, 0.0, cfg.camera.desired_depth_m])
+    if cfg.controller.descent.enabled:  # the height set-point starts at the initial height
+        q_d0[2] = q0[2]
+        x[at("descent_ref")] = q0[2]
+    x[at("zeta1")] = q0 - q_d0
+    x[at("q_hat")] = q0
+    x[at("q_f_hat")] = q0
+    # The command filter starts at the attitude command Q_c(0) that the extraction (46) of one
+    # evaluation of the loop gives on this state: the blocks before it do not read the filter's
+    # own state (a unit quaternion here until it is replaced).
+    x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+    x[at("filter_x1")] = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).attitude.q_c
+    return x
+
+
+def first_evaluation(x: np.ndarray, first_noise: np.ndarray, loop: Loop, dt_s: float):
+    """The blocks' work records after the loop's first evaluation on ``x`` at tau = 0 (with a
+    sampled camera's first frame), ``x`` left as it is: a run of no steps."""
+    carry = loop.new_carry(x)
+    log = np.empty((2, SIGNAL_SIZE))
+    loop.integrate(carry, np.ascontiguousarray(first_noise[None, :]), dt_s, 0, log, 1, False)
+    return carry.work
+
+
+def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
+    """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
+    predictor (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change
+    ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
+    if cfg.simulation.t0_s is not None:
+        return cfg.simulation.t0_s, "fixed", None
+    from shipland.prediction.schedule import predict_landing_window
+
+    prediction = predict_landing_window(cfg, decision_only=not full_prediction)
+    return prediction.t0_s, "predicted", prediction
+
+
+def run_rule(cfg: ScenarioConfig, stop_at_contact: bool | None) -> bool:
+    """Whether a run ends at contact: ``stop_at_contact``, else ``simulation.stop_at_contact``,
+    else the profile's rule (``improved`` stops)."""
+    sim = cfg.simulation
+    if stop_at_contact is not None:
+        return bool(stop_at_contact)
+    return sim.stop_at_contact if sim.stop_at_contact is not None else sim.profile == "improved"
+
+
+def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log: np.ndarray,
+               n_logged: int, code: int, camera, wall_start: float,
+               controller: str | None = None) -> SimResult:
+    """The :class:`SimResult` of a run from its log (``n_logged`` rows) and end code: status,
+    message and metrics; ``controller`` names a controller of one's own."""
+    sim = cfg.simulation
+    log_every = sim.log_every_steps
+    log = log[:n_logged]
+    # named views into the one log array (no copies)
+    signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
+                        else log[:, SIGNAL_SLICES[f.name].start])
+               for f in SIGNAL_FIELDS}
+    from shipland.sim.metrics import CONVERGED_RADIUS_M, landing_metrics
+
+    metrics = landing_metrics(signals, sim.dt_s * log_every, cfg.camera.fov_radius_m,
+                              cfg.camera.desired_depth_m, cfg.controller.safety.k1,
+                              cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
+                              thrust_max_n=cfg.helicopter.thrust_max_n,
+                              max_tilt_deg=cfg.controller.limits.max_tilt_deg)
+    if code in END_REASONS:
+        status, message = END_REASONS[code]
+        message = f"{message} at tau = {signals['time'][-1]:.3f} s"
+    elif metrics["contact"] is not None:
+        status = RunStatus.LANDED
+        c = metrics["contact"]
+        message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
+                   f"{100 * c['position_error_m']:.1f} cm from the centre")
+    elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
+        status = RunStatus.CONVERGED
+        message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
+    else:
+        status = RunStatus.TIMEOUT
+        message = f"{metrics['final_error_m']:.3f} m from q_d when the time ran out"
+    metrics = {
+        "status": str(status),
+        "message": message,
+        "scenario": cfg.name,
+        "t0_s": float(t0_s),
+        "t0_source": t0_source,
+        **metrics,
+        "seed": sim.seed,
+        "profile": sim.profile,
+        "controller": controller or "built-in",
+        "visibility": cfg.controller.safety.enabled,
+        "noise": sim.noise,
+        "dt_s": sim.dt_s,
+        "duration_s": sim.duration_s,
+        "log_period_s": sim.dt_s * log_every,
+        **_made_by(),
+    }
+    if prediction is not None:
+        metrics["prediction"] = prediction.to_dict()
+    if camera is not None:
+        height = signals["ship_position"][:, 2] - signals["position"][:, 2]
+        metrics["perception"] = camera.metrics(signals["time"], height)
+    metrics["wall_time_s"] = _time.perf_counter() - wall_start
+    metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
+    result = SimResult(cfg, status, message, metrics, signals, prediction)
+    if camera is not None:
+        result.perception = camera.log.as_arrays()
+        result.frames = camera.sheet
+        result.video_frames = camera.video or None
+    return result
+
+
+def camera_instant(loop: Loop, carry):
+    """What the rendered camera reads of the paused loop (``perception.CameraInstant``): the
+    state and the blocks' outputs of the instant of its frame."""
+    from shipland.perception.perception import CameraInstant
+
+    x, w = carry.x, carry.work
+    at = loop.state_slice
+    # the observer's estimate, or with a controller of one's own the features it saw last
+    q_hat = w.controller.q_hat if "controller" in loop.diagram.index else x[at("q_hat")]
+    return CameraInstant(
+        position_m=x[at("position")], quaternion=x[at("quaternion")],
+        velocity_mps=x[at("velocity")], omega_radps=x[at("omega")], q_hat_m=q_hat,
+        corners_m=w.ship.corners, deck_velocity_mps=w.ship.deck_motion[3:6],
+        deck_euler_rad=w.ship.ship_euler, r_measured=w.camera.r_meas)
+
+
+def _made_by() -> dict[str, Any]:
+    """The metrics that say which shipland made a run: its version and git commit
+    (:func:`shipland.metadata.git_state`)."""
+    commit, modified = git_state()
+    return {"shipland_version": __version__, "git_commit": commit, "git_tree_modified": modified}
+
