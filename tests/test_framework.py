@@ -93,3 +93,31 @@ def test_a_check_ends_the_run_with_its_code():
     log, code, _ = _run((DISTURBANCE, COMPILED_CONTROLLER, PLANT), 2000,
                         cfg={**CFG, "gain": -5.0, "limit_m": 3.0})  # unstable: x grows
     assert code == RUN_RAN_AWAY and abs(log[-1, 1]) > 3.0
+
+
+def test_a_logged_signal_no_block_writes_is_logged_with_its_default_nan_included():
+    """A default of NaN (a controller of one's own has no estimate to log) is written into the
+    generated source as ``np.nan``, and logged as NaN."""
+    from shipland.framework.fields import Field
+
+    signals = SIGNALS + (Field("estimate", 1, "m", "no block writes it"),
+                         Field("flag", 1, "1", "nor this"))
+    diagram = Diagram((DISTURBANCE, COMPILED_CONTROLLER, PLANT), signals,
+                      state_log={"x": "plant.x"},
+                      defaults={"estimate": float("nan"), "flag": 0.0})
+    assert "= np.nan" in diagram.source() and "= 0.0" in diagram.source()
+    module = diagram.compile()
+    context = RunContext(0.0, DT, 0.01, False)
+    params = module.Params(*(b.make_params(CFG, context) for b in diagram.blocks))
+    row = np.full(diagram.row_size, -1.0)
+    work = module.Work(*(b.make_work(p, diagram.work_out(b, row))
+                         for b, p in zip(diagram.blocks, params, strict=True)))
+    clock = np.zeros(1 + len(diagram.periodic_updates()))
+    clock[0] = np.nan
+    carry = module.Carry(np.array([1.0]), np.zeros((4, 1)), np.zeros(1), clock,
+                         np.zeros(3, dtype=np.int64), row, work)
+    log = np.full((12, diagram.row_size), -1.0)
+    n, code = module.integrate_from(carry, np.zeros((11, 1)), params, DT, 10, log, 1, False)
+    assert code == 0 and n == 11
+    assert np.isnan(log[:n, diagram.row_slices["estimate"][0]]).all()
+    assert (log[:n, diagram.row_slices["flag"][0]] == 0.0).all()
