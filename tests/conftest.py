@@ -60,6 +60,11 @@ def pytest_configure(config):
     path = os.environ.get("SHIPLAND_COMPILE_REPORT")
     if not path:
         return
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker:  # each worker of pytest-xdist writes its own, FILE.gw0 ...
+        path = f"{path}.{worker}"
+    elif _xdist_on(config):
+        return  # the controller of the workers compiles nothing
     import time
 
     from numba.core import event
@@ -81,6 +86,13 @@ def pytest_configure(config):
 
     event.register("numba:compile", Recorder())
     config._shipland_compile = (path, rows, time.process_time(), time.perf_counter())
+
+
+def _xdist_on(config) -> bool:
+    try:
+        return bool(config.getoption("numprocesses"))
+    except (ValueError, AttributeError):
+        return False
 
 
 def pytest_unconfigure(config):

@@ -90,6 +90,22 @@ def strip_titles(fig: Figure) -> Figure:
 _UNDATED = {"svg": {"Date": None}, "pdf": {"CreationDate": None}}
 
 
+def warm_up() -> None:
+    """Draw a small figure with a title, tick labels, a legend and mathtext to memory: the
+    first figure of a process pays for matplotlib's fonts, glyph caches and the mathtext
+    parser, which ``shipland run`` pays meanwhile, while the loop compiles."""
+    from io import BytesIO
+
+    fig = Figure(figsize=(2.0, 1.5))
+    ax = fig.add_subplot()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label=r"$q_d$")
+    ax.set_title(r"$\zeta_1$ (m)")
+    ax.set_xlabel(r"landing-phase time $\tau$ (s)")
+    ax.legend(fontsize=8)
+    fig.suptitle("Scenario\nprofile", fontsize=11)
+    fig.savefig(BytesIO(), format="png", dpi=40)
+
+
 def save_figure(fig: Figure, out_dir: Path, stem: str,
                 options: FigureOptions | None = None) -> list[Path]:
     """Write ``fig`` as ``out_dir/stem.FORMAT`` for each format of ``options``; returns the

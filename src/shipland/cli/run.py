@@ -118,7 +118,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.format == "netcdf":
         require("xarray", "analysis", "--format netcdf")
     out = output_dir(args, "run")
+    warming = None
+    if not args.no_plots:  # matplotlib's first figure, drawn while the loop runs (or compiles)
+        import threading
+
+        from shipland.analysis.plots import warm_up
+
+        warming = threading.Thread(target=warm_up, name="shipland-warm-figures", daemon=True)
+        warming.start()
     result = simulate(cfg, keep_frames=cfg.camera.perception == "rendered" and not args.no_plots)
+    if warming is not None:
+        warming.join()
     result.save(out, timeseries_format=args.format)
     print_metrics_summary(result.metrics, cfg.helicopter.thrust_max_n)
     if not args.no_plots:

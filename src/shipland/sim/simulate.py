@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 import time as _time
 from pathlib import Path
 from typing import Any
@@ -98,6 +99,28 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
         initial_state(cfg, loop, noise[0])
 
 
+def warm_loop_in_background(cfg: ScenarioConfig) -> threading.Thread | None:
+    """:func:`warm_loop` in a thread of its own, when this process has not compiled or loaded
+    the loop of ``cfg``'s blocks yet; returns the thread (to join before the loop is built), or
+    None. The predictor's fits run meanwhile: most of a compile is LLVM's, which releases the
+    interpreter, so on a fresh machine the prediction costs no wall time. An error in the
+    thread is left for the run's own compile to raise."""
+    from shipland.sim.wiring import loop_diagram
+
+    if len(loop_diagram(cfg, None, False).compile().integrate_from.overloads):
+        return None
+
+    def _warm() -> None:
+        try:
+            warm_loop(cfg)
+        except Exception:  # noqa: BLE001 - the run's own build raises it, with its context
+            pass
+
+    thread = threading.Thread(target=_warm, name="shipland-warm-loop", daemon=True)
+    thread.start()
+    return thread
+
+
 def simulate(
     scenario: str | Path | ScenarioConfig = "A",
     *,
@@ -168,7 +191,11 @@ def simulate(
                                     keep_frames, wall_start)
         plan = plan_of(controller, cfg)
         name = controller_name(controller)
+    # a predicted t0: the loop compiles (or loads) while the predictor fits
+    warming = warm_loop_in_background(cfg) if plan is None and sim.t0_s is None else None
     t0_s, t0_source, prediction = resolve_t0(cfg, full_prediction=full_prediction)
+    if warming is not None:
+        warming.join()
     if t0_s is None:
         return _no_window_result(cfg, prediction, wall_start, None if plan is None else name)
     cfg = cfg.model_copy(update={"simulation": sim.model_copy(update={"t0_s": float(t0_s)})})

@@ -398,9 +398,14 @@ def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
     ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
     if cfg.simulation.t0_s is not None:
         return cfg.simulation.t0_s, "fixed", None
+    from threadpoolctl import threadpool_limits
+
     from shipland.prediction.schedule import predict_landing_window
 
-    prediction = predict_landing_window(cfg, decision_only=not full_prediction)
+    # one BLAS thread: the fits' factorizations are a few hundred wide, where more threads
+    # only contend (with each other, and with a compile of the loop in the background)
+    with threadpool_limits(1, user_api="blas"):
+        prediction = predict_landing_window(cfg, decision_only=not full_prediction)
     return prediction.t0_s, "predicted", prediction
 
 
