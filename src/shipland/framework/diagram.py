@@ -387,6 +387,8 @@ class Diagram:
             if b.name in self.log_only and b.output is not None:
                 out.append("    " + self._call(b, "output", b.output, "point", "rates",
                                                "t_stage"))
+        if out[-1] == "if log_now:":  # nothing logged (a diagram of no signals)
+            out.append("    pass")
         return out
 
     def _end_code_lines(self) -> list[str]:
@@ -407,6 +409,8 @@ class Diagram:
                 out.append("    if code == RUN_COMPLETED:")
                 out.append("        code = " + self._call(b, f"check[{i}]", c.function, "x",
                                                           "k1"))
+        if out[-1] == "else:":  # no check: a finite state goes on
+            out.append("    pass")
         return out
 
     def _emit_integrate(self, emit: Callable[[str], None]) -> None:

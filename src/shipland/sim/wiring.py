@@ -38,13 +38,8 @@ from typing import Any
 import numpy as np
 
 from shipland.control.attitude_block import ATTITUDE, attitude_params
-from shipland.control.feature_filter_block import FEATURE_FILTER
-from shipland.control.latency_block import LATENCY
-from shipland.control.observer_block import OBSERVER, compensates_latency
-from shipland.control.set_point_block import SET_POINT
-from shipland.control.translational_block import translational_block
+from shipland.control.reference import builtin_controller_blocks
 from shipland.control.user_block import CLOCK, ControllerPlan, clock_params, user_params
-from shipland.control.visibility_block import visibility_block
 from shipland.dynamics.contact_block import CONTACT
 from shipland.dynamics.disturbance_block import SECTION_V_DISTURBANCE
 from shipland.dynamics.plant_block import PLANT
@@ -107,10 +102,7 @@ def loop_blocks(cfg, plan: ControllerPlan | None = None,
     if not wind:
         blocks.append(SECTION_V_DISTURBANCE)
     if plan is None:
-        blocks += [camera_block(cfg), FEATURE_FILTER, OBSERVER]
-        if compensates_latency(cfg):
-            blocks.append(LATENCY)
-        blocks += [SET_POINT, translational_block(cfg), visibility_block(cfg), ATTITUDE]
+        blocks += [camera_block(cfg), *builtin_controller_blocks(cfg)]
     else:
         blocks += [camera_block(cfg), plan.block()]
         if not plan.torque:
