@@ -162,7 +162,7 @@ class BuiltinController:
     """
 
     command = THRUST_TORQUE
-    rate_hz = 1000.0  # one sample a step of simulation.dt_s (reset sets it)
+    rate_hz = 20.0  # reset sets one sample a step of simulation.dt_s (20 Hz passes any step)
 
     def __init__(self, profile: str | None = None) -> None:
         self.profile = profile
