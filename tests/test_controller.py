@@ -114,6 +114,48 @@ def test_the_observation_is_the_loop_at_each_sample():
         world.step([1.0, 2.0])
 
 
+#: A rendered 30 Hz camera with 30 ms latency, from a start where the lens sees the target.
+RENDERED = {"simulation.t0_s": 95.0, "simulation.profile": "improved",
+            "helicopter.initial_position_m": [-1.0, 1.0, -4.0], "camera.frame_rate_hz": 30.0,
+            "camera.latency_s": 0.03, "simulation.duration_s": 0.4,
+            "camera.perception": "rendered"}
+
+
+@pytest.mark.parametrize("command", ["thrust_torque", None])
+def test_with_the_rendered_camera_the_observation_holds_the_detector_s_corners_in_pixels(
+        command):
+    """The pixel corners are the detector's of the frame in use: undistorted, times the focal
+    length, they are the observation's image points bit for bit; in the image; NaN with the
+    ideal camera. Both for a controller of one's own and for the built-in loop's World."""
+    pytest.importorskip("cv2", reason="the vision extra (OpenCV) is not installed")
+    from shipland.perception.detect import undistort_corners
+    from shipland.perception.perception import sensor_from_config
+
+    world = World("A", overrides=RENDERED, command=command, rate_hz=100.0)
+    obs = world.reset(seed=0)
+    hover = world.config.helicopter.mass_kg * world.config.helicopter.gravity_mps2
+    seen = []
+    while not world.done:
+        seen.append(obs.vector.copy())
+        obs = world.step([hover, 0.0, 0.0, 0.0] if command else None)
+    seen = np.array(seen)
+    at = OBSERVATION_SLICES
+    detected = seen[:, at["detected"]][:, 0] == 1.0
+    assert detected.sum() > 20
+    sensor = sensor_from_config(world.config.camera.rendered)
+    lam = world.config.camera.focal_length_m
+    for row in seen[detected]:
+        corners = np.stack([row[at["pixel_u"]], row[at["pixel_v"]]], axis=1)
+        assert ((corners > 0.0) & (corners < [sensor.width_px, sensor.height_px])).all()
+        normalised = undistort_corners(sensor, corners)
+        np.testing.assert_array_equal(lam * normalised[:, 0], row[at["image_u"]])
+        np.testing.assert_array_equal(lam * normalised[:, 1], row[at["image_n"]])
+    # the frames change: not one frame held all along
+    assert len({tuple(r) for r in seen[detected][:, at["pixel_u"]]}) > 5
+    ideal = World("A", overrides=SHORT, command="thrust_torque", rate_hz=50.0).reset()
+    assert np.isnan(ideal.pixel_u).all() and np.isnan(ideal.pixel_v).all()
+
+
 def test_a_feature_pd_with_an_attitude_command_comes_down_to_the_deck():
     result = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.duration_s": 12.0},
                       controller=FeaturePD())

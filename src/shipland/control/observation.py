@@ -27,6 +27,11 @@ OBSERVATION_FIELDS: tuple[Field, ...] = (
     Field("image_n", 4, "m", "n of the four target points, as image_u"),
     Field("detected", 1, "1", "1 when the frame in use holds a detection (0: a rendered "
                               "camera's blind frame, features then the last ones seen)"),
+    Field("pixel_u", 4, "px", "with the rendered camera: the detector's four corners in the "
+                             "image, column (x, to the right), as detected (lens distortion "
+                             "included), of the detection the image points are from; NaN "
+                             "without it"),
+    Field("pixel_v", 4, "px", "the corners' rows (y, down), as pixel_u"),
     Field("attitude", 4, "1", "measured attitude quaternion (noise on roll, pitch, yaw)"),
     Field("body_rates", 3, "rad/s", "gyro: angular velocity, body axes"),
     Field("specific_force", 3, "m/s^2", "accelerometer: thrust and aerodynamic force per "
@@ -70,6 +75,8 @@ class ObservationIndex(NamedTuple):
     image_u: int
     image_n: int
     detected: int
+    pixel_u: int
+    pixel_v: int
     attitude: int
     body_rates: int
     specific_force: int

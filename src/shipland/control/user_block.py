@@ -20,7 +20,7 @@ to the built-in one: a thrust below 0 is 0.
 
 =================  ==========================================================================
 reads              at its samples: ``q_meas``, ``seen_u/n``, ``q_meas_att``, ``q_true``
-                   (camera), ``blind`` (a sampled camera), ``omega``, ``quaternion``,
+                   (camera), ``blind``, ``seen_px`` (a sampled camera), ``omega``, ``quaternion``,
                    ``position``, ``velocity`` (the helicopter's state), ``thrust`` (plant),
                    ``d_t`` (the disturbances), ``deck_motion``, ``ship_euler`` (ship)
 writes             held: ``u_applied`` (3, m/s^2; logged: the thrust along the commanded body
@@ -75,6 +75,7 @@ class UserControllerWork(NamedTuple):
     forecast: np.ndarray  # (2, K) rad, its roll and pitch
     window: np.ndarray  # (2,) s, the predicted window in landing-phase time (NaN: none)
     blind: np.ndarray  # (1,) no blind frames without a rendered camera
+    seen_px: np.ndarray  # (8,) no detector's corners without a rendered camera (NaN)
 
 
 def forecast_samples(cfg) -> int:
@@ -101,7 +102,7 @@ def user_work(params: UserControllerParams, out) -> UserControllerWork:
         out("u_applied", 3), out("torque_demand", 3) if params.torque_command else np.zeros(3),
         np.zeros(1), np.zeros(3), np.zeros(OBSERVATION_SIZE), params.initial_memory.copy(),
         np.zeros(COMMAND_SIZE), np.zeros(1), np.zeros((3, 3)), np.zeros(4), np.full(k, np.nan),
-        np.full((2, k), np.nan), np.full(2, np.nan), np.zeros(1))
+        np.full((2, k), np.nan), np.full(2, np.nan), np.zeros(1), np.full(8, np.nan))
     # held before the first sample (only the step-0 evaluation before it sees them): hover
     work.u_applied[:] = (0.0, 0.0, params.gravity_mps2)
     work.torque_demand[:] = 0.0
@@ -124,9 +125,9 @@ def _interpolate(times: np.ndarray, values: np.ndarray, t: float) -> float:
 
 
 @kernel
-def observe_into(obs, tau, q_meas, seen_u, seen_n, blind, q_meas_att, omega, thrust, mass_kg,
-                 d_t, quaternion, position, velocity, deck_motion, ship_euler, q_true, rotation,
-                 forecast_time, forecast, window) -> None:
+def observe_into(obs, tau, q_meas, seen_u, seen_n, blind, seen_px, q_meas_att, omega, thrust,
+                 mass_kg, d_t, quaternion, position, velocity, deck_motion, ship_euler, q_true,
+                 rotation, forecast_time, forecast, window) -> None:
     """The observation (:data:`shipland.control.observation.OBSERVATION_FIELDS`) into ``obs``
     from the loop's signals at ``tau`` (s); ``rotation`` (3, 3) is scratch. The accelerometer's
     specific force is ``-(T / m) e3 + R^T d_t`` in body axes (thrust and the aerodynamic
@@ -146,6 +147,8 @@ def observe_into(obs, tau, q_meas, seen_u, seen_n, blind, q_meas_att, omega, thr
         obs[OBS.image_n + i] = seen_n[i]
         obs[OBS.attitude + i] = q_meas_att[i]
         obs[OBS.truth_attitude + i] = quaternion[i]
+        obs[OBS.pixel_u + i] = seen_px[i]
+        obs[OBS.pixel_v + i] = seen_px[4 + i]
     obs[OBS.detected] = 0.0 if blind[0] > 0.0 else 1.0
     rotation_matrix_into(quaternion, rotation)
     for i in range(3):  # R^T d_t
@@ -193,13 +196,13 @@ def apply_command_into(params, work) -> bool:
 
 
 @inline_kernel
-def observe_update(tau, q_meas, seen_u, seen_n, blind, q_meas_att, omega, thrust, d_t,
+def observe_update(tau, q_meas, seen_u, seen_n, blind, seen_px, q_meas_att, omega, thrust, d_t,
                    quaternion, position, velocity, deck_motion, ship_euler, q_true, pause,
                    params, work) -> bool:
     """At a sample: the observation into ``work.observation`` (and, with ``pause``, the loop
     stops here for the controller in Python)."""
-    observe_into(work.observation, tau, q_meas, seen_u, seen_n, blind, q_meas_att, omega,
-                 thrust, params.mass_kg, d_t, quaternion, position, velocity, deck_motion,
+    observe_into(work.observation, tau, q_meas, seen_u, seen_n, blind, seen_px, q_meas_att,
+                 omega, thrust, params.mass_kg, d_t, quaternion, position, velocity, deck_motion,
                  ship_euler, q_true, work.rotation, work.forecast_time, work.forecast,
                  work.window)
     for i in range(3):
@@ -254,7 +257,7 @@ def user_controller_block(torque: bool, control=None, label: str = "in Python",
         make_params=user_params, make_work=user_work, outputs=outputs, updates=updates,
         checks=(Check(controller_fault, order=-1),),
         held_outputs=tuple(o.name for o in outputs), discrete=("memory",),
-        optional=("blind",))
+        optional=("blind", "seen_px"))
 
 
 # --------------------------------------------------------------------------------------------

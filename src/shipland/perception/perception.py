@@ -52,6 +52,7 @@ from shipland.streams import run_stream
 from shipland.vision.camera import (
     CAMERA_FRAME_SIZE,
     FRAME_BLIND,
+    FRAME_PIXELS,
     FRAME_WAVE_OFF,
     image_features_into,
 )
@@ -204,6 +205,7 @@ class RenderedCamera:
         self.wave_offs = 0
         self.loss_episodes = 0
         self.seen = np.zeros(8)  # image points of the last detection (u then n, m)
+        self.seen_px = np.full(8, np.nan)  # its corners in pixels (columns, then rows)
         self.last_q = np.zeros(3)  # features of the last detection (m)
         self.blend_offset = np.zeros(3)
         self.blend_start_s = -math.inf
@@ -258,6 +260,8 @@ class RenderedCamera:
                 image_features_into(u, n, lam, p.camera.desired_depth_m,
                                     p.camera.desired_area_m2, q)
             self.seen[:4], self.seen[4:] = u, n
+            self.seen_px[:4] = detection.corners_px[:, 0]
+            self.seen_px[4:] = detection.corners_px[:, 1]
             if self.consecutive == 0 and self.log.time_s and self.blend_s > 0.0:
                 # found again after blind frames: what the loop dead-reckoned less what it sees
                 self.blend_offset = now.q_hat_m - q
@@ -294,6 +298,7 @@ class RenderedCamera:
         if detection is None and not self.log.time_s:  # nothing seen yet: the initial state's
             self.seen[:4], self.seen[4:] = ideal[3:7], ideal[7:11]
         frame[3:11] = self.seen
+        frame[FRAME_PIXELS:FRAME_PIXELS + 8] = self.seen_px
         frame[FRAME_WAVE_OFF] = 1.0 if self.waving_off else 0.0
         self.previous = detection  # after a miss, the next frame is searched whole
         self._record(tau, detection, dark, error, roll_img, pitch_img, now)

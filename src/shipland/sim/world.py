@@ -263,7 +263,8 @@ class World:
         disturbance = w.wind if hasattr(w, "wind") else w.disturbance
         k = int(self.carry.cursor[0]) - (1 if self.done else 0)  # the step last evaluated
         observe_into(self.observation.vector, k * self.config.simulation.dt_s, w.camera.q_meas,
-                     w.camera.seen_u, w.camera.seen_n, w.camera.blind, w.camera.q_meas_att,
+                     w.camera.seen_u, w.camera.seen_n, w.camera.blind, w.camera.seen_px,
+                     w.camera.q_meas_att,
                      np.ascontiguousarray(x[at("omega")]), w.plant.thrust,
                      self.config.helicopter.mass_kg, disturbance.d_t,
                      np.ascontiguousarray(x[at("quaternion")]),

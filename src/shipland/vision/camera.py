@@ -23,10 +23,13 @@ HELD_SIZE = 5
 #: the wave-off flag (1: the perception lost the target and the set-point climbs) and the blind
 #: flag (1: no detection in this frame; the features are then the observer's own estimate
 #: ``q_hat``, propagated by its model, and the image points those of the last detection). Only a
-#: rendered camera sets the flags (:mod:`shipland.perception.perception`).
-CAMERA_FRAME_SIZE = 13
+#: rendered camera sets the flags (:mod:`shipland.perception.perception`). Then the detector's
+#: four corners in pixels, column (4) then row (4), of the detection the image points are from
+#: (NaN but with a rendered camera).
+CAMERA_FRAME_SIZE = 21
 FRAME_WAVE_OFF = 11
 FRAME_BLIND = 12
+FRAME_PIXELS = 13
 
 
 @kernel

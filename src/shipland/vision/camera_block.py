@@ -56,6 +56,7 @@ from shipland.numerics.arrays import put
 from shipland.vision.camera import (
     CAMERA_FRAME_SIZE,
     FRAME_BLIND,
+    FRAME_PIXELS,
     FRAME_WAVE_OFF,
     HELD_ATTITUDE_NOISE,
     HELD_FEATURE_NOISE,
@@ -112,6 +113,8 @@ class CameraWork(NamedTuple):
     frame_state: np.ndarray  # (2,) the queue's head and count
     wave_off: np.ndarray  # (1,)
     blind: np.ndarray  # (1,)
+    seen_px: np.ndarray  # (8,) the frame's detector corners in pixels, columns then rows (NaN:
+    # not a rendered camera)
 
 
 def camera_params(cfg, context: RunContext) -> CameraParams:
@@ -140,14 +143,16 @@ def camera_mount(cfg) -> CameraMount:
 
 def camera_work(params: CameraParams, out) -> CameraWork:
     q = params.frame_queue_size
-    return CameraWork(
+    work = CameraWork(
         out("points_v", (4, 3)), out("image_u", 4), out("image_n", 4), out("q_true", 3),
         out("q_meas", 3), out("q_meas_att", 4), out("seen_u", 4), out("seen_n", 4),
         out("min_depth", 1), out("cam_points", (4, 3)), out("cam_u", 4), out("cam_n", 4),
         out("virt_u", 4), out("virt_n", 4), out("r_true", (3, 3)), out("r_meas", (3, 3)),
         np.zeros(CAMERA_FRAME_SIZE), np.zeros(CAMERA_FRAME_SIZE),
         np.zeros((q, CAMERA_FRAME_SIZE)), np.zeros(q), np.zeros(2), out("wave_off", 1),
-        out("blind", 1))
+        out("blind", 1), out("seen_px", 8))
+    work.seen_px[:] = np.nan
+    return work
 
 
 @inline_kernel
@@ -215,6 +220,8 @@ def _hold_frame(q_hat, work) -> None:
         work.seen_n[i] = frame[7 + i]
     work.wave_off[0] = frame[FRAME_WAVE_OFF]
     work.blind[0] = frame[FRAME_BLIND]
+    for i in range(8):
+        work.seen_px[i] = frame[FRAME_PIXELS + i]
 
 
 @inline_kernel
@@ -249,6 +256,8 @@ def _frame_from_measurement(work) -> None:
     put(work.frame, 7, work.seen_n)
     work.frame[FRAME_WAVE_OFF] = 0.0
     work.frame[FRAME_BLIND] = 0.0
+    for i in range(8):
+        work.frame[FRAME_PIXELS + i] = np.nan
 
 
 @kernel
@@ -306,7 +315,7 @@ _STRAPDOWN = _COMMON + (Output("image_u", 4), Output("image_n", 4),
                         Output("cam_u", 4, log="image_u"), Output("cam_n", 4, log="image_n"),
                         Output("cam_points", 12), Output("r_true", 9), Output("r_meas", 9),
                         Output("virt_u", 4), Output("virt_n", 4))
-_SAMPLED = (Output("wave_off", 1), Output("blind", 1))
+_SAMPLED = (Output("wave_off", 1), Output("blind", 1), Output("seen_px", 8))
 _CHECKS = (Check(target_behind, order=0, nonfinite=True), Check(target_behind, order=3))
 
 
