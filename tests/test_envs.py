@@ -83,3 +83,43 @@ def test_rgb_array_is_the_rendered_camera_view():
     cfg = env.config.camera.rendered
     assert frame.shape == (cfg.height_px, cfg.width_px, 3) and frame.dtype == np.uint8
     assert frame.std() > 5.0  # the deck and its marker, not a blank image
+
+
+def test_the_built_in_controllers_are_baseline_policies():
+    """The improved baseline lands in the environment as the improved reference controller
+    lands through simulate (the same run seed): a touchdown at the same time within a step and
+    the same place within a millimetre; the paper baseline's first action is the built-in
+    paper controller's first command."""
+    from shipland import simulate
+    from shipland.control.reference import ImprovedController
+    from shipland.envs.landing import BaselinePolicy
+
+    env = ShipLandingEnv("A", command="thrust_torque", rate_hz=1000.0,
+                         overrides={"simulation.t0_s": 95.0})
+    policy = BaselinePolicy(env, "improved")
+    obs, _ = env.reset(seed=4)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        done = terminated or truncated
+    assert info["outcome"] == "touchdown"
+    contact = env.world.result().metrics["contact"]
+    seed = env.world.config.simulation.seed
+    alone = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.seed": seed,
+                                     "simulation.stop_at_contact": True},
+                     controller=ImprovedController())
+    assert abs(contact["time_s"] - alone.metrics["contact"]["time_s"]) <= 1.5e-3
+    assert abs(contact["position_error_m"] - alone.metrics["contact"]["position_error_m"]) < 1e-3
+
+    paper = BaselinePolicy(env, "paper")
+    obs, _ = env.reset(seed=5)
+    action = paper(obs)
+    seed = env.world.config.simulation.seed
+    built_in = simulate("A", overrides={"simulation.t0_s": 95.0, "simulation.seed": seed,
+                                        "simulation.duration_s": 0.01})
+    command = env.command_of(action)
+    assert command[0] == pytest.approx(built_in.signals["thrust_demand"][0], rel=1e-12)
+    np.testing.assert_allclose(command[1:], np.clip(built_in.signals["torque_demand"][0],
+                                                    -env.scale, env.scale), rtol=1e-12)
+    with pytest.raises(ValueError, match="thrust_torque"):
+        BaselinePolicy(ShipLandingEnv("A", overrides=SHORT), "improved")

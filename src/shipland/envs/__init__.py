@@ -3,7 +3,8 @@ or :class:`~shipland.envs.landing.ShipLandingEnv` made directly.
 
 The environment is registered when this package is imported (``import shipland.envs``, or
 ``gymnasium.make("shipland.envs:shipland/ShipLanding-v0")``, which imports it), and through the
-``gymnasium.envs`` entry point for the Gymnasium releases that load plugins (before 1.0)."""
+``gymnasium.envs`` entry point for the Gymnasium releases that load plugins (before 1.0).
+:class:`~shipland.envs.landing.BaselinePolicy` flies the built-in controllers in it."""
 
 from __future__ import annotations
 

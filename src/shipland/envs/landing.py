@@ -32,6 +32,11 @@ seed is drawn: the same seed, the same episode, bit for bit. Options of ``reset`
 
 **Render**: ``render_mode="rgb_array"`` gives the rendered camera's view of the current instant
 (the ``vision`` extra, OpenCV), as an (H, W, 3) uint8 array.
+
+**Baselines**: :class:`BaselinePolicy` flies the built-in paper or improved controller (the
+reference implementations of :mod:`shipland.control.reference`) as a policy of the environment,
+made with ``command="thrust_torque"`` and one action a step (``rate_hz = 1 /
+simulation.dt_s``, 1000 by default).
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ from gymnasium import spaces
 
 from shipland.control.observation import (
     MEASURED_SIZE,
+    OBS,
     OBSERVATION_SIZE,
     THRUST_ATTITUDE,
     THRUST_TORQUE,
@@ -166,6 +172,13 @@ class ShipLandingEnv(gym.Env):
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         return np.concatenate(([0.5 * (a[0] + 1.0) * self.thrust_max_n], a[1:] * self.scale))
 
+    def action_of(self, command: np.ndarray) -> np.ndarray:
+        """The action (float64, in [-1, 1]^4) of a command, :meth:`command_of` inverted; a
+        command beyond the limits is clipped to them, as the plant clips it."""
+        c = np.asarray(command, dtype=np.float64)
+        a = np.concatenate(([2.0 * c[0] / self.thrust_max_n - 1.0], c[1:] / self.scale))
+        return np.clip(a, -1.0, 1.0)
+
     def step(self, action):
         if self.world is None or self.world.done:
             raise RuntimeError("ShipLandingEnv.step: call reset() first (the episode ended)")
@@ -252,3 +265,62 @@ class ShipLandingEnv(gym.Env):
     def close(self) -> None:
         self.world = None
         self._renderer = None
+
+
+class BaselinePolicy:
+    """The built-in controller of a profile as a policy of :class:`ShipLandingEnv`: its reference
+    implementation (:class:`~shipland.control.reference.BuiltinController`) given the
+    environment's observation, its command returned as an action (:meth:`ShipLandingEnv.
+    action_of`).
+
+    The environment must take torques, one action a step: ``command="thrust_torque"``,
+    ``rate_hz = 1 / simulation.dt_s``. The policy is reset at the first observation of each
+    episode, for the episode's scenario. It reads the measured observation only: without
+    ``include_truth`` the ground truth it is given is zero, the true features the measured ones
+    (the controller's blocks read the true features and velocities only for diagnostics they
+    do not pass on), and a NaN made 0 (the window and forecast, with t0 fixed) is not read.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The environment (wrapped or not).
+    profile : str
+        ``"paper"`` or ``"improved"``.
+
+    Raises
+    ------
+    ValueError
+        The environment takes attitudes, or its rate is not one action a step.
+    """
+
+    def __init__(self, env, profile: str = "improved") -> None:
+        from shipland.control.interface import Observation
+        from shipland.control.reference import reference_controller
+
+        if profile not in ("paper", "improved"):
+            raise ValueError(f"BaselinePolicy: profile {profile!r} (allowed: paper, improved)")
+        self.env = env.unwrapped
+        dt = self.env.config.simulation.dt_s
+        if self.env.command != THRUST_TORQUE or abs(self.env.rate_hz * dt - 1.0) > 1e-9:
+            raise ValueError(f"BaselinePolicy: make the environment with command="
+                             f"\"{THRUST_TORQUE}\" and rate_hz={1.0 / dt:g} (one action a step "
+                             f"of simulation.dt_s = {dt:g} s; it has command={self.env.command!r},"
+                             f" rate_hz={self.env.rate_hz:g})")
+        self.profile = profile
+        self.controller = reference_controller(profile)
+        self.observation = Observation(np.zeros(OBSERVATION_SIZE))
+        self._world = None
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """The action for the environment's ``observation``."""
+        world = self.env.world
+        if world is not self._world:  # a new episode
+            self.controller.reset(world.config, world.config.simulation.seed)
+            self._world = world
+        vector = self.observation.vector
+        vector[:] = 0.0
+        vector[:observation.shape[0]] = observation
+        if observation.shape[0] < OBSERVATION_SIZE:  # the depth of those diagnostics: measured
+            vector[OBS.truth_features:OBS.truth_features + 3] = vector[OBS.features:
+                                                                       OBS.features + 3]
+        return self.env.action_of(self.controller(self.observation))
