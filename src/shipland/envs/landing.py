@@ -83,8 +83,9 @@ class ShipLandingEnv(gym.Env):
     scenario : str
         ``"A"``, ``"B"``, ``"SS3"``-``"SS6"`` or a scenario TOML file.
     overrides : dict, optional
-        Dotted keys of the scenario (as ``--set``); default a fixed ``simulation.t0_s`` of 95 s
-        for A and B (no predictor at each reset) and 20 s of landing phase.
+        Dotted keys of the scenario (as ``--set``); default none: the scenario's own settings,
+        t0 from the predictor at each reset (give ``simulation.t0_s``, e.g. 95 s for A, to
+        skip it) and its 20 s of landing phase.
     command : str
         ``"thrust_attitude"`` or ``"thrust_torque"``.
     rate_hz : float
@@ -270,8 +271,8 @@ class ShipLandingEnv(gym.Env):
 class BaselinePolicy:
     """The built-in controller of a profile as a policy of :class:`ShipLandingEnv`: its reference
     implementation (:class:`~shipland.control.reference.BuiltinController`) given the
-    environment's observation, its command returned as an action (:meth:`ShipLandingEnv.
-    action_of`).
+    environment's observation, its command returned as an action
+    (:meth:`ShipLandingEnv.action_of`).
 
     The environment must take torques, one action a step: ``command="thrust_torque"``,
     ``rate_hz = 1 / simulation.dt_s``. The policy is reset at the first observation of each
