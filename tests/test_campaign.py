@@ -317,6 +317,28 @@ def test_improved_profile_campaign_meets_the_goals(tmp_path, scenario, t0, seed)
     assert summary["touchdown_goals"]["count"] == 200
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario, t0, seed", [("A", "95", 7), ("B", "130", 11)])
+def test_the_improved_controller_through_the_interface_meets_the_same_goals(tmp_path, scenario,
+                                                                            t0, seed):
+    """Issue #28: the improved controller flown through the Python interface (its reference
+    implementation, ``shipland.control.reference``) meets the goals of
+    :func:`test_improved_profile_campaign_meets_the_goals` on the same held-out master seeds."""
+    from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
+
+    assert seed in HELD_OUT_MASTER_SEEDS
+    out = tmp_path / scenario
+    code = main(["campaign", scenario, "--runs", "200", "--t0", t0, "--profile", "improved",
+                 "--controller", "shipland.control.reference:ImprovedController",
+                 "--seed", str(seed), "--out", str(out), "--no-progress", "--no-plots",
+                 "--no-report"])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status_counts"]["landed"] == 200
+    assert summary["h_nonnegative"]["fraction"] >= 0.99
+    assert summary["touchdown_goals"]["count"] == 200
+
+
 def _assert_body_fixed_campaign_meets_the_goals(out, scenario, t0, seed, *extra):
     """The goals of issue #15 for a 200-run campaign of the improved profile with the
     body-fixed camera (``extra``: more CLI arguments) on held-out master seed ``seed``."""

@@ -7,7 +7,7 @@ stage, while a controller through the interface is sampled and its command held 
 So the tests show (1) the same law: the first command, made from the same state, is the
 built-in one bit for bit; (2) that the difference that remains is the hold's: over half a
 second it halves when the step halves (first order in dt); (3) the improved controller's
-landings are the built-in ones within a step and a millimetre (run seeds of the tuning,
+landings are the built-in ones within 2 ms and a millimetre (a run seed of the tuning,
 ``config.profiles.TUNING_RUN_SEEDS``)."""
 
 from __future__ import annotations
