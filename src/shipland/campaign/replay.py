@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from shipland.campaign.cells import cell_task, cells_from_record
 from shipland.campaign.sampling import SAMPLING_VERSION, parse_vary, sample_run
 from shipland.campaign.store import CampaignError, CampaignStore
 from shipland.config.loader import validate_scenario
@@ -70,8 +71,13 @@ def replay_overrides(manifest: dict[str, Any], index: int) -> tuple[Any, dict[st
                             "make the same run again")
     base = validate_scenario(manifest["config"])
     specs = [parse_vary(text, base) for text in manifest.get("vary", [])]
+    random_disturbance = manifest.get("random_disturbance", True)
+    if manifest.get("cells"):  # a campaign over a grid: the cell's overrides and seed key
+        cells = cells_from_record(manifest["cells"])
+        return base, cell_task(index, cells, manifest["master_seed"], base, specs,
+                               random_disturbance)
     overrides = sample_run(index, manifest["master_seed"], base, specs,
-                           random_disturbance=manifest.get("random_disturbance", True))
+                           random_disturbance=random_disturbance)
     return base, overrides
 
 

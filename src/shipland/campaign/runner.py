@@ -28,6 +28,11 @@ in parts of ``batch_size`` rows (or every ``flush_s`` seconds). The tasks are dr
 :func:`chunked`) and the executors hold a few chunks per worker at a time, so the memory of a
 campaign does not grow with its number of runs.
 
+A campaign over a grid of cells (``cells=``, :mod:`shipland.campaign.cells`; the operating
+envelope, :mod:`shipland.campaign.envelope`) is one campaign of ``runs x cells`` rows, one pool of
+tasks: row ``index = run * cells + cell`` carries ``cell``, ``cell_run`` and the cell's tags, and
+its draws come from the cell's seed key and the run's index within the cell.
+
 A campaign holds its folder for its whole duration (:meth:`CampaignStore.lock`), and repairs it
 before resuming (:meth:`CampaignStore.repair`: damaged parts moved aside, their runs run again).
 """
@@ -46,6 +51,7 @@ from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
 
+from shipland.campaign.cells import Cell, cell_columns, cell_task, cells_record
 from shipland.campaign.executors import ChunkFn, Outcome, Task, default_workers, make_executor
 from shipland.campaign.sampling import (
     SAMPLING_VERSION,
@@ -261,9 +267,12 @@ def fit_workers(base: ScenarioConfig, specs: Sequence[VarySpec], workers: int | 
 
 def build_manifest(scenario: Any, base: ScenarioConfig, overrides: dict[str, Any],
                    vary: Sequence[VarySpec], master_seed: int, runs: int,
-                   random_disturbance: bool) -> dict[str, Any]:
+                   random_disturbance: bool,
+                   cells: Sequence[Cell] | None = None) -> dict[str, Any]:
     """The ``campaign.json`` of a campaign; :data:`~shipland.campaign.store.IDENTITY_FIELDS`
-    decide whether a folder holds the same campaign."""
+    decide whether a folder holds the same campaign. Over ``cells``, ``runs`` is every row's
+    count (runs per cell times cells) and ``cells`` the record of
+    :func:`~shipland.campaign.cells.cells_record`."""
     from shipland.metadata import __version__, git_state
 
     config = base.model_dump(mode="json")
@@ -275,8 +284,9 @@ def build_manifest(scenario: Any, base: ScenarioConfig, overrides: dict[str, Any
         "config_sha256": config_digest(config),
         "vary": [spec.text for spec in vary],
         "master_seed": master_seed,
-        "runs": runs,
+        "runs": runs * len(cells) if cells else runs,
         "random_disturbance": random_disturbance,
+        **({"cells": cells_record(cells, runs)} if cells else {}),
         "overrides": {k: overrides[k] for k in sorted(overrides)},
         "shipland_version": __version__,
         "git_commit": commit,
@@ -287,13 +297,20 @@ def build_manifest(scenario: Any, base: ScenarioConfig, overrides: dict[str, Any
 
 
 def pending_tasks(indices: Iterable[int], master_seed: int, base: ScenarioConfig,
-                  specs: Sequence[VarySpec], random_disturbance: bool) -> Iterator[Task]:
+                  specs: Sequence[VarySpec], random_disturbance: bool,
+                  cells: Sequence[Cell] | None = None) -> Iterator[Task]:
     """The tasks ``(i, overrides)`` of ``indices``, each sample drawn when it is asked for
     (:func:`~shipland.campaign.sampling.sample_run` depends on ``i`` only, so the order and the
-    time of drawing change nothing)."""
+    time of drawing change nothing); over ``cells``, each task's cell overrides and draws
+    (:func:`~shipland.campaign.cells.cell_task`)."""
+    bases: dict[int, ScenarioConfig] = {}
     for index in indices:
-        yield index, sample_run(index, master_seed, base, specs,
-                                random_disturbance=random_disturbance)
+        if cells:
+            yield index, cell_task(index, cells, master_seed, base, specs, random_disturbance,
+                                   bases)
+        else:
+            yield index, sample_run(index, master_seed, base, specs,
+                                    random_disturbance=random_disturbance)
 
 
 def chunked(tasks: Iterable[Task], size: int) -> Iterator[list[Task]]:
@@ -309,11 +326,13 @@ def auto_chunk_size(n_tasks: int, workers: int) -> int:
     return max(1, min(MAX_CHUNK, math.ceil(n_tasks / (max(workers, 1) * CHUNKS_PER_WORKER))))
 
 
-def make_row(master_seed: int, overrides: dict[str, Any], outcome: Outcome) -> dict[str, Any]:
-    """The table row of one run (schema in this module's docstring)."""
+def make_row(master_seed: int, overrides: dict[str, Any], outcome: Outcome,
+             cells: Sequence[Cell] | None = None) -> dict[str, Any]:
+    """The table row of one run (schema in this module's docstring); over ``cells``, the
+    cell's columns follow ``index`` (:func:`~shipland.campaign.cells.cell_columns`)."""
     index, metrics, error = outcome
-    row: dict[str, Any] = {"index": index, "seed_entropy": master_seed,
-                           **parameter_columns(overrides)}
+    row: dict[str, Any] = {"index": index, **(cell_columns(index, cells) if cells else {}),
+                           "seed_entropy": master_seed, **parameter_columns(overrides)}
     if error is not None:
         row.update(status=FAILED, error=error, message=error.splitlines()[0])
     else:
@@ -332,7 +351,8 @@ def _progress(total: int, initial: int, enabled: bool, name: str):
 def _execute(store: CampaignStore, base: ScenarioConfig, tasks: Iterable[Task], n_tasks: int,
              master_seed: int, *, workers: int | None, scheduler: Any, chunk_size: int | None,
              batch_size: int, flush_s: float, progress: Any,
-             chunk_fn: ChunkFn | None = None) -> dict[str, Any]:
+             chunk_fn: ChunkFn | None = None,
+             cells: Sequence[Cell] | None = None) -> dict[str, Any]:
     """Run the ``n_tasks`` tasks of ``tasks`` and append their rows; returns this session's
     timing."""
     start = time.perf_counter()
@@ -361,7 +381,7 @@ def _execute(store: CampaignStore, base: ScenarioConfig, tasks: Iterable[Task], 
             for outcomes in executor.run(base, draw(chunked(tasks, size))):
                 if timing["first_result_s"] is None:
                     timing["first_result_s"] = time.perf_counter() - start
-                writer.add([make_row(master_seed, sent.pop(o[0]), o) for o in outcomes])
+                writer.add([make_row(master_seed, sent.pop(o[0]), o, cells) for o in outcomes])
                 progress.update(len(outcomes))
         timing["interrupted"] = False
     finally:  # the writer has flushed every row it was given, interrupted or not
@@ -391,6 +411,7 @@ def run_campaign(
     chunk_fn: ChunkFn | None = None,
     command: Sequence[str] | None = None,
     figure_options: Any = None,
+    cells: Sequence[Cell] | None = None,
 ) -> CampaignResult:
     """Run a Monte Carlo campaign of ``runs`` landings and write its rows, summary and figures.
 
@@ -440,6 +461,10 @@ def run_campaign(
         ``provenance`` of ``summary.json``.
     figure_options : FigureOptions, optional
         Formats, dpi and style of the figures (:class:`shipland.analysis.plots.FigureOptions`).
+    cells : sequence of Cell, optional
+        A campaign over these cells (:mod:`shipland.campaign.cells`): ``runs`` runs in each,
+        ``runs x len(cells)`` rows in one pool of tasks, run-major (every cell's first run
+        before any cell's second).
 
     Returns
     -------
@@ -462,13 +487,24 @@ def run_campaign(
         from shipland.control.interface import load_controller
 
         load_controller(base.simulation.controller)
+    cells = list(cells or [])
+    for cell in cells:  # a cell the schema rejects is named before any run
+        if "simulation.seed" in cell.overrides:
+            raise CampaignError("simulation.seed: a cell cannot fix the noise seed; each run "
+                                "draws its own")
+        cell_config = load_scenario(base, cell.overrides)
+        if cell_config.simulation.controller is not None:
+            from shipland.control.interface import load_controller
+
+            load_controller(cell_config.simulation.controller)
+    total = runs * len(cells) if cells else runs
     specs = [v if isinstance(v, VarySpec) else parse_vary(v, base) for v in vary]
     if scheduler is None:  # a cluster's memory is its own: each run checks its size there
         from shipland.sim.simulate import available_memory_bytes
 
-        workers = fit_workers(base, specs, workers, runs, available_memory_bytes())
+        workers = fit_workers(base, specs, workers, total, available_memory_bytes())
     manifest = build_manifest(scenario, base, overrides, specs, master_seed, runs,
-                              random_disturbance)
+                              random_disturbance, cells)
     store = CampaignStore(out_dir)
     with store.lock():
         store.prepare(manifest, resume)
@@ -476,14 +512,14 @@ def run_campaign(
         manifest = store.read_manifest()
         status = store.latest_status()
         skip = {i for i, st in status.items() if not (retry_failed and st == FAILED)}
-        skip.intersection_update(range(runs))
-        indices = (i for i in range(runs) if i not in skip)
-        tasks = pending_tasks(indices, master_seed, base, specs, random_disturbance)
-        n_tasks = runs - len(skip)
-        with _progress(runs, runs - n_tasks, progress, base.name) as bar:
+        skip.intersection_update(range(total))
+        indices = (i for i in range(total) if i not in skip)
+        tasks = pending_tasks(indices, master_seed, base, specs, random_disturbance, cells)
+        n_tasks = total - len(skip)
+        with _progress(total, total - n_tasks, progress, base.name) as bar:
             timing = _execute(store, base, tasks, n_tasks, master_seed, workers=workers,
                               scheduler=scheduler, chunk_size=chunk_size, batch_size=batch_size,
-                              flush_s=flush_s, progress=bar, chunk_fn=chunk_fn)
+                              flush_s=flush_s, progress=bar, chunk_fn=chunk_fn, cells=cells)
         table = store.read_table()
         summary = summarize(table, manifest, timing, store.read_sessions(),
                             target_half_side_m=base.target.half_side_m)

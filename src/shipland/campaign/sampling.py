@@ -3,7 +3,8 @@
 
 Run ``i`` of a campaign with master seed ``M`` draws everything from one generator,
 ``numpy.random.default_rng(numpy.random.SeedSequence(M).spawn(N)[i])`` (the spawn key ``(i,)`` does
-not depend on ``N``), in this order (sampling version 1):
+not depend on ``N``; run ``r`` of a cell of a campaign over a grid draws with the spawn key
+``(*cell_key, r)``, :mod:`shipland.campaign.cells`), in this order (sampling version 1):
 
 1. the noise seed ``simulation.seed``: ``rng.integers(2**63 - 1)``;
 2. unless the disturbance draw is off, the disturbances of Section V.B (docs/paper-corrections.md
@@ -267,10 +268,14 @@ def _check_against(spec: VarySpec, base: ScenarioConfig, text: str) -> None:
                 raise _error(text, f"choice value {choice!r} is not allowed: {exc}") from None
 
 
-def run_generator(master_seed: int, index: int) -> np.random.Generator:
+def run_generator(master_seed: int, index: int,
+                  cell_key: typing.Sequence[int] = ()) -> np.random.Generator:
     """The generator of run ``index``: ``default_rng(SeedSequence(master_seed).spawn(N)[index])``
-    for any ``N > index`` (the spawn key is ``(index,)``)."""
-    return np.random.default_rng(np.random.SeedSequence(master_seed, spawn_key=(index,)))
+    for any ``N > index`` (the spawn key is ``(index,)``); in a cell of a campaign over a grid,
+    ``SeedSequence(master_seed, spawn_key=(*cell_key, index))`` with ``index`` the run's index
+    within its cell (:mod:`shipland.campaign.cells`)."""
+    key = (*(int(k) for k in cell_key), int(index))
+    return np.random.default_rng(np.random.SeedSequence(master_seed, spawn_key=key))
 
 
 def _as_field_type(spec: VarySpec, value: Any) -> Any:
@@ -311,6 +316,7 @@ def sample_run(
     vary: typing.Sequence[VarySpec] = (),
     *,
     random_disturbance: bool = True,
+    cell_key: typing.Sequence[int] = (),
 ) -> dict[str, Any]:
     """Overrides of run ``index``: the noise seed, the disturbances, the ``--vary`` samples.
 
@@ -326,13 +332,16 @@ def sample_run(
         Parsed ``--vary`` specifications, drawn in this order.
     random_disturbance : bool
         Draw the disturbances of Section V.B (default); ``False`` keeps the scenario's.
+    cell_key : sequence of int
+        The seed key of the run's cell in a campaign over a grid (``index`` is then the run's
+        index within its cell); empty for a campaign without cells.
 
     Returns
     -------
     dict
         Dotted field names to values, ``simulation.seed`` first; list fields are whole lists.
     """
-    rng = run_generator(master_seed, index)
+    rng = run_generator(master_seed, index, cell_key)
     out: dict[str, Any] = {"simulation.seed": int(rng.integers(NOISE_SEED_BOUND))}
     if random_disturbance:
         for name, low, high in DISTURBANCE_DRAWS:

@@ -56,7 +56,7 @@ MANIFEST_FORMAT = 2
 #: Manifest fields that make two campaigns the same campaign (``--resume`` checks them).
 IDENTITY_FIELDS = (
     "format", "sampling_version", "config_sha256", "vary", "master_seed", "runs",
-    "random_disturbance",
+    "random_disturbance", "cells",
 )
 _PART_RE = re.compile(r"^part-(\d+)\.parquet$")
 
@@ -172,10 +172,10 @@ def _difference(stored: dict[str, Any], wanted: dict[str, Any]) -> str | None:
     names = {"config_sha256": "configuration (scenario and overrides)", "vary": "--vary list",
              "master_seed": "master seed", "runs": "number of runs",
              "random_disturbance": "disturbance draw", "sampling_version": "sampling version",
-             "format": "manifest format"}
+             "format": "manifest format", "cells": "grid of cells"}
     for key in IDENTITY_FIELDS:
         if stored.get(key) != wanted.get(key):
-            if key == "config_sha256":
+            if key in ("config_sha256", "cells"):
                 return f"a different {names[key]}"
             return f"a different {names[key]} ({stored.get(key)!r}, not {wanted.get(key)!r})"
     return None

@@ -39,7 +39,8 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 #: The modules of this package that register sub-commands, in the order of ``--help``.
-COMMAND_MODULES = ("run", "predict", "sea", "rao", "campaign", "report", "render", "blocks")
+COMMAND_MODULES = ("run", "predict", "sea", "rao", "campaign", "envelope", "report", "render",
+                   "blocks")
 
 
 def _load_commands() -> None:

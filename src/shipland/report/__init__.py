@@ -5,7 +5,8 @@
 browser without a network. A run's report replays the landing in 3-D beside the image plane,
 with h and the thrust under them on one time slider; a comparison overlays its profiles; a
 campaign shows its landing points, histograms, status counts, a sortable table of its runs and
-the commands that replay the worst ones.
+the commands that replay the worst ones; an envelope (``shipland envelope``) its chart, each
+cell's campaign on a click.
 """
 
 from __future__ import annotations
@@ -13,13 +14,16 @@ from __future__ import annotations
 from pathlib import Path
 
 REPORT_NAME = "report.html"
-KINDS = ("run", "comparison", "campaign")
+KINDS = ("run", "comparison", "campaign", "envelope")
 
 
 def folder_kind(folder: str | Path) -> str | None:
-    """What ``folder`` holds: ``"campaign"`` (``campaign.json``), ``"comparison"``
-    (``comparison.json``), ``"run"`` (``metrics.json`` or a time series), else None."""
+    """What ``folder`` holds: ``"envelope"`` (``envelope.json``), ``"campaign"``
+    (``campaign.json``), ``"comparison"`` (``comparison.json``), ``"run"`` (``metrics.json``
+    or a time series), else None."""
     folder = Path(folder)
+    if (folder / "envelope.json").is_file():
+        return "envelope"
     if (folder / "campaign.json").is_file():
         return "campaign"
     if (folder / "comparison.json").is_file():
@@ -52,6 +56,10 @@ def render(folder: str | Path, kind: str | None = None) -> str:
         from shipland.report.campaign import campaign_report
 
         return campaign_report(folder)
+    if kind == "envelope":
+        from shipland.report.envelope import envelope_report
+
+        return envelope_report(folder)
     raise ValueError(f"{folder}: not a run, comparison or campaign folder (no metrics.json, "
                      "comparison.json or campaign.json)")
 

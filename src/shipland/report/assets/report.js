@@ -635,6 +635,24 @@
     });
   }
 
+  function envelopeCells() {  // a click on a cell of the chart shows that cell's campaign
+    var paths = document.querySelectorAll("path.cell");
+    paths.forEach(function (path) {
+      path.style.cursor = "pointer";
+      path.addEventListener("click", function () {
+        var id = path.getAttribute("data-cell");
+        document.querySelectorAll(".cell-campaign").forEach(function (el) {
+          el.hidden = el.id !== "cell-" + id;
+        });
+        paths.forEach(function (p) {
+          p.setAttribute("stroke", p === path ? "#1f77b4" : "#fff");
+          p.setAttribute("stroke-width", p === path ? "2.5" : "0.6");
+        });
+        var hint = $("cell-hint"); if (hint) hint.hidden = true;
+      });
+    });
+  }
+
   function start() {
     document.querySelectorAll("table.sortable").forEach(sortable);
     if (D.kind === "run" && D.frames) {
@@ -646,6 +664,8 @@
                  curves: p.curves, contact_t: p.contact_t };
       });
       startReplay(flights, D.camera, D.target_half_side_m, D.thrust_max_n);
+    } else if (D.kind === "envelope") {
+      envelopeCells();
     } else if (D.kind === "campaign") {
       if ($("landing-points")) landingPoints($("landing-points"), D.points, D.target_half_side_m);
       (D.histograms || []).forEach(function (h, k) {
