@@ -90,23 +90,21 @@ def parse_values(text: str, option: str, low: float, high: float, unit: str) -> 
             f"{high:g}] {unit}")
     text = str(text).strip()
     try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, step = parts
-            if not step > 0 or stop < start:
-                raise CampaignError(f"{where}: STEP must be > 0 and STOP >= START; {rule}")
-            count = int(math.floor((stop - start) / step + 1e-9)) + 1
-            if count > MAX_CELLS:
-                raise CampaignError(f"{where}: {count} values, more than {MAX_CELLS}; {rule}")
-            values = [start + k * step for k in range(count)]
-        else:
-            values = [float(p) for p in text.split(",") if p.strip()]
-            if not values:
-                raise ValueError
+        parts = [float(p) for p in text.split(":" if ":" in text else ",") if p.strip()]
     except ValueError:
-        raise CampaignError(f"{where}: not a grid; {rule}") from None
+        parts = []
+    if not parts or (":" in text and len(parts) != 3):
+        raise CampaignError(f"{where}: not a grid; {rule}")
+    if ":" in text:
+        start, stop, step = parts
+        if not step > 0 or not stop >= start:
+            raise CampaignError(f"{where}: STEP must be > 0 and STOP >= START; {rule}")
+        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if count > MAX_CELLS:
+            raise CampaignError(f"{where}: {count} values, more than {MAX_CELLS}; {rule}")
+        values = [start + k * step for k in range(count)]
+    else:
+        values = parts
     if not all(math.isfinite(v) for v in values):
         raise CampaignError(f"{where}: not a finite number; {rule}")
     bad = [v for v in values if not low <= v <= high]
@@ -476,7 +474,7 @@ def run_envelope(scenario: str | Path | ScenarioConfig, grid: Grid, runs: int, *
                  master_seed: int = 0, workers: int | None = None, scheduler: Any = None,
                  resume: bool = False, retry_failed: bool = False, progress: bool = True,
                  random_disturbance: bool = True, vary: Sequence[str] = (),
-                 chunk_size: int | None = None, plots: bool = True,
+                 chunk_size: int | None = None, batch_size: int = 200, plots: bool = True,
                  figure_formats: Sequence[str] = ("png", "pdf"),
                  command: Sequence[str] | None = None) -> EnvelopeResult:
     """Run ``runs`` landings in every cell of ``grid`` as one campaign and write the envelope.
@@ -497,7 +495,7 @@ def run_envelope(scenario: str | Path | ScenarioConfig, grid: Grid, runs: int, *
     level, confidence, interval : float, float, str
         The envelope's level and the intervals (:func:`cell_statistics`).
     master_seed, workers, scheduler, resume, retry_failed, progress, random_disturbance, vary,
-    chunk_size : as :func:`~shipland.campaign.runner.run_campaign`.
+    chunk_size, batch_size : as :func:`~shipland.campaign.runner.run_campaign`.
     plots : bool
         Write the chart.
     figure_formats : sequence of str
@@ -530,7 +528,8 @@ def run_envelope(scenario: str | Path | ScenarioConfig, grid: Grid, runs: int, *
         scenario, runs, out_dir=out_dir, overrides=overrides, vary=vary,
         master_seed=master_seed, workers=workers, scheduler=scheduler, resume=resume,
         retry_failed=retry_failed, progress=progress, random_disturbance=random_disturbance,
-        chunk_size=chunk_size, plots=False, command=command, cells=cells)
+        chunk_size=chunk_size, batch_size=batch_size, plots=False, command=command,
+        cells=cells)
     table, judged = cell_statistics(campaign.table, cells, level=level, confidence=confidence,
                                     method=interval)
     out = campaign.out_dir
