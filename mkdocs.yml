@@ -31,6 +31,7 @@ nav:
   - Profiles and ablation: profiles.md
   - Your own controller: controller.md
   - Results: results.md
+  - The operating envelope: envelope.md
   - File formats: file-formats.md
   - Command line: cli.md
   - Python API: api.md

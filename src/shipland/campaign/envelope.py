@@ -494,8 +494,12 @@ def run_envelope(scenario: str | Path | ScenarioConfig, grid: Grid, runs: int, *
         ``--set`` overrides of every run (a recovery manager's settings, ...).
     level, confidence, interval : float, float, str
         The envelope's level and the intervals (:func:`cell_statistics`).
-    master_seed, workers, scheduler, resume, retry_failed, progress, random_disturbance, vary,
-    chunk_size, batch_size : as :func:`~shipland.campaign.runner.run_campaign`.
+    master_seed, workers, scheduler : int, int or None, str or Client
+        As :func:`~shipland.campaign.runner.run_campaign`'s.
+    resume, retry_failed, progress, random_disturbance : bool
+        As :func:`~shipland.campaign.runner.run_campaign`'s.
+    vary, chunk_size, batch_size : sequence of str, int or None, int
+        As :func:`~shipland.campaign.runner.run_campaign`'s.
     plots : bool
         Write the chart.
     figure_formats : sequence of str
