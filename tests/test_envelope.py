@@ -373,3 +373,41 @@ def test_cli_compare_parses_profiles_overrides_and_labels():
     assert parse_variant("paper") == Variant("paper", {"simulation.profile": "paper"})
     assert parse_variant("big@helicopter.thrust_max_n=110;helicopter.mass_kg=7.0") == Variant(
         "big", {"helicopter.thrust_max_n": 110, "helicopter.mass_kg": 7.0})
+
+
+def test_report_in_a_browser_opens_the_cell_clicked(reference, tmp_path):
+    pytest.importorskip("selenium.webdriver", reason="selenium is not installed")
+    from tests.test_report import _open, _program
+
+    if _program("SHIPLAND_CHROMIUM", "chromium") is None:
+        pytest.skip("no chromium binary found")
+    from selenium import webdriver
+
+    from shipland.report import write_report
+
+    page = write_report(reference.out_dir)
+    options = webdriver.ChromeOptions()
+    options.binary_location = _program("SHIPLAND_CHROMIUM", "chromium", "chromium-browser")
+    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
+                "--window-size=1200,1400"):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(options=options, service=webdriver.ChromeService(
+        executable_path=_program("SHIPLAND_CHROMEDRIVER", "chromedriver", "chromium-driver")))
+    try:
+        _open(driver, page)
+        hidden = "return [...document.querySelectorAll('.cell-campaign')].map(e => e.hidden);"
+        assert all(driver.execute_script(hidden))
+        cells = driver.find_elements("css selector", "path.cell")
+        assert len(cells) == reference.cells.num_rows
+        clicked = cells[2]
+        driver.execute_script("arguments[0].dispatchEvent(new MouseEvent('click'))", clicked)
+        shown = driver.execute_script(
+            "return [...document.querySelectorAll('.cell-campaign')].filter(e => !e.hidden)"
+            ".map(e => e.id);")
+        assert shown == [f"cell-{clicked.get_attribute('data-cell')}"]
+        driver.save_screenshot(str(tmp_path / "envelope-report.png"))
+        severe = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert not severe, severe
+    finally:
+        driver.quit()
