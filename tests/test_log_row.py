@@ -1,5 +1,7 @@
 """The logged row is written whole by one evaluation: every signal of ``SIGNAL_FIELDS`` comes
-from a block's output, the state or its default, never from what the row held before."""
+from a block's output, the state or its default, never from what the row held before; a held
+output (a block's discrete state, written by its updates) is in the row from the block's
+``make_work`` on."""
 
 from __future__ import annotations
 
@@ -21,17 +23,29 @@ CASES = {
     "sampled camera": {"camera.frame_rate_hz": 30.0, "camera.latency_s": 0.03},
     "compensated latency": {"simulation.profile": "improved", "camera.frame_rate_hz": 30.0,
                             "camera.latency_s": 0.05},
+    "recovery manager": {"scenario": "SS3", "simulation.profile": "improved"},
 }
 
 
+def _held_signals(loop) -> list[str]:
+    """The logged signals that are held outputs of the loop's blocks."""
+    return [o.log for b in loop.diagram.blocks for o in b.outputs
+            if o.log is not None and o.name in b.held_outputs]
+
+
 def _row_after_evaluation(overrides, fill):
-    """The row of the first step of a run of no steps, from a row that held ``fill``."""
-    cfg = load_scenario("A", {"simulation.t0_s": 95.0, **overrides})
+    """The row of the first step of a run of no steps, from a row that held ``fill`` (held
+    outputs left as their blocks' ``make_work`` wrote them)."""
+    overrides = dict(overrides)
+    cfg = load_scenario(overrides.pop("scenario", "A"), {"simulation.t0_s": 95.0, **overrides})
     loop = build_loop(cfg, 95.0, False)
     noise = np.full((1, 5), 1e-3)
     x = initial_state(cfg, loop, noise[0])
     carry = loop.new_carry(x)
+    held = {name: carry.row[SIGNAL_SLICES[name]].copy() for name in _held_signals(loop)}
     carry.row[:] = fill
+    for name, values in held.items():
+        carry.row[SIGNAL_SLICES[name]] = values
     log = np.empty((2, SIGNAL_SIZE))
     loop.integrate(carry, noise, cfg.simulation.dt_s, 0, log, 1)
     return log[0].copy(), x, loop
@@ -48,3 +62,14 @@ def test_every_signal_is_written_by_the_evaluation(case):
         a, b = loop.diagram.state_fields[where]
         np.testing.assert_array_equal(first[SIGNAL_SLICES[signal]], x[a:b])
     assert first.shape == (SIGNAL_SIZE,)
+
+
+def test_a_held_output_that_is_logged_is_in_the_row_from_make_work_on():
+    cfg = load_scenario("SS3", {"simulation.t0_s": 95.0, "simulation.profile": "improved"})
+    loop = build_loop(cfg, 95.0, False)
+    held = _held_signals(loop)
+    assert held == ["recovery_phase"]
+    x = initial_state(cfg, loop, np.zeros(5))
+    row = loop.new_carry(x).row  # before any evaluation
+    assert np.all(np.isfinite(row[SIGNAL_SLICES["recovery_phase"]]))
+    assert row[SIGNAL_SLICES["recovery_phase"]][0] == 1.0  # the approach

@@ -11,12 +11,12 @@ import pytest
 
 from shipland.prediction.evaluate import (
     EvaluationSettings,
-    _decimated_forecast,
+    decimated_forecast,
     evaluate_predictors,
 )
 
 
-def test_the_decimated_forecast_is_aligned_with_the_fine_grid():
+def test_thedecimated_forecast_is_aligned_with_the_fine_grid():
     """The interpolated forecast passes through the coarse AR forecast at the fine samples the
     coarse ones stand for (coarse sample j is fine sample 5 j), and continues the signal."""
     from scipy.signal import decimate
@@ -26,7 +26,7 @@ def test_the_decimated_forecast_is_aligned_with_the_fine_grid():
     rng = np.random.default_rng(1)
     t = np.arange(0.0, 300.0, 0.1)
     y = np.sin(0.3 * t + 0.2) + 0.5 * np.sin(0.17 * t) + rng.uniform(-1e-3, 1e-3, t.size)
-    forecast = _decimated_forecast(y, 50, 5)
+    forecast = decimated_forecast(y, 50, 5)
     coarse = decimate(y, 5, ftype="iir", zero_phase=True)
     coarse_forecast = fit_ar(coarse).forecast(coarse, 10)
     # the last history sample is fine index 2999, the last coarse one 2995: the coarse

@@ -42,7 +42,8 @@ KEEP_OLD_CACHES = 3
 #: Entries are top-level parts of the package or paths inside it.
 PYTHON_ONLY = ("analysis", "campaign", "config", "report", "cli", "perception", "__main__.py",
                "metadata.py", "jsonio.py", "sim/simulate.py", "sim/result.py", "sim/metrics.py",
-               "sim/timeseries.py", "streams.py", "ship/bem.py", "ship/hull.py")
+               "sim/timeseries.py", "streams.py", "ship/bem.py", "ship/hull.py",
+               "prediction/forecaster.py", "prediction/model.py")
 
 
 def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:

@@ -11,9 +11,11 @@ import numpy as np
 #: The streams in the order of their children: the feature, attitude and ship-sensor noise
 #: (``shipland.sim.noise``), the sea (``shipland.ship.deck``), the wind turbulence
 #: (``shipland.wind.field``), the rendered camera's pixel noise
-#: (``shipland.perception.perception``) and the predictor's frames
-#: (``shipland.perception.deck_attitude``).
-STREAMS = ("feature", "attitude", "ship", "sea", "wind", "vision", "image_attitude")
+#: (``shipland.perception.perception``), the predictor's frames
+#: (``shipland.perception.deck_attitude``) and the deck sensor of the recovery manager's
+#: forecasts (``shipland.prediction.forecaster``).
+STREAMS = ("feature", "attitude", "ship", "sea", "wind", "vision", "image_attitude",
+           "deck_sensor")
 
 
 def run_stream(seed: int, name: str) -> np.random.Generator:

@@ -64,12 +64,13 @@ def _record(key: str, description: str) -> OutputField:
 #: Every key of ``metrics.json``, in the order a run writes them; ``a.b`` is key ``b`` of the
 #: record ``a`` (``null`` when the run has none).
 METRIC_FIELDS: tuple[OutputField, ...] = (
-    _text("status", "how the run ended: landed, converged, timeout, target_lost, diverged, "
-                    "no_window"),
+    _text("status", "how the run ended: landed, unsafe_touchdown, converged, timeout, "
+                    "target_lost, diverged, no_window, no_safe_window"),
     _text("message", "one line on how the run ended"),
     _text("scenario", "scenario name"),
     OutputField("t0_s", "s", "switching time t0 of the landing phase"),
-    _text("t0_source", "fixed (simulation.t0_s) or predicted (the ship-motion predictor)"),
+    _text("t0_source", "fixed (simulation.t0_s), predicted (the ship-motion predictor) or "
+                       "arrival (the recovery manager's, prediction.first_prediction_s)"),
     OutputField("time_to_5cm_s", "s", "first time the feature error |q - q_d| is under 5 cm"),
     OutputField("error_at_10s_m", "m", "feature error |q - q_d| at tau = 10 s"),
     OutputField("landing_point_10s_m", "m",
@@ -86,6 +87,16 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
                                                        "across its normal"),
     OutputField("contact.deck_roll_deg", "deg", "deck roll at touchdown"),
     OutputField("contact.deck_pitch_deg", "deg", "deck pitch at touchdown"),
+    OutputField("contact.relative_vertical_speed_mps", "m/s",
+                "gear speed into the deck relative to the deck's point under it, along the "
+                "deck's normal (both rotations included; positive: into the deck)"),
+    OutputField("contact.relative_lateral_speed_mps", "m/s",
+                "gear speed relative to the deck's point under it, across the normal"),
+    OutputField("contact.deck_inclination_deg", "deg", "angle of the deck's normal from the "
+                                                       "vertical at touchdown"),
+    _flag("contact.safe", "the touchdown kept every limit of the touchdown section"),
+    _text("contact.limits_broken", "the touchdown limits it broke (vertical_speed, "
+                                   "lateral_speed, deck_inclination, distance), comma-separated"),
     OutputField("min_h_m2", "m^2", "smallest barrier h (61) over the run (< 0: a point left "
                                    "the view)"),
     OutputField("worst_image_radius_m", "m", "image radius of the worst point, "
@@ -154,6 +165,31 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
                                               "window means, passed, ...); in a campaign "
                                               "table, a nested column (a list of records)",
                 "list"),
+    _record("recovery", "the recovery manager's record (recovery.enabled; absent without "
+                        "it)"),
+    _count("recovery.wave_offs", "descents given up and flown back to the hover height"),
+    _count("recovery.wave_offs_predicted_touchdown", "wave-offs for a predicted touchdown "
+                                                     "beyond the limits"),
+    _count("recovery.wave_offs_thrust_margin", "wave-offs for the thrust margin spent"),
+    _count("recovery.wave_offs_target_lost", "wave-offs for the target lost"),
+    _count("recovery.descents", "descents started"),
+    _count("recovery.forecasts", "deck forecasts made"),
+    OutputField("recovery.time_to_station_s", "s", "arrival (tau = 0) to station over the "
+                                                   "spot at the hover height (null: never)"),
+    OutputField("recovery.time_to_wait_s", "s", "arrival to the start of the wait for an "
+                                                "opportunity (null: never)"),
+    OutputField("recovery.last_descent_s", "s", "start of the last descent (null: none)"),
+    OutputField("recovery.time_to_land_s", "s", "arrival to touchdown (null: no contact)"),
+    _flag("recovery.first_try", "the gear met the deck without a wave-off"),
+    OutputField("recovery.judged_touchdown_s", "s", "the rule's modelled touchdown, from the "
+                                                    "last descent's start (reachability rule)"),
+    OutputField("recovery.judged_speed_mps", "m/s", "its modelled speed into the deck"),
+    OutputField("recovery.judged_inclination_deg", "deg", "its forecast deck inclination"),
+    OutputField("recovery.time_approach_s", "s", "time in the approach phase"),
+    OutputField("recovery.time_station_s", "s", "time on station, settling"),
+    OutputField("recovery.time_wait_s", "s", "time waiting for an opportunity"),
+    OutputField("recovery.time_descent_s", "s", "time descending"),
+    OutputField("recovery.time_wave_off_s", "s", "time climbing back in wave-offs"),
     _record("perception", "the rendered camera's record (camera.perception = rendered; absent "
                           "with the ideal camera)"),
     _count("perception.frames", "frames captured"),

@@ -1,4 +1,4 @@
-"""Figures 6-17 of the paper for one landing run.
+"""Figures 6-17 of the paper for one landing run, and the recovery manager's.
 
 Every function of :data:`FIGURES` takes a :class:`~shipland.sim.result.SimResult` and returns a
 :class:`matplotlib.figure.Figure` built without pyplot (no global state, never shown), so that it
@@ -6,6 +6,8 @@ works headless and in worker processes. :func:`save_all_figures` writes them as
 ``figNN_name.png`` (and ``.pdf``, ``.svg``: :class:`FigureOptions`), NN being the paper's figure
 number (Scenario A's numbering, with the barrier and the velocity observer of Scenario B as 16
 and 17). The ``paper`` style leaves the titles out of the figures, for a caption under them.
+With the recovery manager every time axis shows its phases as bands, and ``recovery.png``
+(:data:`RUN_FIGURES`) its landing.
 
 Long signals are decimated before plotting: each line keeps the minimum and the maximum of each of
 at most ``MAX_POINTS / 2`` buckets, so that noise and chattering keep their envelope while a 20 s
@@ -227,11 +229,54 @@ def _sig(result: SimResult, name: str) -> np.ndarray:
     return np.asarray(result.signals[name], dtype=float)
 
 
-def _finish_time_axes(axes, bottom_label: str = r"landing-phase time $\tau$ (s)") -> None:
+#: Background colours of the recovery manager's phases on the time axes (``recovery_phase``).
+PHASE_COLORS = {1: ("approach", "#dddddd"), 2: ("station", "#cfe3f5"), 3: ("wait", "#fbe7c0"),
+                4: ("descent", "#d5efd0"), 5: ("wave-off", "#f6cfcf")}
+
+
+def phase_spans(result: SimResult) -> list[tuple[float, float, int]]:
+    """``(start, end, phase)`` (s) of each stretch of the recovery manager's phase; none
+    without the manager (a phase of 0 throughout)."""
+    if not _has_data(result, "recovery_phase"):
+        return []
+    t = _sig(result, "time")
+    phase = _sig(result, "recovery_phase")
+    if not np.any(phase > 0):
+        return []
+    cuts = np.flatnonzero(np.diff(phase)) + 1
+    starts = np.concatenate(([0], cuts))
+    ends = np.concatenate((cuts, [t.size - 1]))
+    return [(float(t[a]), float(t[b]), int(phase[a])) for a, b in zip(starts, ends, strict=True)
+            if phase[a] > 0]
+
+
+def _phase_bands(axes, result: SimResult | None) -> None:
+    """The recovery manager's phases as background bands on every time axis (the first
+    axis's legend names them)."""
+    spans = phase_spans(result) if result is not None else []
+    if not spans:
+        return
+    seen: set[int] = set()
+    first = np.ravel(axes)[0]
+    for ax in np.ravel(axes):
+        for a, b, phase in spans:
+            name, color = PHASE_COLORS.get(phase, (str(phase), "#eeeeee"))
+            label = name if ax is first and phase not in seen else None
+            if ax is first:
+                seen.add(phase)
+            ax.axvspan(a, b, color=color, alpha=0.6, lw=0, zorder=0, label=label)
+    handles, labels = first.get_legend_handles_labels()
+    if labels:
+        first.legend(fontsize=7, loc="best")
+
+
+def _finish_time_axes(axes, bottom_label: str = r"landing-phase time $\tau$ (s)",
+                      result: SimResult | None = None) -> None:
     for ax in np.ravel(axes):
         ax.grid(True, alpha=0.3)
     for ax in np.ravel(axes)[-1:]:
         ax.set_xlabel(bottom_label)
+    _phase_bands(axes, result)
 
 
 # ---------------------------------------------------------------- figures
@@ -317,7 +362,7 @@ def features(result: SimResult) -> Figure:
             ax.axhline(0.0, color="k", lw=0.6, ls=":")
             ax.set_title(sym)
             ax.set_ylabel(f"{sym} (m)")
-    _finish_time_axes(axes)
+    _finish_time_axes(axes, result=result)
     for ax in axes[-1]:
         ax.set_xlabel(r"$\tau$ (s)")
     return fig
@@ -348,6 +393,7 @@ def attitude(result: SimResult) -> Figure:
         ax.grid(True, alpha=0.3)
     for ax in axes[2:]:
         ax.set_xlabel(r"landing-phase time $\tau$ (s)")
+    _phase_bands(axes, result)
     return fig
 
 
@@ -374,7 +420,7 @@ def uncertainty(result: SimResult) -> Figure:
         ax.set_title(f"axis {name}")
         ax.set_ylabel(f"$D_{name}$ (m/s$^2$)")
         ax.legend(fontsize=7, loc="upper right", ncols=4)
-    _finish_time_axes(axes)
+    _finish_time_axes(axes, result=result)
     return fig
 
 
@@ -396,7 +442,7 @@ def torque_bound(result: SimResult) -> Figure:
     ax.set_title(r"$\hat d_\tau$ per axis (dotted: true $|d_\tau|$ for reference)")
     ax.set_ylabel(r"$\hat d_\tau$ (N m)")
     ax.legend(fontsize=8, ncols=2, loc="best")
-    _finish_time_axes([ax])
+    _finish_time_axes([ax], result=result)
     return fig
 
 
@@ -476,6 +522,7 @@ def control_inputs(result: SimResult) -> Figure:
         ax.grid(True, alpha=0.3)
     for ax in axes[2:]:
         ax.set_xlabel(r"landing-phase time $\tau$ (s)")
+    _phase_bands(axes, result)
     return fig
 
 
@@ -557,7 +604,7 @@ def barrier(result: SimResult) -> Figure:
     ax.set_ylim(lo - 0.08 * (hi - lo), hi)  # room for the filter band along the bottom
     ax.set_ylabel(r"h = $\iota^2 - u^2 - n^2$ (mm$^2$)")
     ax.legend(fontsize=8, loc="best")
-    _finish_time_axes([ax])
+    _finish_time_axes([ax], result=result)
     return fig
 
 
@@ -579,7 +626,53 @@ def velocity(result: SimResult) -> Figure:
         ax.set_title(f"axis {name}")
         ax.set_ylabel(f"$V_{{a{name}}}$ (m/s)")
         ax.legend(fontsize=7, loc="best")
-    _finish_time_axes(axes)
+    _finish_time_axes(axes, result=result)
+    return fig
+
+
+def recovery(result: SimResult) -> Figure:
+    """The recovery manager's landing: the gear's height above the deck and the hover height,
+    the deck's heave and inclination, and the thrust demand against the rotor's limit, with
+    the manager's phases as bands."""
+    title = "Recovery: phases, the gear above the deck, the deck, the thrust margin"
+    if not _has_data(result, "gear_height", "ship_position", "ship_euler", "thrust_demand",
+                     "recovery_phase"):
+        return _no_data(result, title)
+    cfg = result.config
+    t = _sig(result, "time")
+    fig = _new_figure(result, title, (11.0, 8.0))
+    axes = fig.subplots(3, 1, sharex=True)
+    ax = axes[0]
+    _line(ax, t, _sig(result, "gear_height"), color="tab:blue", lw=1.2, label="gear height")
+    ax.axhline(cfg.recovery.hover_height_m, color="tab:gray", lw=0.8, ls="--",
+               label=f"hover {cfg.recovery.hover_height_m:g} m")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylabel("above the deck (m)")
+    ax.set_title("gear height above the deck plane")
+    ax = axes[1]
+    heave = -_sig(result, "ship_position")[:, 2]
+    _line(ax, t, heave - np.mean(heave), color="tab:purple", lw=1.0, label="deck heave (up)")
+    ax.set_ylabel("heave (m)")
+    twin = ax.twinx()
+    euler = _sig(result, "ship_euler")
+    inclination = np.degrees(np.arccos(np.clip(np.cos(euler[:, 0]) * np.cos(euler[:, 1]),
+                                               -1.0, 1.0)))
+    _line(twin, t, inclination, color="tab:orange", lw=1.0, label="deck inclination")
+    twin.axhline(cfg.touchdown.max_deck_inclination_deg, color="tab:orange", lw=0.8, ls=":",
+                 label=f"limit {cfg.touchdown.max_deck_inclination_deg:g} deg")
+    twin.set_ylabel("inclination (deg)")
+    twin.legend(fontsize=7, loc="upper right")
+    ax.set_title("the deck")
+    ax = axes[2]
+    limit = cfg.helicopter.thrust_max_n
+    _line(ax, t, 1.0 - _sig(result, "thrust_demand") / limit, color="tab:red", lw=0.8,
+          label="thrust margin")
+    ax.axhline(0.1, color="tab:gray", lw=0.8, ls="--", label="10 %")
+    ax.set_ylabel(r"$1 - T / T_{max}$")
+    ax.set_title(f"thrust margin (limit {limit:g} N)")
+    for ax in axes:
+        ax.legend(fontsize=7, loc="lower left")
+    _finish_time_axes(axes, result=result)
     return fig
 
 
@@ -609,6 +702,13 @@ FIGURE_NUMBERS: dict[str, int] = {
 }
 
 
+#: Figures that are not the paper's, for the runs that have what they show: name -> (the
+#: figure, whether a run has it).
+RUN_FIGURES: dict[str, tuple[Callable[[SimResult], Figure], Callable[[SimResult], bool]]] = {
+    "recovery": (recovery, lambda result: bool(phase_spans(result))),
+}
+
+
 def figure_filename(name: str, fmt: str = "png") -> str:
     """``figNN_name.png`` (or another format) for a name of :data:`FIGURES`."""
     return f"{figure_stem(name)}.{fmt}"
@@ -616,7 +716,9 @@ def figure_filename(name: str, fmt: str = "png") -> str:
 
 def figure_stem(name: str) -> str:
     """``figNN_name``: the file name of a figure of :data:`FIGURES` without its format, NN the
-    paper's figure number."""
+    paper's figure number (a figure of :data:`RUN_FIGURES`: its name alone)."""
+    if name not in FIGURE_NUMBERS:
+        return name
     return f"fig{FIGURE_NUMBERS[name]:02d}_{name}"
 
 
@@ -632,7 +734,9 @@ def save_all_figures(result: SimResult, out_dir: Path,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths: list[Path] = []
-    for name, make in FIGURES.items():
+    makers = [*FIGURES.items(), *((name, make) for name, (make, has) in RUN_FIGURES.items()
+                                  if has(result))]
+    for name, make in makers:
         fig = make(result)
         paths += save_figure(fig, out_dir, figure_stem(name), options)
         fig.clear()  # a pyplot-free Figure has no manager to close; drop its artists

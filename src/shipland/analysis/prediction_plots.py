@@ -145,15 +145,19 @@ def plot_window(
 def plot_evaluation(report: dict) -> Figure:
     """Forecast error against lead time (``shipland predict --evaluate``): RMS error over the
     forecast origins divided by the signal's standard deviation, the paper's AR beside the
-    decimated long-memory AR, one panel per signal."""
+    decimated long-memory AR and the ship's response model (where scored), one panel per
+    signal."""
     names = list(report["signals"])
     fig = Figure(figsize=(4.2 * len(names), 3.6), layout="constrained")
     axes = fig.subplots(1, len(names), squeeze=False)[0]
     lead = np.asarray(report["lead_time_s"])
     for ax, name in zip(axes, names, strict=True):
         entry = report["signals"][name]
-        for label, style in (("paper", "-"), ("decimated", "--")):
-            ax.plot(lead, entry[label]["normalised"], style, label=f"{label} AR(AIC)")
+        for label, style, text in (("paper", "-", "paper AR(AIC)"),
+                                   ("decimated", "--", "decimated AR(AIC)"),
+                                   ("model", ":", "response model")):
+            if label in entry:
+                ax.plot(lead, entry[label]["normalised"], style, label=text)
         ax.axhline(1.0, color="0.6", lw=0.8)
         ax.set_ylim(0.0, 1.6)
         ax.set_xlabel("lead time (s)")

@@ -76,6 +76,52 @@ def touchdown_goals(table: pa.Table, max_error_m: float = 0.05, max_speed_mps: f
             "fraction": _fraction(int(met.sum()), table.num_rows)}
 
 
+#: The recovery goals' precise tier (m, m/s: the paper's 5 cm and 0.5 m/s, at any time) and
+#: the time limit of a landing from arrival (s).
+PRECISE_ERROR_M, PRECISE_SPEED_MPS, LAND_WITHIN_S = 0.05, 0.5, 600.0
+
+
+def recovery_outcomes(table: pa.Table) -> dict[str, Any] | None:
+    """The outcomes of a campaign with the recovery manager (None without its columns): landed
+    on the first try, landed after N wave-offs, no safe window, unsafe touchdown, lost target
+    (and any other status), landed within :data:`LAND_WITHIN_S` of arrival, the landings
+    within the precise goals (5 cm and 0.5 m/s relative to the deck), the statistics of the
+    time from arrival to touchdown, of the relative vertical speed at contact and of the
+    wave-offs; counts among all rows."""
+    if "recovery.wave_offs" not in table.column_names:
+        return None
+    status = np.array(table.column("status").to_pylist(), dtype=object)
+    wave_offs = column(table, "recovery.wave_offs")
+    landed = status == str(RunStatus.LANDED)
+    to_land = column(table, "recovery.time_to_land_s")
+    speed = column(table, "contact.relative_vertical_speed_mps")
+    error = column(table, "contact.position_error_m")
+    precise = landed & (error <= PRECISE_ERROR_M) & (np.abs(speed) <= PRECISE_SPEED_MPS)
+    after = {int(n): int(np.sum(landed & (wave_offs == n)))
+             for n in sorted(set(wave_offs[landed & (wave_offs >= 1)].tolist()))}
+    n_landed = int(landed.sum())
+    return {
+        "of": table.num_rows,
+        "landed_first_try": int(np.sum(landed & (wave_offs == 0))),
+        "landed_after_wave_offs": after,
+        "landed": n_landed,
+        "landed_within_s": LAND_WITHIN_S,
+        "landed_in_time": int(np.sum(landed & (to_land <= LAND_WITHIN_S))),
+        "no_safe_window": int(np.sum(status == str(RunStatus.NO_SAFE_WINDOW))),
+        "unsafe_touchdown": int(np.sum(status == str(RunStatus.UNSAFE_TOUCHDOWN))),
+        "target_lost": int(np.sum(status == str(RunStatus.TARGET_LOST))),
+        "other": int(table.num_rows - n_landed - np.sum(np.isin(status, [
+            str(RunStatus.NO_SAFE_WINDOW), str(RunStatus.UNSAFE_TOUCHDOWN),
+            str(RunStatus.TARGET_LOST)]))),
+        "precise": {"max_error_m": PRECISE_ERROR_M, "max_speed_mps": PRECISE_SPEED_MPS,
+                    "count": int(precise.sum()), "of_landed": n_landed,
+                    "fraction": _fraction(int(precise.sum()), n_landed)},
+        "time_to_land_s": statistics(np.where(landed, to_land, np.nan)),
+        "relative_vertical_speed_mps": statistics(speed),
+        "wave_offs": statistics(wave_offs),
+    }
+
+
 def thrust_margin_summary(table: pa.Table, near: float = 0.05) -> dict[str, Any]:
     """Statistics of the runs' thrust margin (``1 - peak demand / limit``) and how many runs
     came within ``near`` of the limit (or past it); absent in tables of older campaigns."""
@@ -141,6 +187,7 @@ def summarize(table: pa.Table, manifest: dict[str, Any], timing: dict[str, Any],
         "contact_time_s": statistics(column(table, "contact.time_s")),
         "touchdown_goals": touchdown_goals(table),
         "thrust_margin": thrust_margin_summary(table),
+        "recovery": recovery_outcomes(table),
         "inside_square": {"side_m": 2 * target_half_side_m, "count": int(inside.sum()),
                           "of": rows, "fraction": _fraction(int(inside.sum()), rows)},
         "timing": {

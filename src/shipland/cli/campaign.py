@@ -93,12 +93,35 @@ def _print_summary(summary: dict, out: Path) -> None:
         f"p50 {fmt(margin_stats and margin_stats['p50'], '', 3)}; "
         f"{'n/a runs' if margin['near_limit'] is None else plural(margin['near_limit'], 'run')}"
         f" within {margin['near_fraction'] * 100:g} % of the thrust limit",
+        *_recovery_lines(summary.get("recovery"), fmt),
         f"this session      {plural(timing['runs'], 'run')} in "
         f"{fmt(timing['wall_time_s'], ' s', 1)} ({fmt(timing['runs_per_second'], ' runs/s', 2)}"
         f", {timing['executor']}, {plural(timing['workers'], 'worker')})",
         f"written to        {out}",
     ]
     print("\n".join(lines))
+
+
+def _recovery_lines(rec: dict | None, fmt) -> list[str]:
+    """The recovery manager's outcomes (:func:`shipland.campaign.summary.recovery_outcomes`)."""
+    if rec is None:
+        return []
+    after = ", ".join(f"{n}: {c}" for n, c in rec["landed_after_wave_offs"].items()) or "none"
+    to_land, speed = rec["time_to_land_s"], rec["relative_vertical_speed_mps"]
+    precise = rec["precise"]
+    return [
+        f"recovery          landed {rec['landed']} of {rec['of']} (first try "
+        f"{rec['landed_first_try']}; after N wave-offs {after}), within "
+        f"{rec['landed_within_s']:g} s {rec['landed_in_time']}; no safe window "
+        f"{rec['no_safe_window']}, unsafe touchdown {rec['unsafe_touchdown']}, target lost "
+        f"{rec['target_lost']}",
+        f"  precise goals   {precise['count']} of {precise['of_landed']} landings (within "
+        f"{precise['max_error_m'] * 100:g} cm, <= {precise['max_speed_mps']:g} m/s)",
+        f"  time to land    p50 {fmt(to_land['p50'], ' s', 1)}, p95 {fmt(to_land['p95'], ' s', 1)}"
+        f", max {fmt(to_land['max'], ' s', 1)}; relative vertical speed p50 "
+        f"{fmt(speed['p50'], ' m/s', 2)}, p95 {fmt(speed['p95'], ' m/s', 2)}, max "
+        f"{fmt(speed['max'], ' m/s', 2)}",
+    ]
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:

@@ -54,8 +54,9 @@ def _register_predict(sub: argparse._SubParsersAction) -> None:
     add_figure_options(p)
     p.add_argument("--evaluate", action="store_true",
                    help="judge the predictor on a long record instead: forecast error against "
-                        "the horizon, the paper's AR beside a decimated long-memory AR, and the "
-                        "window decisions against what the ship did")
+                        "the horizon, the paper's AR beside a decimated long-memory AR and (a "
+                        "spectral sea) the linear predictor of the ship's response model, and "
+                        "the window decisions against what the ship did")
     p.add_argument("--duration", type=float, default=1800.0, metavar="SECONDS",
                    help="record length for --evaluate (default 1800 s)")
     p.set_defaults(func=_cmd_predict)
@@ -94,7 +95,21 @@ def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
             HEAVE_NOISE_M, time_s.size)
     thresholds = {"roll": math.radians(pc.roll_threshold_deg),
                   "pitch": math.radians(pc.pitch_threshold_deg)}
-    report = evaluate_predictors(time_s, measured, thresholds=thresholds, truth=truth)
+    model = None
+    if cfg.ship.model == "spectral":  # the ship's response model: its linear predictor
+        from shipland.prediction.evaluate import EvaluationSettings
+        from shipland.prediction.forecaster import MODEL_HISTORY_S, noise_variance
+        from shipland.prediction.model import model_predictors
+
+        st = EvaluationSettings()
+        steps = int(round(max(st.horizon_s, st.window_s) / pc.sample_period_s))
+        variance = {"roll": noise_variance(cfg.simulation.noise, cfg.noise.attitude_amplitude_rad),
+                    "pitch": noise_variance(cfg.simulation.noise,
+                                            cfg.noise.attitude_amplitude_rad),
+                    "heave": noise_variance(cfg.simulation.noise, HEAVE_NOISE_M)}
+        model = model_predictors(cfg, pc.sample_period_s, MODEL_HISTORY_S, steps, variance)
+    report = evaluate_predictors(time_s, measured, thresholds=thresholds, truth=truth,
+                                 model=model)
     report["scenario"] = cfg.name
     report["provenance"] = write_provenance(out, args, cfg)
     (out / "evaluation.json").write_text(dumps(report, indent=2) + "\n")
@@ -103,7 +118,7 @@ def _cmd_evaluate(args: argparse.Namespace, cfg, out: Path) -> int:
     print(f"{cfg.name}: {report['n_origins']} forecast origins over {args.duration:g} s; RMS "
           "error / std of the signal at lead 1, 5, 10, 15 s")
     for name, entry in report["signals"].items():
-        for label in ("paper", "decimated"):
+        for label in (k for k in entry if k != "std"):
             values = "  ".join(f"{entry[label]['normalised'][i]:5.2f}" for i in picks)
             print(f"  {name:6s} {label:9s} {values}")
     for label, w in report.get("windows", {}).items():

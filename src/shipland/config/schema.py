@@ -92,9 +92,24 @@ class SimulationConfig(_Model):
         return whole_steps(self.log_period_s, self.dt_s) or 1
 
 
+#: The airframes a scenario may name (``helicopter.airframe``): the ratio of the rotor's thrust
+#: limit to the helicopter's weight, with its source. ``paper``: Section V's 85 N for 7.4 kg
+#: (1.17); ``rmax_lift``: the paper's mass and inertia with the lift margin of the Yamaha RMAX,
+#: its maximum take-off weight over its empty weight, 94 kg / 64 kg = 1.47 (the figures of the
+#: FAA's 2015 Section 333 exemption for the RMAX Type II G); the rotor lifts at least its
+#: maximum take-off weight, so the ratio is a lower bound of what the RMAX's rotor gives.
+AIRFRAME_THRUST_TO_WEIGHT: dict[str, float | None] = {"paper": None, "rmax_lift": 94.0 / 64.0}
+
+
 class HelicopterConfig(_Model):
     """Rigid-body model (11) and actuator limits (Section V)."""
 
+    airframe: Literal["paper", "rmax_lift"] = Field(
+        default="paper",
+        description="paper: the limits of Section V (thrust_max_n as given, 85 N); rmax_lift: "
+                    "the thrust limit set to the Yamaha RMAX's ratio of maximum take-off to "
+                    "empty weight, 94 / 64 = 1.47, times mass_kg gravity_mps2 (106.6 N for the "
+                    "paper's 7.4 kg); the mass, inertia and torque limit stay as given")
     mass_kg: span(0.05, 5e4) = Field(default=7.4, description="from a small drone to a heavy "
                                                              "helicopter")
     inertia_kgm2: vec(1e-5, 1e6) = Field(default=[0.16, 0.3, 0.31], description="diagonal of J")
@@ -107,6 +122,20 @@ class HelicopterConfig(_Model):
         default=[10.0, -10.0, 0.0],
         description="[yaw, pitch, roll] of angle2quat in MATLAB's default ZYX order")
     initial_angular_velocity_radps: vec(-50.0, 50.0) = [0.0, 0.0, 0.0]
+
+    @model_validator(mode="after")
+    def _airframe_thrust(self) -> HelicopterConfig:
+        ratio = AIRFRAME_THRUST_TO_WEIGHT[self.airframe]
+        if ratio is None:
+            return self
+        thrust = ratio * self.mass_kg * self.gravity_mps2
+        given = self.thrust_max_n
+        if "thrust_max_n" in self.model_fields_set and abs(given - thrust) > 1e-9 * thrust:
+            raise ValueError(f"thrust_max_n: airframe {self.airframe!r} sets it to "
+                             f"{ratio:.4g} m g = {thrust:.6g} N; give the airframe or the "
+                             f"thrust limit, not both (got {given:g} N)")
+        object.__setattr__(self, "thrust_max_n", thrust)
+        return self
 
 
 
@@ -490,6 +519,9 @@ class NoiseConfig(_Model):
     heave_rate_amplitude_mps: span(0.0, 5.0) = Field(
         default=0.01, description="noise of the deck heave rate the predictor reads (with "
                                   "prediction.heave_rate_threshold_mps)")
+    heave_amplitude_m: span(0.0, 5.0) = Field(
+        default=0.01, description="noise of the deck heave the recovery manager's forecasts "
+                                  "read (a ship's motion sensor)")
 
 
 class TranslationalConfig(_Model):
@@ -757,6 +789,150 @@ class PredictionConfig(_Model):
         return self
 
 
+class TouchdownConfig(_Model):
+    """Safe-touchdown limits: a contact that breaks any of them is ``unsafe_touchdown``
+    (``shipland.sim.metrics.touchdown_verdict``), whatever the profile. Judged relative to the
+    deck: the gear's velocity against the deck's point under it, the deck's inclination, the
+    distance from the landing spot in the deck's plane. The paper's precise goals (5 cm, 0.5 m/s)
+    are a second tier (the touchdown goal of ``goal_verdicts``)."""
+
+    max_vertical_speed_mps: span(0.0, 20.0, above=True) = Field(
+        default=1.0,
+        description="relative speed of the gear into the deck along its normal: less than "
+                    "half the 2.5 m/s of the limit drop test of small rotorcraft's landing "
+                    "gear (14 CFR 27.725, 13 in), for a small helicopter's skids")
+    max_lateral_speed_mps: span(0.0, 20.0, above=True) = Field(
+        default=1.0, description="relative speed of the gear across the deck's normal "
+                                 "(sliding, the gear catching the grid)")
+    max_deck_inclination_deg: span(0.0, 45.0, above=True) = Field(
+        default=3.0, description="angle of the deck's normal from the vertical at contact "
+                                 "(deck slope, as deck-motion limits give it in roll and "
+                                 "pitch)")
+    max_distance_m: span(0.0, 100.0, above=True) = Field(
+        default=0.5, description="gear from the landing spot in the deck plane: within a "
+                                 "deck-lock grid of this radius")
+
+
+class QuiescentRuleConfig(_Model):
+    """``recovery.rule = "quiescent"``: an energy index of the forecast deck motion,
+    ``(roll / roll_deg)^2 + (pitch / pitch_deg)^2 + (heave rate / heave_rate_mps)^2``, at most 1
+    over the whole window (the Landing Period Designator's idea: a quiescent period that lasts
+    the descent)."""
+
+    roll_deg: span(0.0, 45.0, above=True) = 2.0
+    pitch_deg: span(0.0, 45.0, above=True) = 2.0
+    heave_rate_mps: span(0.0, 20.0, above=True) = 0.6
+    window_s: span(0.0, 60.0, above=True) = Field(
+        default=10.0, description="the forecast window the index must stay within (about the "
+                                  "descent from the hover height, s)")
+
+
+class ReachabilityRuleConfig(_Model):
+    """``recovery.rule = "reachability"``: the descent flown on the forecast deck heave by a
+    model of the helicopter's height loop with its thrust envelope (the rotor's limit less the
+    estimated disturbance); it passes when the modelled gear meets the deck within the window
+    at most ``touchdown_speed_mps`` into it with the deck's inclination within ``touchdown``'s
+    limit (``shipland.control.recovery``)."""
+
+    touchdown_speed_mps: span(0.0, 20.0, above=True) = Field(
+        default=0.5, description="largest modelled relative vertical speed at contact that "
+                                 "passes (the precise goal's 0.5 m/s, inside the 1.0 m/s "
+                                 "limit)")
+    inclination_margin_deg: span(0.0, 45.0) = Field(
+        default=1.0, description="the forecast deck inclination about the modelled contact "
+                                 "must stay this far inside touchdown.max_deck_inclination_deg")
+    abort_speed_mps: span(0.0, 20.0, above=True) = Field(
+        default=0.8, description="a descent under way is waved off when the modelled "
+                                 "touchdown from where it is would meet the deck faster")
+    thrust_reserve: Annotated[float, Field(ge=0.0, lt=1.0)] = Field(
+        default=0.05, description="share of the rotor's thrust limit kept out of the envelope "
+                                  "(turbulence, the attitude loop)")
+    loop_frequency_radps: span(0.0, 100.0, above=True) = Field(
+        default=2.0, description="natural frequency of the model's relative-height loop")
+    loop_damping: span(0.0, 10.0, above=True) = 0.9
+    timing_margin_s: span(0.0, 10.0) = Field(
+        default=1.0, description="the forecast deck inclination must stay inside its limit "
+                                 "this long before and after the modelled contact (half of it "
+                                 "for a wave-off's test): the model's contact time is within "
+                                 "0.4 s of the loop's (one standard deviation, tuning seeds)")
+    window_s: span(0.0, 60.0, above=True) = Field(
+        default=12.0, description="the forecast window the modelled contact must fall in (s)")
+
+
+class RecoveryConfig(_Model):
+    """The recovery manager (``shipland.control.recovery_block``): approach, station-keeping at a
+    hover height over the landing spot, waiting for an opportunity its rule finds in the deck's
+    forecast, descent, touchdown; or a wave-off back to the hover height and another try, until
+    ``max_wait_s`` after arrival (then ``no_safe_window``). Off (the default of both profiles),
+    the loop is the one without it, bit for bit."""
+
+    enabled: bool = False
+    rule: Literal["paper", "quiescent", "reachability", "hold"] = Field(
+        default="reachability",
+        description="when to descend: paper, rule (21) on the forecast roll and pitch over "
+                    "prediction.horizon_s with prediction's thresholds; quiescent, an energy "
+                    "index over the forecast window (recovery.quiescent); reachability, a "
+                    "descent the thrust envelope can fly to a touchdown within the limits "
+                    "(recovery.reachability); hold, never: station-keeping alone (the hover's "
+                    "thrust margin, scripts/thrust_margin.py)")
+    predictor: Literal["paper", "decimated", "model"] = Field(
+        default="model",
+        description="the deck forecast the rule reads: paper, the AR(AIC) of (16)-(20) on the "
+                    "last 80 s; decimated, the same AR on 300 s decimated 5 times; model, the "
+                    "linear predictor of the ship's response model (the scenario's wave "
+                    "spectrum through the RAOs; shipland.prediction.model)")
+    rate_hz: span(0.0, 1000.0, above=True) = Field(
+        default=10.0, description="rate of the manager's decisions (its discrete update)")
+    forecast_interval_s: span(0.0, 60.0, above=True) = Field(
+        default=1.0, description="the deck forecast is made again this often (s)")
+    horizon_s: span(0.0, 60.0, above=True) = Field(
+        default=15.0, description="length of each forecast (s); at least every rule's window")
+    hover_height_m: span(0.0, 50.0, above=True) = Field(
+        default=2.0, description="gear height above the deck of the station-keeping hover")
+    max_wait_s: span(0.0, 3000.0, above=True) = Field(
+        default=600.0, description="time from arrival (tau = 0) after which no descent starts: "
+                                   "the run ends as no_safe_window. The landing phase lasts "
+                                   "max_wait_s + final_s (simulation.duration_s is not used); "
+                                   "arrival is simulation.t0_s, or prediction."
+                                   "first_prediction_s when it is unset")
+    final_s: span(0.0, 600.0, above=True) = Field(
+        default=60.0, description="time after max_wait_s for a descent under way to end")
+    log_period_s: Annotated[float | None, Field(gt=0, le=3600)] = Field(
+        default=0.01, description="log stride of a run with the manager where "
+                                  "simulation.log_period_s is unset (null: every step; a "
+                                  "10-minute run at 1 ms logs 660 000 rows of 1.3 kB)")
+    align_tolerance_m: span(0.0, 10.0, above=True) = Field(
+        default=0.15, description="horizontal feature error |q_x, q_y| of station-keeping")
+    height_tolerance_m: span(0.0, 10.0, above=True) = Field(
+        default=0.3, description="height error of station-keeping and of a wave-off's climb")
+    settle_s: span(0.0, 600.0) = Field(
+        default=3.0, description="time on station (aligned, at the hover height) before the "
+                                 "wait for an opportunity starts")
+    retry_delay_s: span(0.0, 600.0) = Field(
+        default=5.0, description="after a wave-off, time back on station before another try")
+    climb_rate_mps: span(0.0, 20.0, above=True) = Field(
+        default=1.0, description="rate of the height set-point's climb in a wave-off")
+    commit_height_m: span(0.0, 50.0) = Field(
+        default=0.3, description="below this gear height the descent is committed: no abort")
+    saturation_abort_s: span(0.0, 60.0, above=True) = Field(
+        default=0.3, description="the thrust demand at the rotor's limit this long in the "
+                                 "descent aborts it (the thrust margin is spent)")
+    target_lost_abort_s: span(0.0, 60.0, above=True) = Field(
+        default=0.2, description="a target point out of the view (h < 0) or a rendered "
+                                 "camera's wave-off this long in the descent aborts it")
+    target_lost_timeout_s: span(0.0, 3600.0, above=True) = Field(
+        default=30.0, description="the target lost this long ends the run as target_lost")
+    aborts: bool = Field(
+        default=True, description="wave off a descent under way (a predicted touchdown beyond "
+                                  "the limits, the thrust margin spent, the target lost); "
+                                  "false: a descent once started goes on to contact")
+    disturbance_time_constant_s: span(0.0, 600.0, above=True) = Field(
+        default=8.0, description="low-pass of D_hat that estimates the steady disturbance of "
+                                 "the thrust envelope (the deck's acceleration averages out)")
+    quiescent: QuiescentRuleConfig = QuiescentRuleConfig()
+    reachability: ReachabilityRuleConfig = ReachabilityRuleConfig()
+
+
 class ScenarioConfig(_Model):
     """A whole landing scenario."""
 
@@ -771,6 +947,8 @@ class ScenarioConfig(_Model):
     noise: NoiseConfig = NoiseConfig()
     controller: ControllerConfig = ControllerConfig()
     prediction: PredictionConfig = PredictionConfig()
+    touchdown: TouchdownConfig = TouchdownConfig()
+    recovery: RecoveryConfig = RecoveryConfig()
 
     @model_validator(mode="after")
     def _consistent_sections(self) -> ScenarioConfig:
@@ -811,6 +989,26 @@ class ScenarioConfig(_Model):
         if cam.latency_s >= self.simulation.duration_s:
             raise ValueError(f"camera.latency_s: {cam.latency_s:g} s is not shorter than "
                              f"simulation.duration_s = {self.simulation.duration_s:g} s")
+        rec = self.recovery
+        if rec.enabled:
+            if self.ship.model == "sinusoids":
+                raise ValueError("recovery.enabled: the manager forecasts a spectral or recorded "
+                                 "deck (ship.model = spectral or recorded); the sinusoids of "
+                                 "Section V move the deck in landing-phase time")
+            if rec.predictor == "model" and self.ship.model != "spectral":
+                raise ValueError("recovery.predictor: model needs ship.model = spectral (the "
+                                 "wave spectrum of its response model); for a recorded deck "
+                                 "set recovery.predictor = decimated or paper")
+            if (rec.log_period_s is not None and self.simulation.log_period_s is None
+                    and whole_steps(rec.log_period_s, dt) is None):
+                raise ValueError(f"recovery.log_period_s: must be a whole number of steps "
+                                 f"dt_s = {dt:g} s (got {rec.log_period_s:g} s)")
+            window = {"paper": self.prediction.horizon_s,
+                      "quiescent": rec.quiescent.window_s,
+                      "reachability": rec.reachability.window_s, "hold": 0.0}[rec.rule]
+            if rec.horizon_s < window:
+                raise ValueError(f"recovery.horizon_s: the forecast ({rec.horizon_s:g} s) is "
+                                 f"shorter than the window of rule {rec.rule!r} ({window:g} s)")
         tau = cam.feature_filter_time_constant_s
         if 0.0 < tau < dt:
             raise ValueError(f"camera.feature_filter_time_constant_s: {tau:g} s is shorter than "

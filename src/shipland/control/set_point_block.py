@@ -2,11 +2,18 @@
 (improved, :mod:`shipland.control.descent`); while a rendered camera waves off (``wave_off``)
 the reference climbs at ``camera.rendered.wave_off_climb_rate_mps`` to
 ``camera.rendered.wave_off_height_m`` (a step to it without the gated descent), and the descent
-starts again from where it is when the target is found.
+starts again from where it is when the target is found. With the recovery manager
+(``recovery_mode`` 1, :mod:`shipland.control.recovery_block`) the reference holds the hover
+height ``z* + recovery.hover_height_m``: from above it comes down by the gated descent's rate, no
+faster than ``rate_gain`` times the height left; from below it climbs at
+``recovery.climb_rate_mps``, no faster than ``rate_gain`` times the height left (a wave-off).
+Without the gated descent (the paper's profile) ``q_d`` steps to the hover height and, when
+the manager releases it, back to ``z*``.
 
 =================  ==========================================================================
 reads              ``q_ctrl`` (the features the controller uses), ``wave_off`` (camera; none
-                   without a rendered camera)
+                   without a rendered camera), ``recovery_mode`` (the recovery manager's held
+                   mode; none without it: descend)
 writes             ``q_d`` (3, m; logged), ``set_point_accel`` (1, m/s^2: the set-point's
                    vertical acceleration to feed forward; 0 without ``descent.feed_forward``)
 keeps              ``descent_ref`` (1, m; continuous)
@@ -41,12 +48,15 @@ class SetPointParams(NamedTuple):
     feed_forward: bool
     wave_off_height_m: float  # feature height q_d z of a wave-off (rendered perception)
     wave_off_climb_rate_mps: float  # rate of its set-point's climb (m/s)
+    hover_ref_m: float  # q_d z of the recovery manager's hover: z* + recovery.hover_height_m
+    hover_climb_rate_mps: float  # recovery.climb_rate_mps
 
 
 class SetPointWork(NamedTuple):
     q_d: np.ndarray  # (3,) m
     set_point_accel: np.ndarray  # (1,) m/s^2
     wave_off: np.ndarray  # (1,) no wave-off without a rendered camera
+    recovery_mode: np.ndarray  # (1,) without the recovery manager: 0, descend
 
 
 def set_point_params(cfg, context: RunContext) -> SetPointParams:
@@ -61,21 +71,38 @@ def set_point_params(cfg, context: RunContext) -> SetPointParams:
         feed_forward=d.feed_forward,
         wave_off_height_m=cam.rendered.wave_off_height_m,
         wave_off_climb_rate_mps=cam.rendered.wave_off_climb_rate_mps,
+        hover_ref_m=cam.desired_depth_m + cfg.recovery.hover_height_m,
+        hover_climb_rate_mps=cfg.recovery.climb_rate_mps,
     )
 
 
 def set_point_work(params: SetPointParams, out) -> SetPointWork:
-    return SetPointWork(out("q_d", 3), out("set_point_accel", 1), np.zeros(1))
+    return SetPointWork(out("q_d", 3), out("set_point_accel", 1), np.zeros(1), np.zeros(1))
 
 
 @inline_kernel
-def set_point_output(x, xdot, q_ctrl, wave_off, params, work) -> None:
+def set_point_output(x, xdot, q_ctrl, wave_off, recovery_mode, params, work) -> None:
     """``q_d`` and the descent reference's rate (module docstring)."""
     q_d = work.q_d
     q_d[0] = params.q_d[0]
     q_d[1] = params.q_d[1]
     set_point_accel = 0.0
-    if wave_off[0] > 0.0 and params.enabled:  # the target is lost: climb at a rate
+    if recovery_mode[0] > 0.5 and not params.enabled and not wave_off[0] > 0.0:
+        q_d[2] = params.hover_ref_m  # the hover without a descent reference: a step to it
+        xdot[0] = 0.0
+    elif recovery_mode[0] > 0.5 and not wave_off[0] > 0.0:  # hold the hover height
+        q_d[2] = x[0]
+        left = params.hover_ref_m - x[0]
+        if left >= 0.0:  # climb to it
+            xdot[0] = min(params.hover_climb_rate_mps, params.rate_gain * left)
+        else:  # come down to it by the gated descent
+            rate = descent_rate(
+                np.sqrt(q_ctrl[0] ** 2 + q_ctrl[1] ** 2), q_ctrl[2], x[0],
+                params.desired_depth_m, params.gate_min_m, params.gate_slope,
+                params.rate_min_mps, params.rate_max_mps, params.rate_gain,
+                params.overshoot_m, params.commit_height_m)
+            xdot[0] = -min(rate, -params.rate_gain * left)
+    elif wave_off[0] > 0.0 and params.enabled:  # the target is lost: climb at a rate
         q_d[2] = x[0]
         xdot[0] = (params.wave_off_climb_rate_mps if x[0] < params.wave_off_height_m else 0.0)
     elif wave_off[0] > 0.0:  # no descent reference to ramp: the set-point steps up
@@ -104,4 +131,4 @@ SET_POINT = Block(
     summary="the feature set-point q_d: fixed, or the gated descent of its height",
     make_params=set_point_params, make_work=set_point_work, state=DESCENT_STATE,
     outputs=(Output("q_d", 3, log="q_d"), Output("set_point_accel", 1)),
-    output=set_point_output, optional=("wave_off",))
+    output=set_point_output, optional=("wave_off", "recovery_mode"))

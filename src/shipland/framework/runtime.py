@@ -24,6 +24,7 @@ RUN_RAN_AWAY = 4  # farther than simulation.divergence_distance_m from the deck
 RUN_SPUN_UP = 5  # a body rate above simulation.divergence_rate_radps
 RUN_TARGET_BEHIND = 6  # a target point at or behind the camera (depth <= MIN_DEPTH_M)
 RUN_PAUSED = 7  # paused for Python: a block's update is made there (a rendered camera's frame)
+RUN_NO_SAFE_WINDOW = 8  # the recovery manager found no safe descent in recovery.max_wait_s
 
 #: The exponent bits of a float64: all set for inf and nan alone.
 _EXPONENT_BITS = np.int64(0x7FF0000000000000)

@@ -1,7 +1,7 @@
 """The predictor judged on a long record: forecast error against the horizon, and the landing
 window decisions against what the ship then did.
 
-Two predictors are compared on the same forecast origins (every ``origin_every_s`` after the
+The predictors are compared on the same forecast origins (every ``origin_every_s`` after the
 first full history):
 
 * ``paper``: the paper's AR model (16)-(20), AIC order over ``1..N/3``, fitted on the last
@@ -13,6 +13,10 @@ first full history):
   history sample and the decimated forecast). Ship motion is narrow-banded near the
   encounter frequencies, so a coarser sample keeps its information, and the same number of
   parameters spans several times the memory.
+
+and, given the ship's response model (:mod:`shipland.prediction.model`, a spectral sea):
+
+* ``model``: the linear predictor of that model on the last 60 s, its coefficients solved once.
 
 Errors are the RMS over origins of forecast minus truth at each lead time, also divided by the
 signal's standard deviation (1 means no better than forecasting zero). Window decisions: at each
@@ -44,12 +48,13 @@ class EvaluationSettings:
     window_s: float = 10.0
 
 
-def _paper_forecast(history: np.ndarray, steps: int) -> np.ndarray:
+def paper_forecast(history: np.ndarray, steps: int) -> np.ndarray:
+    """AR(AIC) forecast of (16)-(20): the ``steps`` samples after ``history``."""
     model = fit_ar(history)
     return model.forecast(history, steps)
 
 
-def _decimated_forecast(history: np.ndarray, steps: int, factor: int) -> np.ndarray:
+def decimated_forecast(history: np.ndarray, steps: int, factor: int) -> np.ndarray:
     """AR(AIC) forecast of a decimated history, back at the original rate."""
     coarse = decimate(history, factor, ftype="iir", zero_phase=True)
     coarse_steps = int(np.ceil(steps / factor)) + 1
@@ -67,12 +72,15 @@ def _decimated_forecast(history: np.ndarray, steps: int, factor: int) -> np.ndar
 def evaluate_predictors(time_s: np.ndarray, signals: dict[str, np.ndarray],
                         settings: EvaluationSettings | None = None,
                         thresholds: dict[str, float] | None = None,
-                        truth: dict[str, np.ndarray] | None = None) -> dict:
-    """Forecast errors of both predictors (module docstring) for each signal of ``signals``
+                        truth: dict[str, np.ndarray] | None = None,
+                        model: dict | None = None) -> dict:
+    """Forecast errors of the predictors (module docstring) for each signal of ``signals``
     (names to arrays sampled at ``time_s``, uniform: what is measured, noise included), scored
     against ``truth`` (the same names; default the signals themselves), and, with
-    ``thresholds`` (rad, for ``roll`` and ``pitch``), the window decisions. Returns a
-    JSON-serialisable dictionary."""
+    ``thresholds`` (rad, for ``roll`` and ``pitch``), the window decisions. ``model``: the
+    response model's predictors by signal name (:func:`shipland.prediction.model.
+    model_predictors`), scored as ``model`` where they are given. Returns a JSON-serialisable
+    dictionary."""
     st = settings or EvaluationSettings()
     t = np.asarray(time_s, dtype=np.float64)
     ts = float(t[1] - t[0])
@@ -97,19 +105,25 @@ def evaluate_predictors(time_s: np.ndarray, signals: dict[str, np.ndarray],
         y_true = np.asarray(truth[name] if truth else y, dtype=np.float64)
         future = np.stack([y_true[o:o + max(steps, window)] for o in origins])
         n_fc = max(steps, window)
-        paper = np.stack([_paper_forecast(y[o - n_hist:o], n_fc) for o in origins])
-        dec = np.stack([_decimated_forecast(y[o - n_long:o], n_fc, st.decimation)
+        paper = np.stack([paper_forecast(y[o - n_hist:o], n_fc) for o in origins])
+        dec = np.stack([decimated_forecast(y[o - n_long:o], n_fc, st.decimation)
                         for o in origins])
         forecasts[name] = {"paper": paper, "decimated": dec, "truth": future}
+        if model is not None and name in model:  # the whole record so far (its mean)
+            forecasts[name]["model"] = np.stack([model[name].forecast(y[:o])[:n_fc]
+                                                 for o in origins])
         std = float(np.std(y_true))
         entry = {"std": std}
-        for label, fc in (("paper", paper), ("decimated", dec)):
+        for label, fc in forecasts[name].items():
+            if label == "truth":
+                continue
             rmse = np.sqrt(np.mean((fc[:, :steps] - future[:, :steps]) ** 2, axis=0))
             entry[label] = {"rmse": rmse.tolist(), "normalised": (rmse / std).tolist()}
         out["signals"][name] = entry
     if thresholds and "roll" in forecasts and "pitch" in forecasts:
         out["windows"] = {}
-        for label in ("paper", "decimated"):
+        labels = [k for k in forecasts["roll"] if k != "truth" and k in forecasts["pitch"]]
+        for label in labels:
             predicted = np.ones(len(origins), dtype=bool)
             actual = np.ones(len(origins), dtype=bool)
             for name in ("roll", "pitch"):

@@ -17,7 +17,8 @@ from shipland.config.dotted import nested
 from shipland.report.data import histogram, series
 
 #: How bad each status is, worst first (the order of the worst-runs list).
-SEVERITY = ("failed", "diverged", "target_lost", "no_window", "timeout", "converged", "landed")
+SEVERITY = ("failed", "diverged", "unsafe_touchdown", "target_lost", "no_window",
+            "no_safe_window", "timeout", "converged", "landed")
 #: Runs listed with their replay command.
 WORST_RUNS = 5
 #: Captions of the four histograms (their dashed lines).
@@ -33,7 +34,10 @@ TABLE_COLUMNS = (
     ("status", "status", 1.0, None),
     ("contact.position_error_m", "touchdown error (cm)", 100.0, 2),
     ("contact.vertical_speed_mps", "vertical speed (m/s)", 1.0, 3),
+    ("contact.relative_vertical_speed_mps", "speed into the deck (m/s)", 1.0, 3),
+    ("contact.deck_inclination_deg", "deck inclination (deg)", 1.0, 2),
     ("contact.time_s", "contact time (s)", 1.0, 2),
+    ("recovery.wave_offs", "wave-offs", 1.0, None),
     ("landing_error_10s_m", "landing error at 10 s (cm)", 100.0, 2),
     ("landing_point_10s_m.x", "x at 10 s (m)", 1.0, 4),
     ("landing_point_10s_m.y", "y at 10 s (m)", 1.0, 4),
@@ -198,6 +202,35 @@ def worst_table(folder: Path, table: pa.Table, numbers: Mapping[str, np.ndarray]
                          css="worst"))
 
 
+def recovery_html(rec: Mapping[str, Any] | None) -> str:
+    """The recovery manager's outcomes of ``summary.json`` as a table ("" without them):
+    landed on the first try and after N wave-offs, no safe window, unsafe touchdown, lost
+    target, the landings within the precise goals and the time from arrival to touchdown."""
+    if not rec:
+        return ""
+    rows: list[list[Any]] = [["landed on the first try", rec["landed_first_try"]]]
+    rows += [[f"landed after {n} wave-off{'s' if int(n) > 1 else ''}", c]
+             for n, c in rec["landed_after_wave_offs"].items()]
+    precise = rec["precise"]
+    to_land = rec["time_to_land_s"]
+
+    def fmt(v, unit):
+        return "n/a" if v is None else f"{v:.1f} {unit}"
+
+    rows += [["landed within " + f"{rec['landed_within_s']:g} s of arrival", rec["landed_in_time"]],
+             ["no safe window", rec["no_safe_window"]],
+             ["unsafe touchdown", rec["unsafe_touchdown"]],
+             ["target lost", rec["target_lost"]], ["other", rec["other"]],
+             ["all runs", rec["of"]],
+             [f"landings within {100 * precise['max_error_m']:g} cm and "
+              f"{precise['max_speed_mps']:g} m/s", f"{precise['count']} of "
+              f"{precise['of_landed']}"],
+             ["time from arrival to touchdown, p50 / p95 / max",
+              f"{fmt(to_land['p50'], 's')} / {fmt(to_land['p95'], 's')} / "
+              f"{fmt(to_land['max'], 's')}"]]
+    return html.table(["outcome", "runs"], rows, css="counts")
+
+
 def campaign_report(folder: str | Path) -> str:
     """The HTML of the report of the campaign folder ``folder``."""
     from shipland.campaign.store import CampaignStore
@@ -240,8 +273,10 @@ def campaign_report(folder: str | Path) -> str:
                   + html.table(header, table_rows(table, numbers, extra), css="runs",
                              sortable=True)
                   + "</div>")
+    recovery = recovery_html(summary.get("recovery"))
     body = "".join([
         html.section("Overview", overview, "overview"),
+        *([html.section("Recovery", recovery, "recovery")] if recovery else []),
         html.section("Worst runs", worst_table(folder, table, numbers), "worst"),
         html.section("Runs", runs_table, "runs"),
         html.section("Summary", f"<pre>{html.escape(json.dumps(summary, indent=2))}</pre>",

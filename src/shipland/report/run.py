@@ -22,9 +22,12 @@ from shipland.report.data import (
 
 #: Signals the replay reads (``timeseries.npz`` names).
 REPLAY_SIGNALS = ("time", "position", "quaternion", "ship_position", "ship_euler", "image_u",
-                  "image_n", "h", "thrust", "thrust_demand", "gear_height")
+                  "image_n", "h", "thrust", "thrust_demand", "gear_height", "recovery_phase")
 #: Rate of the h and thrust curves under the replay (Hz).
 PLOT_RATE_HZ = 100.0
+#: Most replay frames and curve points of a page: a long run (the recovery manager's wait of
+#: up to 10 minutes) is replayed at a lower rate.
+MAX_FRAMES, MAX_CURVE_POINTS = 6000, 12000
 
 
 def camera_view(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -75,9 +78,15 @@ def replay_data(signals: Mapping[str, np.ndarray], rate_hz: float = REPLAY_RATE_
     dict
         ``frames``: ``t`` (s), ``pos``, ``ship`` (m, NED), ``quat`` (scalar first, body to
         NED), ``euler`` (ship roll, pitch, yaw, rad), ``u``, ``n`` (mm, four points);
-        ``curves``: ``t`` (s), ``h`` (mm^2), ``thrust``, ``thrust_demand`` (N), ``gear`` (m).
+        ``curves``: ``t`` (s), ``h`` (mm^2), ``thrust``, ``thrust_demand`` (N), ``gear`` (m),
+        ``phase`` (the recovery manager's, 0 without it). A run longer than
+        :data:`MAX_FRAMES` / ``rate_hz`` is decimated further.
     """
     time = np.asarray(signals["time"], dtype=float).reshape(-1)
+    span = float(time[-1] - time[0]) if time.size > 1 else 0.0
+    if span > 0.0:
+        rate_hz = min(rate_hz, MAX_FRAMES / span)
+        plot_rate_hz = min(plot_rate_hz, MAX_CURVE_POINTS / span)
     k = decimation_indices(time, rate_hz)
     frames = {
         "t": series(time[k], 4),
@@ -97,7 +106,8 @@ def replay_data(signals: Mapping[str, np.ndarray], rate_hz: float = REPLAY_RATE_
                       decimals, scale)
 
     curves = {"t": series(time[j], 4), "h": curve("h", 4, 1e6), "thrust": curve("thrust", 3),
-              "thrust_demand": curve("thrust_demand", 3), "gear": curve("gear_height", 4)}
+              "thrust_demand": curve("thrust_demand", 3), "gear": curve("gear_height", 4),
+              "phase": curve("recovery_phase", 0)}
     return {"frames": frames, "curves": curves}
 
 
@@ -135,6 +145,16 @@ REPLAY_HTML = "\n" + html.playback_controls((0.25, 0.5, 1, 2, 4)) + """<div clas
 """
 
 
+RECOVERY_HTML = """<div class="curves">
+  <figure><canvas id="plot-phase" width="580" height="220"></canvas>
+    <figcaption>The recovery manager's phase: 1 approach, 2 station, 3 wait, 4 descent,
+    5 wave-off.</figcaption></figure>
+  <figure><canvas id="plot-gear" width="580" height="220"></canvas>
+    <figcaption>Gear height above the deck plane (m).</figcaption></figure>
+</div>
+"""
+
+
 def subtitle(metrics: Mapping[str, Any], config: Mapping[str, Any]) -> str:
     """One line: scenario, profile, status and its message, and the shipland that made it."""
     parts = [f"scenario {nested(config, 'name', '?')}",
@@ -164,6 +184,8 @@ def run_report(folder: str | Path) -> str:
     has_rows = "time" in signals and np.size(signals["time"]) > 0
     data = run_data(signals, config, metrics) if has_rows else {"kind": "run", "frames": None}
     replay = REPLAY_HTML if has_rows else "<p>No logged rows to replay.</p>"
+    if has_rows and np.any(np.asarray(signals.get("recovery_phase", 0.0)) > 0):
+        replay += RECOVERY_HTML
     body = "".join([
         html.section("Replay", replay, "replay"),
         html.section("Metrics", html.metrics_table(flatten_metrics(metrics)), "metrics"),

@@ -66,17 +66,23 @@ def spectral_components(scenario) -> SeaComponents:
                           random_amplitudes=spec.random_amplitudes)
 
 
+def rao_model(scenario):
+    """The RAOs of a scenario's spectral ship: its table file, the parametric frigate or a
+    table shipped with shipland (``ship.spectral.rao``)."""
+    spec = scenario.ship.spectral
+    if spec.rao_table:
+        return load_rao_table(spec.rao_table)
+    if spec.rao == "frigate":
+        return FrigateModel(**spec.frigate.model_dump())
+    return builtin_rao_table(spec.rao)
+
+
 def spectral_motion(scenario, time_s: np.ndarray,
                     components: SeaComponents | None = None) -> DeckMotion:
     """Deck motion of a scenario's spectral sea at absolute times ``time_s`` (s)."""
     spec = scenario.ship.spectral
     comp = components if components is not None else spectral_components(scenario)
-    if spec.rao_table:
-        model = load_rao_table(spec.rao_table)
-    elif spec.rao == "frigate":
-        model = FrigateModel(**spec.frigate.model_dump())
-    else:
-        model = builtin_rao_table(spec.rao)
+    model = rao_model(scenario)
     return deck_motion(comp, time_s, model=model,
                        speed_mps=spec.speed_kn * KNOT_MPS, heading_deg=spec.heading_deg,
                        lever_arm_m=tuple(spec.deck_lever_arm_m), ramp_s=spec.ramp_s)
@@ -124,6 +130,66 @@ def deck_grid(scenario, t0_s: float, duration_s: float) -> tuple[np.ndarray, flo
     grid[:, 9:12] = motion.euler_rad
     grid[:, 12:15] = motion.euler_rate_radps
     return grid, dt
+
+
+#: Length (s) of a chunk of a deck grid filled as the run goes (:class:`DeckGridSource`).
+GRID_CHUNK_S = 30.0
+
+
+class DeckGridSource:
+    """A landing phase's deck grid (:func:`deck_grid`'s rows) made chunk by chunk, as a long
+    run needs it: a run with the recovery manager lasts up to ``recovery.max_wait_s`` and more,
+    most of it never flown, and its whole grid (66 000 rows of 1000 wave components for 660 s
+    at 100 Hz) would cost most of a short run's time. Chunk ``j`` is the rows of
+    ``tau in [j C, (j + 1) C]`` and two more (``C``: :data:`GRID_CHUNK_S`), the same rows
+    whenever they are made.
+
+    Parameters
+    ----------
+    scenario : ScenarioConfig
+        A spectral or recorded ship.
+    t0_s : float
+        The landing phase's start (s).
+    """
+
+    def __init__(self, scenario, t0_s: float) -> None:
+        self.recorded = scenario.ship.model == "recorded"
+        spec = scenario.ship.spectral
+        self.t0_s = float(t0_s)
+        self.dt = 1.0 / (scenario.ship.recorded.grid_rate_hz if self.recorded
+                         else spec.grid_rate_hz)
+        self.rows_per_chunk = int(round(GRID_CHUNK_S / self.dt))
+        self.scenario = scenario
+        if self.recorded:
+            self.record = load_deck_record(scenario.ship.recorded.path)
+            start = self.record.motion(np.array([self.t0_s]))
+            self.origin = np.array([start.position_m[0, 0], start.position_m[0, 1],
+                                    float(np.mean(self.record.values[:, 2]))])
+        else:
+            self.components = spectral_components(scenario)
+            heading = math.radians(spec.heading_deg)
+            self.origin = np.array([math.cos(heading), math.sin(heading), 0.0]) * (
+                spec.speed_kn * KNOT_MPS * self.t0_s)
+
+    def rows(self, i0: int, i1: int) -> np.ndarray:
+        """Grid rows ``i0 .. i1 - 1`` (at ``tau = j dt``), shape (i1 - i0, 15)."""
+        tau = np.arange(i0, i1) * self.dt
+        motion = (self.record.motion(self.t0_s + tau) if self.recorded
+                  else spectral_motion(self.scenario, self.t0_s + tau, self.components))
+        out = np.empty((tau.size, GRID_COLUMNS))
+        out[:, 0:3] = motion.position_m - self.origin
+        out[:, 3:6] = motion.velocity_mps
+        out[:, 6:9] = motion.acceleration_mps2
+        out[:, 9:12] = motion.euler_rad
+        out[:, 12:15] = motion.euler_rate_radps
+        return out
+
+    def fill(self, grid: np.ndarray, chunk: int) -> None:
+        """Write chunk ``chunk`` into ``grid`` (the rows that fit)."""
+        i0 = chunk * self.rows_per_chunk
+        i1 = min((chunk + 1) * self.rows_per_chunk + 3, grid.shape[0])
+        if i0 < i1:
+            grid[i0:i1] = self.rows(i0, i1)
 
 
 @kernel

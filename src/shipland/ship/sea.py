@@ -261,19 +261,15 @@ def _powers(step: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
-                model: Any = None, speed_mps: float = 7.7,
-                heading_deg: float = 0.0, lever_arm_m: tuple[float, float, float] = (
-                    -45.0, 0.0, -6.0), ramp_s: float = 0.0,
-                chunk: int = 256) -> DeckMotion:
-    """Deck motion of the ship of ``model`` in the sea of ``components`` at ``time_s`` (s),
-    module docstring. ``model`` is :class:`FrigateModel` (the default), an RAO table
-    (:class:`shipland.ship.rao_table.RAOTable`) or anything with ``raos(omega, chi, speed)``.
-    Sums are evaluated in chunks of ``chunk`` samples as matrix products of the component
-    oscillations with their RAOs; on a uniform grid the oscillations of a chunk are its first
-    sample's phasors times rotations computed once."""
+def deck_coefficients(components: SeaComponents, *, model: Any = None, speed_mps: float = 7.7,
+                      heading_deg: float = 0.0,
+                      lever_arm_m: tuple[float, float, float] = (-45.0, 0.0, -6.0)
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The deck's response to each wave component (module docstring): encounter frequencies
+    (rad/s, shape (N,)) and complex coefficients, shape (7, N): the deck centre's surge, sway
+    and heave in ship axes (m, z down), roll, pitch and yaw (rad) and the encountered elevation
+    at the deck (m, up), each ``x(t) = sum_j Re(c_j exp(i (omega_e,j t + phase_j)))``."""
     model = model or FrigateModel()
-    t = np.asarray(time_s, dtype=np.float64)
     heading = math.radians(heading_deg)
     chi = components.direction_rad - heading
     omega_e, raos = model.raos(components.omega_radps, chi, speed_mps)
@@ -285,7 +281,24 @@ def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
                      heave + roll * ry - pitch * rx, roll, pitch, yaw])
     # the encountered elevation at the deck's horizontal position (up)
     elevation = np.exp(-1j * k * (rx * np.cos(chi) + ry * np.sin(chi)))
-    coeff = np.vstack([deck, elevation[None, :]]) * components.amplitude_m  # (7, N) complex
+    return omega_e, np.vstack([deck, elevation[None, :]]) * components.amplitude_m
+
+
+def deck_motion(components: SeaComponents, time_s: np.ndarray, *,
+                model: Any = None, speed_mps: float = 7.7,
+                heading_deg: float = 0.0, lever_arm_m: tuple[float, float, float] = (
+                    -45.0, 0.0, -6.0), ramp_s: float = 0.0,
+                chunk: int = 256) -> DeckMotion:
+    """Deck motion of the ship of ``model`` in the sea of ``components`` at ``time_s`` (s),
+    module docstring. ``model`` is :class:`FrigateModel` (the default), an RAO table
+    (:class:`shipland.ship.rao_table.RAOTable`) or anything with ``raos(omega, chi, speed)``.
+    Sums are evaluated in chunks of ``chunk`` samples as matrix products of the component
+    oscillations with their RAOs; on a uniform grid the oscillations of a chunk are its first
+    sample's phasors times rotations computed once."""
+    t = np.asarray(time_s, dtype=np.float64)
+    heading = math.radians(heading_deg)
+    omega_e, coeff = deck_coefficients(components, model=model, speed_mps=speed_mps,
+                                       heading_deg=heading_deg, lever_arm_m=lever_arm_m)
     # Re(c e^{i arg}) = Re c cos - Im c sin and its time derivatives (arg' = omega_e), as the
     # coefficients of cos and sin in one matrix product per chunk: (N, 3 x 7)
     on_cos = np.hstack([coeff.real.T, -(coeff.imag * omega_e).T, -(coeff.real * omega_e**2).T])

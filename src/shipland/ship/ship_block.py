@@ -5,7 +5,10 @@ Two variants, by ``ship.model``:
 - ``sinusoids``: Section V's sums of sines (:mod:`shipland.ship.motion`): positions and yaw at
   ``tau``, roll and pitch at the absolute time ``t0 + tau``;
 - ``grid``: a spectral or recorded deck, precomputed for the landing phase and interpolated
-  (:func:`shipland.ship.deck.deck_from_grid_into`).
+  (:func:`shipland.ship.deck.deck_from_grid_into`); with the recovery manager (a run of up to
+  ``recovery.max_wait_s`` and more) the grid is made chunk by chunk as the run goes
+  (:class:`shipland.ship.deck.DeckGridSource`): an update every
+  :data:`~shipland.ship.deck.GRID_CHUNK_S` pauses the loop, and Python makes the next chunk.
 
 =================  ==========================================================================
 reads              the time alone (a time-only block: once per distinct time)
@@ -24,9 +27,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from shipland.framework.block import Block, Output, RunContext
+from shipland.framework.block import Block, Output, RunContext, Update
 from shipland.jit import inline_kernel
-from shipland.ship.deck import GRID_COLUMNS, deck_from_grid_into, deck_grid
+from shipland.ship.deck import (
+    GRID_CHUNK_S,
+    GRID_COLUMNS,
+    DeckGridSource,
+    deck_from_grid_into,
+    deck_grid,
+)
 from shipland.ship.motion import (
     deck_points_into,
     deck_rotation_into,
@@ -51,6 +60,7 @@ class ShipParams(NamedTuple):
     grid: np.ndarray  # (n, 15) ship.deck.GRID_COLUMNS at tau = j grid_dt_s
     grid_dt_s: float
     corners_ship_m: np.ndarray  # (4, 3) the target's corners in deck axes
+    grid_chunk_s: float  # a grid made as the run goes: the period of its next chunk (s)
 
 
 class ShipWork(NamedTuple):
@@ -65,7 +75,12 @@ class ShipWork(NamedTuple):
 def ship_params(cfg, context: RunContext) -> ShipParams:
     """The ship's parameters for a validated scenario (the grid only for a gridded deck)."""
     amps, freqs, phases = sinusoid_tables(cfg.ship)
-    if cfg.ship.model in ("spectral", "recorded"):
+    if grid_made_as_it_goes(cfg):  # the first chunk now, the others as the run goes
+        source = DeckGridSource(cfg, float(context.t0_s))
+        grid_dt = source.dt
+        grid = np.full((int(np.ceil(context.duration_s / grid_dt)) + 3, GRID_COLUMNS), np.nan)
+        source.fill(grid, 0)
+    elif cfg.ship.model in ("spectral", "recorded"):
         grid, grid_dt = deck_grid(cfg, float(context.t0_s), context.duration_s)
     else:
         grid, grid_dt = np.zeros((2, GRID_COLUMNS)), 1.0
@@ -76,7 +91,14 @@ def ship_params(cfg, context: RunContext) -> ShipParams:
         yaw_bearing=cfg.ship.yaw == "bearing",
         grid=grid, grid_dt_s=grid_dt,
         corners_ship_m=square_corners(cfg.target.half_side_m),
+        grid_chunk_s=GRID_CHUNK_S,
     )
+
+
+def grid_made_as_it_goes(cfg) -> bool:
+    """Whether a scenario's deck grid is made chunk by chunk (a gridded deck with the recovery
+    manager's long runs)."""
+    return cfg.ship.model in ("spectral", "recorded") and cfg.recovery.enabled
 
 
 def ship_work(params: ShipParams, out) -> ShipWork:
@@ -120,6 +142,12 @@ SINUSOID_SHIP = Block(
     make_params=ship_params, make_work=ship_work, outputs=_OUTPUTS,
     output=sinusoid_ship_output, time_only=True)
 
+@inline_kernel
+def next_grid_chunk(pause, work) -> None:
+    """The compiled part of a chunk of the grid: none; the loop pauses and Python makes the
+    next chunk (:class:`shipland.ship.deck.DeckGridSource`) before the loop reads it."""
+
+
 GRID_SHIP = Block(
     name="ship", variant="grid",
     summary="deck motion of a spectral or recorded ship, interpolated on its grid",
@@ -127,6 +155,19 @@ GRID_SHIP = Block(
     time_only=True)
 
 
+GRID_SHIP_CHUNKED = Block(
+    name="ship", variant="grid, made as the run goes",
+    summary="deck motion of a spectral or recorded ship, interpolated on its grid, whose "
+            "chunks Python makes as the run goes",
+    make_params=ship_params, make_work=ship_work, outputs=_OUTPUTS, output=grid_ship_output,
+    time_only=True,
+    updates=(Update(next_grid_chunk, when="step_start", period_field="grid_chunk_s",
+                    pauses=True),))
+
+
 def ship_block(cfg) -> Block:
-    """The ship block of a scenario (``ship.model``)."""
+    """The ship block of a scenario (``ship.model``; a grid made chunk by chunk with the
+    recovery manager)."""
+    if grid_made_as_it_goes(cfg):
+        return GRID_SHIP_CHUNKED
     return GRID_SHIP if cfg.ship.model in ("spectral", "recorded") else SINUSOID_SHIP

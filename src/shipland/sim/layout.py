@@ -71,6 +71,9 @@ SIGNAL_FIELDS: tuple[Field, ...] = (
     Field("wind_mps", 3, "m/s",
           "air velocity at the helicopter, inertial (disturbance.model = wind; else 0)"),
     Field("gust_mps", 3, "m/s", "its turbulent part: turbulence and discrete gusts"),
+    Field("recovery_phase", 1, "1",
+          "recovery manager's phase: 1 approach, 2 station, 3 wait, 4 descent, 5 wave-off "
+          "(0: no manager)"),
 )
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from shipland.control.safety import barrier_gradient_into, barrier_value
 from shipland.dynamics.contact import first_touchdown
-from shipland.frames.quaternion import body_z_axis, rotation_zyx
+from shipland.frames.quaternion import body_z_axis, rotation_matrix, rotation_zyx
 from shipland.numerics.arrays import column_rms_into
 
 CONVERGED_RADIUS_M = 0.05
@@ -45,13 +45,20 @@ def _value_at(signal: np.ndarray, time: np.ndarray, at_s: float):
 
 
 def contact_record(time, gear_height, position, velocity, ship_position, ship_velocity,
-                   ship_euler, quaternion, desired_depth_m) -> dict | None:
+                   ship_euler, quaternion, desired_depth_m, omega=None) -> dict | None:
     """First touchdown: the landing gear (``z*`` below the camera along the body axis) meets the
     deck plane. Linear interpolation between the two logged steps that bracket it.
 
     Returns ``None`` without contact, else time (s), position error from the deck centre in the
     deck plane (m), relative speed of the gear to the deck centre along the deck normal and across
-    it (m/s), and the deck roll and pitch (deg).
+    it (m/s), the deck roll and pitch (deg), and, judged relative to the deck: the gear's
+    velocity against the deck's point under it (the deck centre's velocity plus the deck's
+    rotation about it, the gear's own the helicopter's velocity plus its rotation about the
+    centre of mass, with the body rates ``omega`` when given) along the deck's normal
+    (``relative_vertical_speed_mps``, positive into the deck) and across it
+    (``relative_lateral_speed_mps``), and the deck's inclination, the angle of its normal from
+    the vertical (deg). The deck's rotation rate is that of the deck's attitude between the two
+    rows.
     """
     k = first_touchdown(gear_height)
     if k is None:
@@ -71,6 +78,21 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
     rel_v = at(velocity) - at(ship_velocity)
     v_normal = float(rel_v @ normal)
     v_tangent = rel_v - v_normal * normal
+    # relative to the deck's point under the gear, with both rotations
+    r0 = rotation_zyx(ship_euler[k, 2], ship_euler[k, 1], ship_euler[k, 0])
+    r1 = rotation_zyx(ship_euler[k + 1, 2], ship_euler[k + 1, 1], ship_euler[k + 1, 0])
+    span = float(time[k + 1] - time[k])
+    spin = (r1 - r0) @ (0.5 * (r0 + r1)).T / span if span > 0.0 else np.zeros((3, 3))
+    deck_rate = np.array([spin[2, 1] - spin[1, 2], spin[0, 2] - spin[2, 0],
+                          spin[1, 0] - spin[0, 1]]) / 2.0  # the skew part of R_dot R^T
+    gear_v = at(velocity)
+    if omega is not None:  # the gear turns with the body about the centre of mass
+        q = at(quaternion)
+        rot = rotation_matrix(q / np.linalg.norm(q))
+        gear_v = gear_v + desired_depth_m * rot @ np.cross(at(omega), (0.0, 0.0, 1.0))
+    deck_v = at(ship_velocity) + np.cross(deck_rate, gear - at(ship_position))
+    rel_deck = gear_v - deck_v
+    rel_normal = float(rel_deck @ normal)
     return {
         "time_s": float(at(time)),
         "position_error_m": float(np.linalg.norm(in_plane)),
@@ -78,7 +100,27 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         "horizontal_speed_mps": float(np.linalg.norm(v_tangent)),
         "deck_roll_deg": math.degrees(roll),
         "deck_pitch_deg": math.degrees(pitch),
+        "relative_vertical_speed_mps": rel_normal,
+        "relative_lateral_speed_mps": float(np.linalg.norm(rel_deck - rel_normal * normal)),
+        "deck_inclination_deg": math.degrees(math.acos(min(1.0, abs(float(normal[2]))))),
     }
+
+
+def touchdown_verdict(contact: dict, limits) -> dict:
+    """A contact judged against the safe-touchdown limits (``touchdown``, :class:`shipland.
+    config.schema.TouchdownConfig`): relative vertical and lateral speed (m/s), the deck's
+    inclination (deg), the distance from the spot (m). Returns ``{"safe": bool,
+    "limits_broken": "vertical_speed, ..." or ""}``, the record's two verdict fields."""
+    broken = []
+    if contact["relative_vertical_speed_mps"] > limits.max_vertical_speed_mps:
+        broken.append("vertical_speed")
+    if contact["relative_lateral_speed_mps"] > limits.max_lateral_speed_mps:
+        broken.append("lateral_speed")
+    if contact["deck_inclination_deg"] > limits.max_deck_inclination_deg:
+        broken.append("deck_inclination")
+    if contact["position_error_m"] > limits.max_distance_m:
+        broken.append("distance")
+    return {"safe": not broken, "limits_broken": ", ".join(broken)}
 
 
 def _max_finite(signal: np.ndarray) -> float:
@@ -170,7 +212,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     contact = contact_record(time, signals["gear_height"], signals["position"],
                              signals["velocity"], signals["ship_position"],
                              signals["ship_velocity"], signals["ship_euler"],
-                             signals["quaternion"], desired_depth_m)
+                             signals["quaternion"], desired_depth_m, signals["omega"])
     return {
         "time_to_5cm_s": float(time[inside[0]]) if inside.size else None,
         "error_at_10s_m": float(np.linalg.norm(at10)) if at10 is not None else None,

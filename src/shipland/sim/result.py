@@ -26,6 +26,8 @@ class RunStatus(enum.StrEnum):
     TARGET_LOST = "target_lost"  # a target point left the camera's view (or went behind it)
     DIVERGED = "diverged"  # NaN or runaway state
     NO_WINDOW = "no_window"  # the predictor found no landing window within its search limit
+    UNSAFE_TOUCHDOWN = "unsafe_touchdown"  # the gear met the deck beyond the touchdown limits
+    NO_SAFE_WINDOW = "no_safe_window"  # the recovery manager found no safe descent in time
 
 
 @dataclass

@@ -14,6 +14,7 @@ from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.framework.runtime import (
     RUN_DIVERGED,
+    RUN_NO_SAFE_WINDOW,
     RUN_PAUSED,
     RUN_RAN_AWAY,
     RUN_SPUN_UP,
@@ -40,6 +41,8 @@ END_REASONS = {
     RUN_TARGET_BEHIND: (RunStatus.TARGET_LOST,
                         f"a target point is at or behind the camera (depth <= "
                         f"{MIN_DEPTH_M * 1e3:g} mm)"),
+    RUN_NO_SAFE_WINDOW: (RunStatus.NO_SAFE_WINDOW, "the recovery manager found no safe "
+                                                   "descent within recovery.max_wait_s"),
 }
 #: Share of the available memory a run may plan to use for its log and noise arrays.
 MEMORY_SHARE = 0.8
@@ -145,11 +148,15 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
 
 
 def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
-    """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
-    predictor (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change
-    ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
+    """Switching time: ``simulation.t0_s`` if set (``fixed``); with the recovery manager the
+    helicopter's arrival, at ``prediction.first_prediction_s`` (``arrival``: the manager
+    forecasts the deck itself from then on); else from the ship-motion predictor
+    (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change ``t0``).
+    Returns ``(t0_s or None, source, prediction or None)``."""
     if cfg.simulation.t0_s is not None:
         return cfg.simulation.t0_s, "fixed", None
+    if cfg.recovery.enabled:
+        return cfg.prediction.first_prediction_s, "arrival", None
     from shipland.prediction.schedule import predict_landing_window
 
     prediction = predict_landing_window(cfg, decision_only=not full_prediction)
@@ -190,7 +197,7 @@ def simulate(
     SimResult
     """
     wall_start = _time.perf_counter()
-    cfg = load_scenario(scenario, overrides)
+    cfg = with_recovery_schedule(load_scenario(scenario, overrides))
     sim = cfg.simulation
     if cfg.camera.perception == "rendered":  # named before anything is computed
         from shipland.metadata import require
@@ -210,16 +217,12 @@ def simulate(
                        cfg.noise.attitude_amplitude_rad)
     # one row every log_every steps and the last step's; rows past the last logged are dropped
     log = np.empty((n_steps // log_every + 2, SIGNAL_SIZE))
-    camera = None
     loop = build_loop(cfg, t0_s, stop_at_contact)
     with compile_notice((loop.module.integrate_from,)):  # the first call compiles (or loads)
         x0 = initial_state(cfg, loop, noise[0])
-    if cfg.camera.perception == "rendered":
-        camera, n_logged, code = _integrate_rendered(cfg, loop, x0, noise, n_steps, keep_frames,
-                                                     log, log_every)
-    else:
-        n_logged, code = loop.integrate(loop.new_carry(x0), noise, sim.dt_s, n_steps, log,
-                                        log_every)
+    carry = loop.new_carry(x0)
+    camera, n_logged, code = _integrate(cfg, loop, carry, t0_s, noise, n_steps, keep_frames,
+                                        log, log_every)
     log = log[:n_logged]
     # named views into the one log array (no copies)
     signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
@@ -232,14 +235,23 @@ def simulate(
                               cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
                               thrust_max_n=cfg.helicopter.thrust_max_n,
                               max_tilt_deg=cfg.controller.limits.max_tilt_deg)
+    from shipland.sim.metrics import touchdown_verdict
+
+    if metrics["contact"] is not None:
+        metrics["contact"].update(touchdown_verdict(metrics["contact"], cfg.touchdown))
     if code in END_REASONS:
         status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
     elif metrics["contact"] is not None:
-        status = RunStatus.LANDED
         c = metrics["contact"]
-        message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
-                   f"{100 * c['position_error_m']:.1f} cm from the centre")
+        where = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
+                 f"{100 * c['position_error_m']:.1f} cm from the centre, "
+                 f"{c['relative_vertical_speed_mps']:.2f} m/s into it")
+        if c["safe"]:
+            status, message = RunStatus.LANDED, where
+        else:
+            status = RunStatus.UNSAFE_TOUCHDOWN
+            message = f"{where}: beyond the touchdown limits ({c['limits_broken']})"
     elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
         status = RunStatus.CONVERGED
         message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
@@ -264,6 +276,9 @@ def simulate(
     }
     if prediction is not None:
         metrics["prediction"] = prediction.to_dict()
+    if cfg.recovery.enabled:
+        metrics["recovery"] = recovery_record(loop.work(carry, "recovery"), metrics["contact"],
+                                              signals)
     if camera is not None:
         height = signals["ship_position"][:, 2] - signals["position"][:, 2]
         metrics["perception"] = camera.metrics(signals["time"], height)
@@ -277,26 +292,93 @@ def simulate(
     return result
 
 
-def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, x0: np.ndarray, noise: np.ndarray,
-                        n_steps: int, keep_frames: bool, log: np.ndarray, log_every: int):
-    """The run with a rendered camera: the compiled loop pauses at every frame's capture
-    (the camera block's update), which :class:`shipland.perception.perception.RenderedCamera`
-    renders and detects, and goes on with it queued for its release. Returns
-    ``(camera, n_logged, code)``."""
-    from shipland.perception.perception import RenderedCamera, perception_params
+def with_recovery_schedule(cfg: ScenarioConfig) -> ScenarioConfig:
+    """A scenario with the recovery manager as its run is made: the landing phase lasts
+    ``recovery.max_wait_s + recovery.final_s``, and it is logged every
+    ``recovery.log_period_s`` where ``simulation.log_period_s`` is unset; without the manager,
+    the scenario as it is."""
+    rec, sim = cfg.recovery, cfg.simulation
+    if not rec.enabled:
+        return cfg
+    update: dict[str, Any] = {"duration_s": rec.max_wait_s + rec.final_s}
+    if sim.log_period_s is None and rec.log_period_s is not None:
+        update["log_period_s"] = rec.log_period_s
+    return cfg.model_copy(update={"simulation": sim.model_copy(update=update)})
 
-    camera = RenderedCamera(cfg, perception_params(cfg), keep_frames=keep_frames)
-    carry = loop.new_carry(x0)
+
+def _integrate(cfg: ScenarioConfig, loop: Loop, carry, t0_s: float, noise: np.ndarray,
+               n_steps: int, keep_frames: bool, log: np.ndarray, log_every: int):
+    """The run from ``carry``. The compiled loop pauses for Python at a rendered camera's
+    capture (:class:`shipland.perception.perception.RenderedCamera` renders and detects the
+    frame, queued for its release) and at the recovery manager's forecasts
+    (:class:`shipland.prediction.forecaster.DeckForecaster` writes the deck's forecast into
+    its work), and goes on. Returns ``(camera or None, n_logged, code)``."""
+    camera = forecaster = grid_source = None
+    if cfg.camera.perception == "rendered":
+        from shipland.perception.perception import RenderedCamera, perception_params
+
+        camera = RenderedCamera(cfg, perception_params(cfg), keep_frames=keep_frames)
+    if cfg.recovery.enabled:
+        from shipland.prediction.forecaster import DeckForecaster
+
+        forecaster = DeckForecaster(cfg, t0_s, cfg.simulation.duration_s)
     dt = cfg.simulation.dt_s
     latency_s = cfg.camera.latency_s
-    work = carry.work.camera
+    pause = camera is not None or forecaster is not None or any(
+        u.pauses for b in loop.diagram.blocks for u in b.updates)
     while True:
-        n_logged, code = loop.integrate(carry, noise, dt, n_steps, log, log_every, True)
+        n_logged, code = loop.integrate(carry, noise, dt, n_steps, log, log_every, pause)
         if code != RUN_PAUSED:
             return camera, n_logged, code
         k = int(carry.cursor[0])
-        frame = camera.capture(k * dt, camera_instant(loop, carry), work.frame)
-        queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt, latency_s)
+        block, _ = loop.paused_update(carry)
+        if block == "camera":
+            work = carry.work.camera
+            frame = camera.capture(k * dt, camera_instant(loop, carry), work.frame)
+            queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt,
+                             latency_s)
+        elif block == "recovery":
+            forecaster.fill(carry.work.recovery, k * dt)
+        elif block == "ship":  # the deck grid's next chunk, before the loop reads it
+            from shipland.ship.deck import GRID_CHUNK_S, DeckGridSource
+
+            if grid_source is None:
+                grid_source = DeckGridSource(cfg, t0_s)
+            grid_source.fill(loop.params.ship.grid, int(round(k * dt / GRID_CHUNK_S)) + 1)
+        else:  # pragma: no cover - a block that pauses without a Python side here
+            raise RuntimeError(f"the loop paused at block {block!r}, which simulate does not "
+                               "finish")
+
+
+def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray]) -> dict:
+    """``metrics.json``'s ``recovery`` record from the manager's work at the run's end: the
+    wave-offs and their reasons, the descents, the times of its phases (s, from arrival at
+    tau = 0), the time to land (the touchdown's, from arrival; None without one) and the time
+    spent in each phase (s, from the logged phase)."""
+    from shipland.control.recovery_block import ABORT_REASONS, PHASE_NAMES, STATS
+
+    stats = dict(zip(STATS, (float(v) for v in work.stats), strict=True))
+    phase = signals["recovery_phase"]
+    step = float(signals["time"][1] - signals["time"][0]) if phase.size > 1 else 0.0
+    time_in = {f"time_{PHASE_NAMES[p].replace('-', '_')}_s": float(np.count_nonzero(
+        phase[:-1] == p) * step) for p in sorted(PHASE_NAMES) if p}
+    wave_offs = int(stats["wave_offs"])
+    return {
+        "wave_offs": wave_offs,
+        **{f"wave_offs_{reason}": int(v) for reason, v in zip(ABORT_REASONS, work.aborts,
+                                                             strict=True)},
+        "descents": int(stats["descents"]),
+        "forecasts": int(stats["forecasts"]),
+        "time_to_station_s": stats["first_station_s"],
+        "time_to_wait_s": stats["first_wait_s"],
+        "last_descent_s": stats["last_descent_s"],
+        "time_to_land_s": None if contact is None else contact["time_s"],
+        "first_try": bool(contact is not None and wave_offs == 0),
+        "judged_touchdown_s": float(work.judged[0]),
+        "judged_speed_mps": float(work.judged[1]),
+        "judged_inclination_deg": float(work.judged[2]),
+        **time_in,
+    }
 
 
 def camera_instant(loop: Loop, carry):

@@ -12,6 +12,7 @@ Order of evaluation (time-only blocks once per distinct time)::
 
     ship -> disturbance -> camera -> feature_filter -> observer -> [latency] -> set_point
          -> translational -> visibility -> attitude -> [wind] -> plant -> contact, log
+         -> [recovery]
 
 The observer's output is formed before the controller, so that a camera's latency can be
 compensated from it before the controller reads the features.
@@ -30,6 +31,7 @@ from shipland.control.attitude_block import ATTITUDE
 from shipland.control.feature_filter_block import FEATURE_FILTER
 from shipland.control.latency_block import LATENCY
 from shipland.control.observer_block import OBSERVER, compensates_latency
+from shipland.control.recovery_block import RECOVERY
 from shipland.control.set_point_block import SET_POINT
 from shipland.control.translational_block import translational_block
 from shipland.control.visibility_block import visibility_block
@@ -53,7 +55,7 @@ STATE_LOG = {
     "d_tau_hat": "attitude.d_tau_hat",
 }
 #: Logged signals some diagrams have no block for, and the value they are logged with then.
-SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0}
+SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0, "recovery_phase": 0.0}
 #: Blocks evaluated in logged evaluations only.
 LOG_ONLY = ("contact", "log")
 
@@ -71,6 +73,8 @@ def loop_blocks(cfg) -> tuple[Block, ...]:
     if wind:
         blocks.append(WIND)
     blocks += [PLANT, CONTACT, LOG]
+    if cfg.recovery.enabled:  # held outputs only: the set-point reads its mode before it
+        blocks.append(RECOVERY)
     return tuple(blocks)
 
 

@@ -544,6 +544,9 @@
     }), zero: true, vlines: contact, xlabel: "landing-phase time (s)", ylabel: "distance to deck centre (m)" }));
     if ($("plot-gear")) views.push(new Plot($("plot-gear"), { lines: lines("gear"), zero: true,
       vlines: contact, xlabel: "landing-phase time (s)", ylabel: "gear above deck (m)" }));
+    if ($("plot-phase") && flights[0].curves.phase) views.push(new Plot($("plot-phase"), {
+      lines: lines("phase"), vlines: contact, xlabel: "landing-phase time (s)",
+      ylabel: "recovery phase" }));
     return views;
   }
 
