@@ -235,19 +235,13 @@ PHASE_COLORS = {1: ("approach", "#dddddd"), 2: ("station", "#cfe3f5"), 3: ("wait
 
 
 def phase_spans(result: SimResult) -> list[tuple[float, float, int]]:
-    """``(start, end, phase)`` (s) of each stretch of the recovery manager's phase; none
-    without the manager (a phase of 0 throughout)."""
+    """``(start, end, phase)`` (s) of each stretch of the recovery manager's phase
+    (:func:`shipland.analysis.phases.phase_stretches`); none without the manager."""
     if not _has_data(result, "recovery_phase"):
         return []
-    t = _sig(result, "time")
-    phase = _sig(result, "recovery_phase")
-    if not np.any(phase > 0):
-        return []
-    cuts = np.flatnonzero(np.diff(phase)) + 1
-    starts = np.concatenate(([0], cuts))
-    ends = np.concatenate((cuts, [t.size - 1]))
-    return [(float(t[a]), float(t[b]), int(phase[a])) for a, b in zip(starts, ends, strict=True)
-            if phase[a] > 0]
+    from shipland.analysis.phases import phase_stretches
+
+    return phase_stretches(_sig(result, "time"), _sig(result, "recovery_phase"))
 
 
 def _phase_bands(axes, result: SimResult | None) -> None:

@@ -167,6 +167,27 @@ def subtitle(metrics: Mapping[str, Any], config: Mapping[str, Any]) -> str:
     return "; ".join(parts)
 
 
+def phases_html(signals: Mapping[str, np.ndarray], metrics: Mapping[str, Any]) -> str:
+    """The recovery manager's phases of a run as a table (each stretch's phase, start, end and
+    length, s) under its outcome, wave-offs and time to land; "" without the manager."""
+    from shipland.analysis.phases import phase_stretches
+    from shipland.control.recovery_block import PHASE_NAMES
+
+    if "recovery_phase" not in signals:
+        return ""
+    stretches = phase_stretches(signals["time"], signals["recovery_phase"])
+    if not stretches:
+        return ""
+    rec = metrics.get("recovery") or {}
+    to_land = rec.get("time_to_land_s")
+    line = (f"<p>{html.escape(metrics.get('status', ''))}: {rec.get('wave_offs', 0)} wave-offs"
+            f", {rec.get('descents', 0)} descents, time from arrival to touchdown "
+            f"{'n/a' if to_land is None else f'{to_land:.1f} s'}.</p>")
+    rows = [[PHASE_NAMES.get(p, str(p)), round(a, 2), round(b, 2), round(b - a, 2)]
+            for a, b, p in stretches]
+    return line + html.table(["phase", "from (s)", "to (s)", "for (s)"], rows, css="counts")
+
+
 def run_report(folder: str | Path) -> str:
     """The HTML of the report of the run folder ``folder``.
 
@@ -184,10 +205,12 @@ def run_report(folder: str | Path) -> str:
     has_rows = "time" in signals and np.size(signals["time"]) > 0
     data = run_data(signals, config, metrics) if has_rows else {"kind": "run", "frames": None}
     replay = REPLAY_HTML if has_rows else "<p>No logged rows to replay.</p>"
-    if has_rows and np.any(np.asarray(signals.get("recovery_phase", 0.0)) > 0):
+    phases = phases_html(signals, metrics) if has_rows else ""
+    if phases:
         replay += RECOVERY_HTML
     body = "".join([
         html.section("Replay", replay, "replay"),
+        *([html.section("Recovery", phases, "recovery")] if phases else []),
         html.section("Metrics", html.metrics_table(flatten_metrics(metrics)), "metrics"),
         html.section("Configuration", f"<pre>{html.escape(config_text)}</pre>", "config",
                      open_=False),
