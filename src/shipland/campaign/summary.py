@@ -88,8 +88,9 @@ def recovery_outcomes(table: pa.Table) -> dict[str, Any] | None:
     within the precise goals (5 cm and 0.5 m/s relative to the deck), the statistics of the
     time from arrival to touchdown, of the relative vertical speed at contact and of the
     wave-offs; counts among all rows."""
-    if "recovery.wave_offs" not in table.column_names:
-        return None
+    if ("recovery.wave_offs" not in table.column_names
+            or table.column("recovery.wave_offs").null_count == table.num_rows):
+        return None  # a campaign without the manager (its columns are null where known)
     status = np.array(table.column("status").to_pylist(), dtype=object)
     wave_offs = column(table, "recovery.wave_offs")
     landed = status == str(RunStatus.LANDED)
