@@ -1,0 +1,57 @@
+"""The goals of the recovery manager on a reduced campaign of each sea state (slow), on a master
+seed held out of all tuning (:data:`shipland.config.profiles.HELD_OUT_MASTER_SEEDS`).
+
+Goals (of 200 runs, scaled to the runs here with the same share of misses, rounded down):
+no unsafe touchdown in any sea state; landed within 10 minutes of arrival in SS3 200/200, SS4
+198/200, SS5 190/200; of the landings at least 95 % within the precise goals (5 cm, 0.5 m/s
+relative to the deck) in SS3-SS5. SS5 and SS6 fly the RMAX lift ratio (``helicopter.airframe =
+"rmax_lift"``): the paper's 85 N cannot hover in SS5's 25 kn airwake (docs/results.md, "The
+airframe's part"). SS6 is reported against the unsafe-touchdown goal alone.
+
+The default test run has the short one: a campaign of two SS3 runs whose summary carries the
+manager's outcomes."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from shipland.campaign.runner import run_campaign
+from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
+
+RUNS = 10
+MASTER = HELD_OUT_MASTER_SEEDS[0]
+RMAX = {"helicopter.airframe": "rmax_lift"}
+#: Sea state: (overrides, landed within 10 minutes of 200, whether the precise share counts).
+GOALS = {"SS3": ({}, 200, True), "SS4": ({}, 198, True), "SS5": (RMAX, 190, True),
+         "SS6": (RMAX, None, False)}
+
+
+def _campaign(scenario, runs, out, overrides):
+    return run_campaign(scenario, runs, out_dir=out, master_seed=MASTER, workers=0,
+                        progress=False, plots=False,
+                        overrides={"simulation.profile": "improved", **overrides})
+
+
+def test_a_short_campaign_summarises_the_manager_s_outcomes(tmp_path):
+    rec = _campaign("SS3", 2, tmp_path / "c", {"recovery.max_wait_s": 40.0,
+                                               "recovery.final_s": 20.0}).summary["recovery"]
+    assert rec["of"] == 2
+    assert (rec["landed"] + rec["no_safe_window"] + rec["unsafe_touchdown"]
+            + rec["target_lost"] + rec["other"]) == 2
+    assert rec["landed_first_try"] + sum(rec["landed_after_wave_offs"].values()) == rec["landed"]
+    assert rec["unsafe_touchdown"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", list(GOALS))
+def test_a_reduced_campaign_meets_the_goals(scenario, tmp_path):
+    overrides, of_200, precise_counts = GOALS[scenario]
+    rec = _campaign(scenario, RUNS, tmp_path / scenario, overrides).summary["recovery"]
+    assert rec["unsafe_touchdown"] == 0, rec
+    if of_200 is not None:
+        allowed = math.floor(RUNS * (200 - of_200) / 200)
+        assert rec["landed_in_time"] >= RUNS - allowed, rec
+    if precise_counts and rec["landed"]:
+        assert rec["precise"]["count"] >= math.ceil(0.95 * rec["landed"]), rec
