@@ -30,6 +30,7 @@ nav:
   - Paper corrections: paper-corrections.md
   - Profiles and ablation: profiles.md
   - Your own controller: controller.md
+  - The recovery manager: recovery.md
   - Results: results.md
   - File formats: file-formats.md
   - Command line: cli.md
