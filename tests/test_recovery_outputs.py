@@ -124,3 +124,26 @@ def test_the_campaign_report_and_the_printed_summary_show_the_outcomes():
 
 def _fmt(value, unit="", digits=3):
     return "n/a" if value is None else f"{value:.{digits}f}{unit}"
+
+
+def test_the_world_flies_the_manager_as_simulate_does_bit_for_bit(landing):
+    from shipland.sim.world import World
+
+    world = World("SS3", seed=1, overrides=SHORT, rate_hz=5.0)
+    world.reset()
+    while not world.done:
+        world.step()
+    result = world.result()
+    assert result.status == landing.status
+    for name, values in landing.signals.items():
+        np.testing.assert_array_equal(values, result.signals[name], err_msg=name)
+    assert result.metrics["recovery"] == landing.metrics["recovery"]
+
+
+def test_a_controller_of_one_s_own_flies_without_the_manager():
+    from shipland.config import load_scenario
+    from shipland.sim.world import with_recovery_schedule, without_manager
+
+    cfg = without_manager(load_scenario("SS3"))
+    assert not cfg.recovery.enabled
+    assert with_recovery_schedule(cfg).simulation.duration_s == cfg.simulation.duration_s
