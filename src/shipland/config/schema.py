@@ -845,14 +845,18 @@ class ReachabilityRuleConfig(_Model):
                                  "passes (the precise goal's 0.5 m/s, inside the 1.0 m/s "
                                  "limit)")
     inclination_margin_deg: span(0.0, 45.0) = Field(
-        default=1.0, description="the forecast deck inclination about the modelled contact "
-                                 "must stay this far inside touchdown.max_deck_inclination_deg")
+        default=1.5, description="the forecast deck inclination about the modelled contact "
+                                 "must stay this far inside touchdown.max_deck_inclination_deg "
+                                 "(1.0 let 1 of 100 SS5 landings of tuning master seed 3 meet "
+                                 "a deck inclined 3.2 deg, forecast 1.5-2 deg)")
     abort_speed_mps: span(0.0, 20.0, above=True) = Field(
         default=0.8, description="a descent under way is waved off when the modelled "
                                  "touchdown from where it is would meet the deck faster")
     thrust_reserve: Annotated[float, Field(ge=0.0, lt=1.0)] = Field(
-        default=0.05, description="share of the rotor's thrust limit kept out of the envelope "
-                                  "(turbulence, the attitude loop)")
+        default=0.10, description="share of the rotor's thrust limit kept out of the envelope "
+                                  "(turbulence, the attitude loop): the 10 % margin of the "
+                                  "goals (0.05 let 1 of 100 SS4 descents of tuning master seed "
+                                  "3 meet the deck at 1.1 m/s with the thrust at its limit)")
     loop_frequency_radps: span(0.0, 100.0, above=True) = Field(
         default=2.0, description="natural frequency of the model's relative-height loop")
     loop_damping: span(0.0, 10.0, above=True) = 0.9
