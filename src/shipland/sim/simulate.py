@@ -18,19 +18,22 @@ from shipland.jit import compile_notice
 from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
 from shipland.sim.result import RunStatus, SimResult
-from shipland.sim.wiring import Loop, build_loop
+from shipland.sim.wiring import build_loop
 from shipland.sim.world import (  # noqa: F401  (the run's pieces, shared with the World)
     END_REASONS,
+    PauseServer,
     _made_by,
     camera_instant,
     finish_run,
     first_evaluation,
     initial_state,
+    recovery_record,
     resolve_t0,
     run_rule,
+    with_recovery_schedule,
+    without_manager,
 )
 from shipland.vision.camera import HELD_SIZE
-from shipland.vision.camera_block import queue_frame_into
 
 #: Share of the available memory a run may plan to use for its log and noise arrays.
 MEMORY_SHARE = 0.8
@@ -92,6 +95,7 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
         from shipland.control.interface import load_controller, plan_of
 
         plan = plan_of(load_controller(cfg.simulation.controller), cfg)
+        cfg = without_manager(cfg)
     loop = build_loop(cfg, 0.0, False, plan)
     noise = np.zeros((1, HELD_SIZE))
     with compile_notice((loop.module.integrate_from,)):
@@ -145,6 +149,9 @@ def simulate(
     """
     wall_start = _time.perf_counter()
     cfg = load_scenario(scenario, overrides)
+    if controller is not None or cfg.simulation.controller is not None:
+        cfg = without_manager(cfg)  # a controller of one's own decides for itself
+    cfg = with_recovery_schedule(cfg)
     sim = cfg.simulation
     if cfg.camera.perception == "rendered":  # named before anything is computed
         from shipland.metadata import require
@@ -189,11 +196,12 @@ def simulate(
         from shipland.sim.world import _forecast
 
         _fill_forecast(carry.work.controller, *_forecast(cfg, prediction, float(t0_s)))
-    if cfg.camera.perception == "rendered":
-        camera, n_logged, code = _integrate_rendered(cfg, loop, carry, noise, n_steps,
-                                                     keep_frames, log, log_every)
+    pauses = PauseServer(cfg, loop, float(t0_s), keep_frames)
+    if pauses.needed:
+        n_logged, code = _integrate_paused(pauses, carry, noise, n_steps, log, log_every)
     else:
         n_logged, code = loop.integrate(carry, noise, sim.dt_s, n_steps, log, log_every)
+    camera = pauses.camera
     if plan is not None and carry.work.controller.fault[0] > 0.0:
         from shipland.control.interface import ControllerError
 
@@ -202,7 +210,8 @@ def simulate(
                               f"({np.array2string(carry.work.controller.command, precision=4)})"
                               f" at tau = {tau:.3f} s")
     return finish_run(cfg, float(t0_s), t0_source, prediction, log, n_logged, code, camera,
-                      wall_start, None if plan is None else name)
+                      wall_start, None if plan is None else name,
+                      carry.work.recovery if pauses.forecaster is not None else None)
 
 
 def _fill_forecast(work, times: np.ndarray, values: np.ndarray, window: np.ndarray) -> None:
@@ -238,25 +247,21 @@ def _simulate_python(cfg: ScenarioConfig, controller: Any, stop_at_contact: bool
     return result
 
 
-def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, carry, noise: np.ndarray,
-                        n_steps: int, keep_frames: bool, log: np.ndarray, log_every: int):
-    """The run (from ``carry``) with a rendered camera: the compiled loop pauses at every
-    frame's capture (the camera block's update), which :class:`shipland.perception.perception.
-    RenderedCamera` renders and detects, and goes on with it queued for its release. Returns
-    ``(camera, n_logged, code)``."""
-    from shipland.perception.perception import RenderedCamera, perception_params
-
-    camera = RenderedCamera(cfg, perception_params(cfg), keep_frames=keep_frames)
-    dt = cfg.simulation.dt_s
-    latency_s = cfg.camera.latency_s
-    work = carry.work.camera
+def _integrate_paused(pauses: PauseServer, carry, noise: np.ndarray, n_steps: int,
+                     log: np.ndarray, log_every: int) -> tuple[int, int]:
+    """The run (from ``carry``) with its pauses for Python: the compiled loop pauses at a
+    rendered camera's capture, the recovery manager's forecasts and a long run's deck-grid
+    chunks, :class:`~shipland.sim.world.PauseServer` answers each, and the loop goes on.
+    Returns ``(n_logged, code)``."""
+    loop, dt = pauses.loop, pauses.cfg.simulation.dt_s
     while True:
         n_logged, code = loop.integrate(carry, noise, dt, n_steps, log, log_every, True)
         if code != RUN_PAUSED:
-            return camera, n_logged, code
-        k = int(carry.cursor[0])
-        frame = camera.capture(k * dt, camera_instant(loop, carry), work.frame)
-        queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt, latency_s)
+            return n_logged, code
+        if not pauses.serve(carry):  # pragma: no cover - a pause without a Python side here
+            block, _ = loop.paused_update(carry)
+            raise RuntimeError(f"the loop paused at block {block!r}, which simulate does not "
+                               "finish")
 
 
 def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float,

@@ -12,6 +12,7 @@ Order of evaluation (time-only blocks once per distinct time)::
 
     ship -> disturbance -> camera -> feature_filter -> observer -> [latency] -> set_point
          -> translational -> visibility -> attitude -> [wind] -> plant -> contact, log
+         -> [recovery]
 
 The observer's output is formed before the controller, so that a camera's latency can be
 compensated from it before the controller reads the features.
@@ -41,6 +42,7 @@ from shipland.control.attitude_block import ATTITUDE, attitude_params
 from shipland.control.feature_filter_block import FEATURE_FILTER
 from shipland.control.latency_block import LATENCY
 from shipland.control.observer_block import OBSERVER, compensates_latency
+from shipland.control.recovery_block import RECOVERY
 from shipland.control.set_point_block import SET_POINT
 from shipland.control.translational_block import translational_block
 from shipland.control.user_block import CLOCK, ControllerPlan, clock_params, user_params
@@ -66,7 +68,7 @@ STATE_LOG = {
     "d_tau_hat": "attitude.d_tau_hat",
 }
 #: Logged signals some diagrams have no block for, and the value they are logged with then.
-SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0}
+SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0, "recovery_phase": 0.0}
 #: Blocks evaluated in logged evaluations only.
 LOG_ONLY = ("contact", "log")
 #: With a controller of one's own: the state fields logged as they are (the attitude loop's
@@ -118,6 +120,8 @@ def loop_blocks(cfg, plan: ControllerPlan | None = None,
     if wind:
         blocks.append(WIND)
     blocks += [PLANT, CONTACT, LOG] if plan is None else [PLANT, CONTACT, view_block(cfg), LOG]
+    if cfg.recovery.enabled and plan is None:  # held outputs only: the set-point reads its
+        blocks.append(RECOVERY)  # mode before it (a controller of one's own decides itself)
     if clock:
         blocks.append(CLOCK)
     return tuple(blocks)
