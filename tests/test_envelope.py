@@ -273,7 +273,8 @@ def test_rows_are_tagged_run_major_and_the_outputs_written(reference):
     assert reference.cells.num_rows == len(cells)
     assert reference.cells.column("runs").to_pylist() == [RUNS] * len(cells)
     record = json.loads((out / "envelope.json").read_text())
-    assert record["safe_judged_by"] == "envelope" and record["runs_per_cell"] == RUNS
+    judged = "contact.safe" if "contact.safe" in table.column_names else "envelope"
+    assert record["safe_judged_by"] == judged and record["runs_per_cell"] == RUNS
     manifest = json.loads((out / "campaign.json").read_text())
     assert manifest["runs"] == RUNS * len(cells) and manifest["cells"]["runs_per_cell"] == RUNS
 
@@ -411,3 +412,14 @@ def test_report_in_a_browser_opens_the_cell_clicked(reference, tmp_path):
         assert not severe, severe
     finally:
         driver.quit()
+
+
+def test_recovery_columns_null_in_every_row_leave_their_columns_null():
+    cells = make_cells(load_scenario("A", SHORT), Grid((10.0,), (0.0,)))
+    table = _rows(cell=[0, 0], status=["landed", "timeout"],
+                  **{"recovery.wave_offs": pa.array([None, None], pa.int64()),
+                     "recovery.time_to_land_s": pa.array([None, None], pa.float64())})
+    out, judged = cell_statistics(table, cells)
+    row = out.to_pylist()[0]
+    assert row["wave_offs"] is None and row["median_time_to_land_s"] is None
+    assert {"recovery.wave_offs", "recovery.time_to_land_s"} <= set(judged["absent_metrics"])

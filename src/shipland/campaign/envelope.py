@@ -23,7 +23,7 @@ envelope judges the contact from the row's own numbers against :data:`SAFE_TOUCH
 distance from the spot). A precise landing is a safe one within :data:`PRECISE_LANDING` (the
 paper's 5 cm and 0.5 m/s, at any time). Wave-offs and the time to land are the recovery
 manager's (``recovery.wave_offs``, ``recovery.time_to_land_s``): null in a campaign without
-those columns.
+those columns or with them null in every row (runs without the manager).
 """
 
 from __future__ import annotations
@@ -372,8 +372,8 @@ def cell_statistics(table: pa.Table, cells: Sequence[Cell], *, level: float = 0.
     Returns
     -------
     (pyarrow.Table, dict)
-        The table, and what the columns were judged from (``safe_judged_by``, the metrics that
-        were absent so their columns are null).
+        The table, and what the columns were judged from (``safe_judged_by``; the metrics that
+        were absent, no column or null in every row, so that their columns are null).
     """
     safe, judged = safe_touchdowns(table)
     precise = precise_landings(table, safe)
@@ -384,8 +384,8 @@ def cell_statistics(table: pa.Table, cells: Sequence[Cell], *, level: float = 0.
     contact_time = _column(table, "contact.time_s")
     thrust = _column(table, "thrust_margin")
     tilt = _column(table, "tilt_margin_deg")
-    has_recovery = "recovery.wave_offs" in table.column_names
-    has_time = "recovery.time_to_land_s" in table.column_names
+    has_recovery = bool(np.isfinite(wave_offs).any())  # a column of nulls: runs without it
+    has_time = bool(np.isfinite(to_land).any()) or has_recovery
     rows = []
     for k, cell in enumerate(cells):
         mine = cell_of == k
@@ -397,7 +397,8 @@ def cell_statistics(table: pa.Table, cells: Sequence[Cell], *, level: float = 0.
         counts: dict[str, int] = {}
         for s in status[mine]:
             counts[str(s)] = counts.get(str(s), 0) + 1
-        total_wave_offs = (int(np.nansum(wave_offs[mine])) if has_recovery and n else None)
+        total_wave_offs = (int(np.nansum(wave_offs[mine]))
+                           if has_recovery and np.isfinite(wave_offs[mine]).any() else None)
         rows.append({
             "cell": k, **cell.tags, "runs": n, "safe_touchdowns": n_safe,
             "safe_rate": n_safe / n if n else None, "safe_low": safe_low, "safe_high": safe_high,
@@ -413,7 +414,8 @@ def cell_statistics(table: pa.Table, cells: Sequence[Cell], *, level: float = 0.
             "status_counts": ", ".join(f"{s} {c}" for s, c in sorted(counts.items())),
         })
     absent = [name for name in ("recovery.wave_offs", "recovery.time_to_land_s",
-                                "contact.safe") if name not in table.column_names]
+                                "contact.safe") if name not in table.column_names
+              or table.column(name).null_count == table.num_rows]
     return envelope_table(rows), {"safe_judged_by": judged, "absent_metrics": absent}
 
 
