@@ -19,7 +19,8 @@ Steps (each on the same warm machine):
 4. ``dask K``: the same grid on a ``LocalCluster`` of K single-thread worker processes on
    127.0.0.1: landings per second after the first result, and per worker;
 5. ``Scenario A``: a campaign of ``--a-runs`` landings of Scenario A (20 s at 1 ms, the
-   predictor choosing t0, as ``shipland campaign A`` does) in this process: its mean run time.
+   predictor choosing t0, as ``shipland campaign A`` does) in this process, after one landing
+   that loads what a first landing loads: its mean run time.
 
 The projection of the full grid (``--project``, default 13 x 9 cells of 100 landings) is its
 number of landings over the local K-worker rate, and over K times the serial rate (perfect
@@ -148,9 +149,12 @@ def main() -> None:
                 rows[f"dask {args.workers}"] = envelope_rate(
                     f"dask {args.workers}", args.scenario, grid, args.runs, overrides, root,
                     scheduler=cluster.scheduler_address, chunk_size=1)
+        a_overrides = {"simulation.duration_s": 20.0, "simulation.dt_s": 1e-3}
+        warm_loop(load_scenario("A", a_overrides))
+        run_campaign("A", 1, out_dir=root / "A-warm", workers=0, progress=False, plots=False,
+                     overrides=a_overrides)  # what a first landing loads, loaded
         a = run_campaign("A", args.a_runs, out_dir=root / "A", workers=0, progress=False,
-                         plots=False, overrides={"simulation.duration_s": 20.0,
-                                                 "simulation.dt_s": 1e-3})
+                         plots=False, overrides=a_overrides)
         a_run = a.summary["timing"]["mean_run_wall_time_s"]
     out["executors"] = rows
     out["scenario_a_mean_run_s"] = a_run
