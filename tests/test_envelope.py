@@ -423,3 +423,19 @@ def test_recovery_columns_null_in_every_row_leave_their_columns_null():
     row = out.to_pylist()[0]
     assert row["wave_offs"] is None and row["median_time_to_land_s"] is None
     assert {"recovery.wave_offs", "recovery.time_to_land_s"} <= set(judged["absent_metrics"])
+
+
+def test_set_reaches_every_run_and_a_bad_one_is_named_before_any(tmp_path, capsys):
+    from shipland.cli import main
+    from shipland.config.schema import ScenarioConfig
+
+    if "recovery" not in ScenarioConfig.model_fields:
+        pytest.skip("no recovery manager in this shipland")
+    code = main(["envelope", "SS4", "--runs", "1", "--wind-kn", "10", "--from-deg", "0",
+                 "--set", "recovery.max_wait_s=5000", "--out", str(tmp_path / "e")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "recovery.max_wait_s" in err and err.count("\n") == 0
+    assert not (tmp_path / "e" / "campaign.json").exists()
+    cells = make_cells(load_scenario("SS4", {"recovery.max_wait_s": 120.0}), GRID)
+    assert load_scenario(load_scenario("SS4", {"recovery.max_wait_s": 120.0}),
+                         cells[0].overrides).recovery.max_wait_s == 120.0
