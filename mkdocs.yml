@@ -30,7 +30,9 @@ nav:
   - Paper corrections: paper-corrections.md
   - Profiles and ablation: profiles.md
   - Your own controller: controller.md
+  - The recovery manager: recovery.md
   - Results: results.md
+  - The operating envelope: envelope.md
   - File formats: file-formats.md
   - Command line: cli.md
   - Python API: api.md

@@ -12,6 +12,7 @@ Order of evaluation (time-only blocks once per distinct time)::
 
     ship -> disturbance -> camera -> feature_filter -> observer -> [latency] -> set_point
          -> translational -> visibility -> attitude -> [wind] -> plant -> contact, log
+         -> [recovery]
 
 The observer's output is formed before the controller, so that a camera's latency can be
 compensated from it before the controller reads the features.
@@ -38,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from shipland.control.attitude_block import ATTITUDE, attitude_params
+from shipland.control.recovery_block import RECOVERY
 from shipland.control.reference import builtin_controller_blocks
 from shipland.control.user_block import CLOCK, ControllerPlan, clock_params, user_params
 from shipland.dynamics.contact_block import CONTACT
@@ -61,7 +63,7 @@ STATE_LOG = {
     "d_tau_hat": "attitude.d_tau_hat",
 }
 #: Logged signals some diagrams have no block for, and the value they are logged with then.
-SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0}
+SIGNAL_DEFAULTS = {"wind_mps": 0.0, "gust_mps": 0.0, "recovery_phase": 0.0}
 #: Blocks evaluated in logged evaluations only.
 LOG_ONLY = ("contact", "log")
 #: With a controller of one's own: the state fields logged as they are (the attitude loop's
@@ -110,6 +112,8 @@ def loop_blocks(cfg, plan: ControllerPlan | None = None,
     if wind:
         blocks.append(WIND)
     blocks += [PLANT, CONTACT, LOG] if plan is None else [PLANT, CONTACT, view_block(cfg), LOG]
+    if cfg.recovery.enabled and plan is None:  # held outputs only: the set-point reads its
+        blocks.append(RECOVERY)  # mode before it (a controller of one's own decides itself)
     if clock:
         blocks.append(CLOCK)
     return tuple(blocks)

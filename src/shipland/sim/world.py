@@ -37,6 +37,7 @@ from shipland.frames.quaternion import quat_from_euler_zyx
 from shipland.framework.runtime import (
     RUN_COMPLETED,
     RUN_DIVERGED,
+    RUN_NO_SAFE_WINDOW,
     RUN_PAUSED,
     RUN_RAN_AWAY,
     RUN_SPUN_UP,
@@ -123,6 +124,7 @@ class World:
         if self.seed is not None:
             over["simulation.seed"] = int(self.seed)
         cfg = load_scenario(self.scenario, over)
+        cfg = with_recovery_schedule(cfg if self.command_kind is None else without_manager(cfg))
         if cfg.camera.perception == "rendered":
             from shipland.metadata import require
 
@@ -166,12 +168,8 @@ class World:
             self.observation = Observation(work.observation)
         else:
             self.observation = Observation(np.full(OBSERVATION_SIZE, np.nan))
-        self.camera = None
-        if cfg.camera.perception == "rendered":
-            from shipland.perception.perception import RenderedCamera, perception_params
-
-            self.camera = RenderedCamera(cfg, perception_params(cfg),
-                                         keep_frames=self.keep_frames)
+        self.pauses = PauseServer(cfg, loop, self.t0_s, self.keep_frames)
+        self.camera = self.pauses.camera
         self.n_logged = 0
         self.code = None
         self.done = False
@@ -242,15 +240,7 @@ class World:
                 self.code = code
                 self.done = True
                 break
-            block, _ = loop.paused_update(carry)
-            if block == "camera":  # a rendered frame, then on
-                from shipland.vision.camera_block import queue_frame_into
-
-                k = int(carry.cursor[0])
-                work = carry.work.camera
-                frame = self.camera.capture(k * dt, camera_instant(loop, carry), work.frame)
-                queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt,
-                                 self.config.camera.latency_s)
+            if self.pauses.serve(carry):  # a rendered frame, a forecast, a grid chunk: on
                 continue
             break
         if self.plan is None:
@@ -303,9 +293,11 @@ class World:
         """The run's :class:`~shipland.sim.result.SimResult` (status, metrics, signals) as far
         as it has run; ``controller`` names the controller in its metrics."""
         code = self.code if self.code is not None else RUN_COMPLETED
+        work = self.carry.work
         return finish_run(self.config, self.t0_s, self.t0_source, self.prediction,
                           self.log.copy(), self.n_logged, code, self.camera, self.wall_start,
-                          controller or (self.name if self.plan is not None else None))
+                          controller or (self.name if self.plan is not None else None),
+                          work.recovery if hasattr(work, "recovery") else None)
 
 
 def _forecast(cfg, prediction, t0_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -341,6 +333,8 @@ END_REASONS = {
     RUN_TARGET_BEHIND: (RunStatus.TARGET_LOST,
                         f"a target point is at or behind the camera (depth <= "
                         f"{MIN_DEPTH_M * 1e3:g} mm)"),
+    RUN_NO_SAFE_WINDOW: (RunStatus.NO_SAFE_WINDOW, "the recovery manager found no safe "
+                                                   "descent within recovery.max_wait_s"),
 }
 
 
@@ -394,11 +388,15 @@ def first_evaluation(x: np.ndarray, first_noise: np.ndarray, loop: Loop, dt_s: f
 
 
 def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
-    """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
-    predictor (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change
-    ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
+    """Switching time: ``simulation.t0_s`` if set (``fixed``); with the recovery manager the
+    helicopter's arrival, at ``prediction.first_prediction_s`` (``arrival``: the manager
+    forecasts the deck itself from then on); else from the ship-motion predictor
+    (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change ``t0``).
+    Returns ``(t0_s or None, source, prediction or None)``."""
     if cfg.simulation.t0_s is not None:
         return cfg.simulation.t0_s, "fixed", None
+    if cfg.recovery.enabled:
+        return cfg.prediction.first_prediction_s, "arrival", None
     from threadpoolctl import threadpool_limits
 
     from shipland.prediction.schedule import predict_landing_window
@@ -421,9 +419,10 @@ def run_rule(cfg: ScenarioConfig, stop_at_contact: bool | None) -> bool:
 
 def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log: np.ndarray,
                n_logged: int, code: int, camera, wall_start: float,
-               controller: str | None = None) -> SimResult:
+               controller: str | None = None, recovery_work=None) -> SimResult:
     """The :class:`SimResult` of a run from its log (``n_logged`` rows) and end code: status,
-    message and metrics; ``controller`` names a controller of one's own."""
+    message and metrics; ``controller`` names a controller of one's own, ``recovery_work`` is
+    the recovery manager's work record at the run's end (its ``recovery`` metrics)."""
     sim = cfg.simulation
     log_every = sim.log_every_steps
     log = log[:n_logged]
@@ -438,14 +437,23 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
                               cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
                               thrust_max_n=cfg.helicopter.thrust_max_n,
                               max_tilt_deg=cfg.controller.limits.max_tilt_deg)
+    from shipland.sim.metrics import touchdown_verdict
+
+    if metrics["contact"] is not None:
+        metrics["contact"].update(touchdown_verdict(metrics["contact"], cfg.touchdown))
     if code in END_REASONS:
         status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
     elif metrics["contact"] is not None:
-        status = RunStatus.LANDED
         c = metrics["contact"]
-        message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
-                   f"{100 * c['position_error_m']:.1f} cm from the centre")
+        where = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
+                 f"{100 * c['position_error_m']:.1f} cm from the centre, "
+                 f"{c['relative_vertical_speed_mps']:.2f} m/s into it")
+        if c["safe"]:
+            status, message = RunStatus.LANDED, where
+        else:
+            status = RunStatus.UNSAFE_TOUCHDOWN
+            message = f"{where}: beyond the touchdown limits ({c['limits_broken']})"
     elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
         status = RunStatus.CONVERGED
         message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
@@ -471,6 +479,8 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
     }
     if prediction is not None:
         metrics["prediction"] = prediction.to_dict()
+    if recovery_work is not None:
+        metrics["recovery"] = recovery_record(recovery_work, metrics["contact"], signals)
     if camera is not None:
         height = signals["ship_position"][:, 2] - signals["position"][:, 2]
         metrics["perception"] = camera.metrics(signals["time"], height)
@@ -506,3 +516,108 @@ def _made_by() -> dict[str, Any]:
     commit, modified = git_state()
     return {"shipland_version": __version__, "git_commit": commit, "git_tree_modified": modified}
 
+
+def with_recovery_schedule(cfg: ScenarioConfig) -> ScenarioConfig:
+    """A scenario with the recovery manager as its run is made: the landing phase lasts
+    ``recovery.max_wait_s + recovery.final_s``, and it is logged every
+    ``recovery.log_period_s`` where ``simulation.log_period_s`` is unset; without the manager,
+    the scenario as it is."""
+    rec, sim = cfg.recovery, cfg.simulation
+    if not rec.enabled:
+        return cfg
+    update: dict[str, Any] = {"duration_s": rec.max_wait_s + rec.final_s}
+    if sim.log_period_s is None and rec.log_period_s is not None:
+        update["log_period_s"] = rec.log_period_s
+    return cfg.model_copy(update={"simulation": sim.model_copy(update=update)})
+
+
+def without_manager(cfg: ScenarioConfig) -> ScenarioConfig:
+    """A scenario flown by a controller of one's own: the controller makes the recovery
+    manager's decisions itself, so ``recovery.enabled`` is set false (the landing as without
+    the manager)."""
+    if not cfg.recovery.enabled:
+        return cfg
+    return cfg.model_copy(update={"recovery": cfg.recovery.model_copy(update={"enabled": False})})
+
+
+class PauseServer:
+    """The Python side of the loop's pauses: a rendered camera's capture (:class:`shipland.
+    perception.perception.RenderedCamera` renders and detects the frame, queued for its
+    release), the recovery manager's forecasts (:class:`shipland.prediction.forecaster.
+    DeckForecaster` writes the deck's forecast into its work) and the deck grid's next chunk of
+    a long run (:class:`shipland.ship.deck.DeckGridSource`). ``serve`` answers one pause and
+    returns False for a pause it has no side for (the World's clock, a controller's sample)."""
+
+    def __init__(self, cfg: ScenarioConfig, loop: Loop, t0_s: float, keep_frames: bool = False):
+        self.cfg, self.loop, self.t0_s = cfg, loop, float(t0_s)
+        self.camera = self.forecaster = self.grid_source = None
+        if cfg.camera.perception == "rendered":
+            from shipland.perception.perception import RenderedCamera, perception_params
+
+            self.camera = RenderedCamera(cfg, perception_params(cfg), keep_frames=keep_frames)
+        if "recovery" in loop.diagram.index:
+            from shipland.prediction.forecaster import DeckForecaster
+
+            self.forecaster = DeckForecaster(cfg, self.t0_s, cfg.simulation.duration_s)
+
+    @property
+    def needed(self) -> bool:
+        """Whether the loop must run with its pauses (some block pauses for Python)."""
+        return self.camera is not None or self.forecaster is not None or any(
+            u.pauses for b in self.loop.diagram.blocks for u in b.updates)
+
+    def serve(self, carry) -> bool:
+        """Answer the pause the loop is at; False where it is not one of these."""
+        from shipland.vision.camera_block import queue_frame_into
+
+        loop, cfg = self.loop, self.cfg
+        dt = cfg.simulation.dt_s
+        k = int(carry.cursor[0])
+        block, _ = loop.paused_update(carry)
+        if block == "camera" and self.camera is not None:
+            work = carry.work.camera
+            frame = self.camera.capture(k * dt, camera_instant(loop, carry), work.frame)
+            queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt,
+                             cfg.camera.latency_s)
+        elif block == "recovery" and self.forecaster is not None:
+            self.forecaster.fill(carry.work.recovery, k * dt)
+        elif block == "ship":  # the deck grid's next chunk, before the loop reads it
+            from shipland.ship.deck import GRID_CHUNK_S, DeckGridSource
+
+            if self.grid_source is None:
+                self.grid_source = DeckGridSource(cfg, self.t0_s)
+            self.grid_source.fill(loop.params.ship.grid, int(round(k * dt / GRID_CHUNK_S)) + 1)
+        else:
+            return False
+        return True
+
+
+def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray]) -> dict:
+    """``metrics.json``'s ``recovery`` record from the manager's work at the run's end: the
+    wave-offs and their reasons, the descents, the times of its phases (s, from arrival at
+    tau = 0), the time to land (the touchdown's, from arrival; None without one) and the time
+    spent in each phase (s, from the logged phase)."""
+    from shipland.control.recovery_block import ABORT_REASONS, PHASE_NAMES, STATS
+
+    stats = dict(zip(STATS, (float(v) for v in work.stats), strict=True))
+    phase = signals["recovery_phase"]
+    step = float(signals["time"][1] - signals["time"][0]) if phase.size > 1 else 0.0
+    time_in = {f"time_{PHASE_NAMES[p].replace('-', '_')}_s": float(np.count_nonzero(
+        phase[:-1] == p) * step) for p in sorted(PHASE_NAMES) if p}
+    wave_offs = int(stats["wave_offs"])
+    return {
+        "wave_offs": wave_offs,
+        **{f"wave_offs_{reason}": int(v) for reason, v in zip(ABORT_REASONS, work.aborts,
+                                                             strict=True)},
+        "descents": int(stats["descents"]),
+        "forecasts": int(stats["forecasts"]),
+        "time_to_station_s": stats["first_station_s"],
+        "time_to_wait_s": stats["first_wait_s"],
+        "last_descent_s": stats["last_descent_s"],
+        "time_to_land_s": None if contact is None else contact["time_s"],
+        "first_try": bool(contact is not None and wave_offs == 0),
+        "judged_touchdown_s": float(work.judged[0]),
+        "judged_speed_mps": float(work.judged[1]),
+        "judged_inclination_deg": float(work.judged[2]),
+        **time_in,
+    }
