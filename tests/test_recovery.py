@@ -197,6 +197,7 @@ def test_the_relative_speed_at_contact_includes_the_deck_s_rotation():
     ({"helicopter.airframe": "rmax_lift", "helicopter.thrust_max_n": 85.0},
      "helicopter.thrust_max_n"),
     ({"recovery.rate_hz": 0.0}, "recovery.rate_hz"),
+    ({"recovery.reachability.late_margin_s": -1.0}, "recovery.reachability.late_margin_s"),
 ])
 def test_a_bad_recovery_setting_is_one_line_naming_its_field(overrides, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")) as info:

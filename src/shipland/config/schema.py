@@ -865,6 +865,13 @@ class ReachabilityRuleConfig(_Model):
                                  "this long before and after the modelled contact (half of it "
                                  "for a wave-off's test): the model's contact time is within "
                                  "0.4 s of the loop's (one standard deviation, tuning seeds)")
+    late_margin_s: span(0.0, 10.0) = Field(
+        default=3.0, description="before a descent, the forecast deck inclination must also "
+                                 "stay inside its limit this long after the modelled contact "
+                                 "(timing_margin_s before it): the gated descent's last "
+                                 "centimetres can take longer than the model's (1 s let 2 of "
+                                 "100 SS4 and 2 of 100 SS5 landings of tuning master seed 5 "
+                                 "meet a deck beyond 3 deg; 3 s: 1 and 0)")
     window_s: span(0.0, 60.0, above=True) = Field(
         default=12.0, description="the forecast window the modelled contact must fall in (s)")
 

@@ -106,6 +106,7 @@ class RecoveryParams(NamedTuple):
     loop_frequency_radps: float
     loop_damping: float
     timing_margin_s: float
+    late_margin_s: float
     rate_gain: float
     rate_min_mps: float
     rate_max_mps: float
@@ -163,6 +164,7 @@ def recovery_params(cfg, context: RunContext) -> RecoveryParams:
         loop_frequency_radps=r.reachability.loop_frequency_radps,
         loop_damping=r.reachability.loop_damping,
         timing_margin_s=r.reachability.timing_margin_s,
+        late_margin_s=r.reachability.late_margin_s,
         rate_gain=d.rate_gain, rate_min_mps=d.rate_min_mps, rate_max_mps=d.rate_max_mps,
         overshoot_m=d.overshoot_m, thrust_per_mass_mps2=heli.thrust_max_n / heli.mass_kg,
         thrust_max_n=heli.thrust_max_n, gravity_mps2=heli.gravity_mps2,
@@ -216,17 +218,18 @@ def _rule_passes(tau, height, rate_up, reference, params, work) -> bool:
     if not _touchdown_ahead(tau, height, rate_up, reference, params, work):
         return False
     return (work.prediction[1] <= params.touchdown_speed_mps
-            and _inclination_near(tau, params.timing_margin_s, params, work)
-            <= params.inclination_limit_deg)
+            and _inclination_near(tau, params.timing_margin_s, params.late_margin_s, params,
+                                  work) <= params.inclination_limit_deg)
 
 
 @inline_kernel
-def _inclination_near(tau, margin_s, params, work) -> float:
-    """The largest forecast deck inclination (deg) within ``margin_s`` of the modelled
-    touchdown (``work.prediction``, from ``tau``), which it also writes there."""
+def _inclination_near(tau, early_s, late_s, params, work) -> float:
+    """The largest forecast deck inclination (deg) from ``early_s`` before the modelled
+    touchdown (``work.prediction``, from ``tau``) to ``late_s`` after it, which it also writes
+    there."""
     t_c = tau + work.prediction[0]
-    worst = deck_inclination_max(work.fc, work.fc_start[0], params.fc_dt_s, t_c - margin_s,
-                                 t_c + margin_s)
+    worst = deck_inclination_max(work.fc, work.fc_start[0], params.fc_dt_s, t_c - early_s,
+                                 t_c + late_s)
     work.prediction[2] = worst
     return worst
 
@@ -305,7 +308,8 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
             elif math.isfinite(work.fc_start[0]) and _touchdown_ahead(
                     tau, height, rate_up, reference, params, work) and (
                     work.prediction[1] > params.abort_speed_mps
-                    or _inclination_near(tau, 0.5 * params.timing_margin_s, params, work)
+                    or _inclination_near(tau, 0.5 * params.timing_margin_s,
+                                         0.5 * params.timing_margin_s, params, work)
                     > params.inclination_abort_deg):
                 reason = 0
             if reason >= 0:
