@@ -24,9 +24,13 @@ def test_builtin_scenarios_differ_where_the_paper_says():
     assert a.controller == b.controller and a.camera == b.camera
 
 
-def test_schema_defaults_are_scenario_a():
-    assert ScenarioConfig().model_dump(exclude={"name", "description"}) == load_scenario(
-        "A").model_dump(exclude={"name", "description"})
+def test_schema_defaults_are_scenario_a_but_for_the_flight_deck():
+    """The schema's flight deck is a frigate's; A's is one no landing reaches the edge of."""
+    schema, a = ScenarioConfig(), load_scenario("A")
+    skip = {"name": True, "description": True, "ship": {"flight_deck"}}
+    assert schema.model_dump(exclude=skip) == a.model_dump(exclude=skip)
+    assert (schema.ship.flight_deck.length_m, schema.ship.flight_deck.width_m) == (20.0, 14.0)
+    assert (a.ship.flight_deck.length_m, a.ship.flight_deck.width_m) == (250.0, 250.0)
 
 
 def test_override_parsing():

@@ -70,12 +70,14 @@ _FLOAT_METRICS = (
     *(f"{k}_{c}" for k in ("landing_point_10s_m", "d_hat_rmse_after_3s", "d_rms_after_3s",
                            "v_hat_rmse_after_1s") for c in "xyz"),
     *(f"contact_{k}" for k in ("time_s", "position_error_m", "vertical_speed_mps",
-                               "horizontal_speed_mps", "deck_roll_deg", "deck_pitch_deg")),
+                               "horizontal_speed_mps", "deck_roll_deg", "deck_pitch_deg",
+                               "deck_x_m", "deck_y_m")),
 )
 #: Types of the columns that may be null in a whole batch (failed runs, runs without contact).
 KNOWN_TYPES: dict[str, pa.DataType] = {
     "index": pa.int64(), "seed_entropy": pa.int64(), "noise_seed": pa.int64(),
     "seed": pa.int64(), "visibility": pa.bool_(), "contact": pa.bool_(),
+    "contact_on_deck": pa.bool_(),
     **{f"perception_{k}": pa.int64() for k in ("frames", "loss_episodes", "wave_offs")},
     "barrier_at_start_admissible": pa.bool_(),
     **{k: pa.string() for k in ("status", "message", "error", "scenario", "t0_source", "profile",

@@ -285,6 +285,38 @@ class RecordedShipConfig(_Model):
     grid_rate_hz: Annotated[float, Field(ge=10, le=10000)] = 100.0
 
 
+class FlightDeckConfig(_Model):
+    """The flight deck's outline: a rectangle in the deck plane (deck axes: x forward, y to
+    starboard) with the landing spot, the target's centre, on it. Gear that crosses the deck's
+    plane outside it has met the water or the ship's structure beyond the deck (``missed_deck``);
+    the rendered camera's deck covers the same outline, the sea lies beyond it. The default is a
+    frigate's deck (about 20 m x 14 m, the beam) with the spot at its centre."""
+
+    length_m: Annotated[float, Field(gt=0, le=1000)] = Field(
+        default=20.0, description="along the deck's x axis (fore and aft)")
+    width_m: Annotated[float, Field(gt=0, le=1000)] = Field(
+        default=14.0, description="along the deck's y axis (athwartships)")
+    spot_m: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(
+        default=[0.0, 0.0], description="the landing spot from the outline's centre, deck axes "
+                                        "[forward, starboard] (m)")
+
+    @model_validator(mode="after")
+    def _spot_on_deck(self) -> FlightDeckConfig:
+        x, y = self.spot_m
+        if not (abs(x) < 0.5 * self.length_m and abs(y) < 0.5 * self.width_m):
+            raise ValueError(f"spot_m: the spot must lie on the deck, within "
+                             f"+-{0.5 * self.length_m:g} m fore and aft and "
+                             f"+-{0.5 * self.width_m:g} m athwartships of its centre (got "
+                             f"{self.spot_m})")
+        return self
+
+    def bounds_from_spot_m(self) -> tuple[float, float, float, float]:
+        """The outline as ``(x_min, x_max, y_min, y_max)`` (m) in deck axes from the spot."""
+        x, y = self.spot_m
+        half_l, half_w = 0.5 * self.length_m, 0.5 * self.width_m
+        return (-half_l - x, half_l - x, -half_w - y, half_w - y)
+
+
 class ShipConfig(_Model):
     """Ship motion: ``sinusoids`` (Section V: drift plus sums of sines; roll and pitch in absolute
     time), ``spectral`` (wave spectra and the ship's RAOs, ``spectral``) or ``recorded`` (deck
@@ -306,6 +338,7 @@ class ShipConfig(_Model):
     yaw: Literal["bearing", "zero"] = Field(
         default="bearing", description="bearing: psi_s = atan2(y_s, x_s) as printed"
     )
+    flight_deck: FlightDeckConfig = FlightDeckConfig()
 
     @model_validator(mode="after")
     def _recorded_needs_a_file(self) -> ShipConfig:

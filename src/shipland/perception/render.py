@@ -30,8 +30,10 @@ Rendering (:class:`FrameRenderer`)
    about a pixel on the image (a mip-map: no aliasing far away, sharp edges near). The patch is
    warped only into the bounding box of its projection and composited with
    ``BORDER_TRANSPARENT``.
-2. Pixels whose ray misses the deck plane in front of the camera (above the horizon) are filled
-   with the sky level; a camera below the deck plane sees a dark frame.
+2. With a flight deck outline, the sea, then the outline in deck grey (its part at least
+   :data:`_NEAR_DEPTH` in front of the camera), then the texture over it. Pixels whose ray
+   misses the deck plane in front of the camera (above the horizon) are filled with the sky
+   level; a camera below the deck plane sees a dark frame.
 3. A distorting lens (``k1``, ``k2``) resamples this undistorted canvas with :func:`cv2.remap`
    (maps precomputed in the :class:`~shipland.perception.sensor.SensorModel`).
 4. Motion blur: the image is convolved with a line of length ``|d|`` along ``d`` (px), the image
@@ -132,7 +134,11 @@ class MarkerBoard:
       with no corrected bits (``tests/test_vision_render.py`` checks it). The big marker's white
       around it is the nested marker's quiet zone (``(2 - nested_cells) / 2`` big cells).
     * Deck: a square texture of half extent ``deck_half_extent_m``, grey with low-contrast noise,
-      a touchdown circle (radius ``10 h``) and a centreline along deck x; the sea beyond.
+      a touchdown circle (radius ``10 h``) and a centreline along deck x. With a flight deck
+      outline (``deck_outline_m``, ``ship.flight_deck``) the deck is that rectangle: the
+      texture within it, plain deck grey where the outline reaches beyond the texture, and the
+      sea outside the outline (texels beyond it are sea). Without one, the sea lies beyond the
+      texture.
 
     Textures: uint8 pyramids (:func:`cv2.pyrDown`), level 0 with ``texels_per_cell`` texels per
     big cell for the patch (quiet zone and markers) and ``deck_texel_m`` for the deck. Texture
@@ -150,6 +156,8 @@ class MarkerBoard:
         Level-0 texel sizes (m).
     patch_half_extent_m, deck_half_extent_m : float
         Half extents of the square textures (m).
+    deck_outline_m : tuple of float or None
+        The flight deck ``(x_min, x_max, y_min, y_max)`` (m, deck axes from the landing point).
     """
 
     half_side_m: float
@@ -162,13 +170,16 @@ class MarkerBoard:
     deck_levels: tuple[np.ndarray, ...]
     deck_texel_m: float
     deck_half_extent_m: float
+    deck_outline_m: tuple[float, float, float, float] | None = None
 
     @classmethod
     def create(cls, half_side_m: float = 0.1, *, big_id: int = DEFAULT_BIG_ID,
                nested_id: int = DEFAULT_NESTED_ID, nested_cells: float = 1.25,
                quiet_cells: int = 2, texels_per_cell: int = 64,
                deck_half_extent_m: float = 6.0, deck_texel_m: float = 0.01,
-               seed: int = 0) -> MarkerBoard:
+               seed: int = 0,
+               deck_outline_m: tuple[float, float, float, float] | None = None
+               ) -> MarkerBoard:
         """Build the textures.
 
         Parameters
@@ -188,6 +199,10 @@ class MarkerBoard:
             Deck texture half extent and texel size (m).
         seed : int
             Seed of the deck texture.
+        deck_outline_m : tuple of float, optional
+            The flight deck ``(x_min, x_max, y_min, y_max)`` (m, deck axes from the landing
+            point, :meth:`shipland.config.schema.FlightDeckConfig.bounds_from_spot_m`); it must
+            hold the marker patch.
         """
         cv2 = import_cv2()
         if half_side_m <= 0.0:
@@ -220,13 +235,22 @@ class MarkerBoard:
         # under a pixel (without it, close-up edges were rendered 0.1 px off, with it 0.04 px)
         patch = cv2.GaussianBlur(patch, (0, 0), 1.0)
         cell_m = half_side_m / 4.0
+        patch_half_extent_m = 0.5 * (MARKER_CELLS + 2 * quiet_cells) * cell_m
         deck = _deck_texture(half_side_m, deck_half_extent_m, deck_texel_m, seed)
+        if deck_outline_m is not None:
+            outline = tuple(float(v) for v in deck_outline_m)
+            x_min, x_max, y_min, y_max = outline
+            e = patch_half_extent_m
+            if not (x_min <= -e and x_max >= e and y_min <= -e and y_max >= e):
+                raise ValueError(f"deck_outline_m: the deck must hold the marker and its quiet "
+                                 f"zone, +-{e:g} m about the landing point (got {outline})")
+            deck_outline_m = outline
+            _sea_beyond(deck, outline, deck_half_extent_m, deck_texel_m)
         return cls(half_side_m=half_side_m, nested_half_side_m=0.5 * nested_cells * cell_m,
                    big_id=big_id, nested_id=nested_id, patch_levels=_pyramid(patch),
-                   patch_texel_m=cell_m / t,
-                   patch_half_extent_m=0.5 * (MARKER_CELLS + 2 * quiet_cells) * cell_m,
+                   patch_texel_m=cell_m / t, patch_half_extent_m=patch_half_extent_m,
                    deck_levels=_pyramid(deck), deck_texel_m=deck_texel_m,
-                   deck_half_extent_m=deck_half_extent_m)
+                   deck_half_extent_m=deck_half_extent_m, deck_outline_m=deck_outline_m)
 
     def texture_to_deck(self, which: str, level: int) -> np.ndarray:
         """Matrix (3, 3) from homogeneous texture pixels ``(col, row, 1)`` of a pyramid level to
@@ -276,6 +300,18 @@ def _deck_texture(half_side_m: float, half_extent_m: float, texel_m: float,
     for x0, x1 in ((gap, half_extent_m), (-half_extent_m, -gap)):
         cv2.line(deck, (px(x0), px(0.0)), (px(x1), px(0.0)), PAINT, width, cv2.LINE_AA, shift)
     return deck
+
+
+def _sea_beyond(deck: np.ndarray, outline: tuple[float, float, float, float],
+                half_extent_m: float, texel_m: float) -> None:
+    """Set the texels of ``deck`` (columns along deck x, rows along deck y) whose centres lie
+    outside the outline to the sea's grey, in place."""
+    x_min, x_max, y_min, y_max = outline
+    centres = (np.arange(deck.shape[0]) + 0.5) * texel_m - half_extent_m
+    off_x = (centres < x_min) | (centres > x_max)
+    off_y = (centres < y_min) | (centres > y_max)
+    deck[:, off_x] = SEA
+    deck[off_y, :] = SEA
 
 
 # --- geometry -----------------------------------------------------------------------------------
@@ -577,10 +613,8 @@ class FrameRenderer:
             h_half = to_half @ h_plane
             lv = _mip_level(h_half @ board.texture_to_deck("deck", 0), self._deck_centre,
                             len(board.deck_levels), self.texel_px)
-            half = cv2.warpPerspective(board.deck_levels[lv],
-                                       h_half @ board.texture_to_deck("deck", lv), (hw, hh),
-                                       flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                                       borderValue=SEA)
+            half = self._warp_deck(cv2, board.deck_levels[lv],
+                                   h_half @ board.texture_to_deck("deck", lv), h_half, hw, hh)
             if 2 * hw == w and 2 * hh == h:
                 cv2.resize(half, (w, h), dst=canvas, interpolation=cv2.INTER_LINEAR)
             else:  # odd size: upsample to even, keep the top-left part (same pixel centres)
@@ -589,9 +623,27 @@ class FrameRenderer:
             return
         lv = _mip_level(h_plane @ board.texture_to_deck("deck", 0), self._deck_centre,
                         len(board.deck_levels), self.texel_px)
-        cv2.warpPerspective(board.deck_levels[lv], h_plane @ board.texture_to_deck("deck", lv),
-                            (w, h), dst=canvas, flags=cv2.INTER_LINEAR,
-                            borderMode=cv2.BORDER_CONSTANT, borderValue=SEA)
+        canvas[:] = self._warp_deck(cv2, board.deck_levels[lv],
+                                    h_plane @ board.texture_to_deck("deck", lv), h_plane, w, h)
+
+    def _warp_deck(self, cv2, texture: np.ndarray, h_tex: np.ndarray, h_deck: np.ndarray,
+                   w: int, h: int) -> np.ndarray:
+        """The deck of ``w`` x ``h`` px: the texture through ``h_tex`` (texture to image), the
+        sea beyond it; with an outline (``board.deck_outline_m``), first the sea, then the
+        outline in deck grey through ``h_deck`` (deck metres to image), then the texture over
+        it."""
+        outline = self.board.deck_outline_m
+        if outline is None:
+            return cv2.warpPerspective(texture, h_tex, (w, h), flags=cv2.INTER_LINEAR,
+                                       borderMode=cv2.BORDER_CONSTANT, borderValue=SEA)
+        out = np.full((h, w), SEA, np.uint8)
+        polygon = _outline_in_image(outline, h_deck, w, h)
+        if polygon is not None:
+            cv2.fillConvexPoly(out, np.round(polygon * 16.0).astype(np.int32), DECK_GREY,
+                               cv2.LINE_AA, 4)
+        cv2.warpPerspective(texture, h_tex, (w, h), dst=out, flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_TRANSPARENT)
+        return out
 
     def _fill_sky(self, cv2, canvas: np.ndarray, n_c: np.ndarray) -> None:
         """Fill the pixels whose rays do not meet the deck plane in front of the camera.
@@ -609,6 +661,32 @@ class FrameRenderer:
         if len(sky) >= 3:
             pts = np.round(np.array(sky) * 16.0).astype(np.int32)
             cv2.fillConvexPoly(canvas, pts, SKY, cv2.LINE_8, 4)
+
+
+#: Nearest depth (m, in the deck homography's units) of the deck outline drawn: the part of
+#: the deck nearer the camera's plane is cut off (it projects far beyond any image).
+_NEAR_DEPTH = 0.05
+
+
+def _outline_in_image(outline: tuple[float, float, float, float], h_deck: np.ndarray, w: int,
+                      h: int) -> np.ndarray | None:
+    """Image polygon (k, 2) of the deck outline ``(x_min, x_max, y_min, y_max)`` through the
+    homography ``h_deck`` (deck metres to pixels, third row: the depth): its part at least
+    :data:`_NEAR_DEPTH` in front of the camera, clipped to a box of three images around the
+    image (convex, so one fill draws it); ``None`` when none of it is there."""
+    x_min, x_max, y_min, y_max = outline
+    poly = [(x_min, y_min), (x_max, y_min), (x_max, y_max), (x_min, y_max)]
+    depth = h_deck[2]
+    poly = _clip_half_plane(poly, np.array([-depth[0], -depth[1], _NEAR_DEPTH - depth[2]]))
+    if len(poly) < 3:
+        return None
+    pts = np.array([[x, y, 1.0] for x, y in poly]) @ h_deck.T
+    image = [(float(px / pz), float(py / pz)) for px, py, pz in pts]
+    for g in ((-1.0, 0.0, -w), (1.0, 0.0, -2.0 * w), (0.0, -1.0, -h), (0.0, 1.0, -2.0 * h)):
+        image = _clip_half_plane(image, np.array(g))  # x >= -w, x <= 2 w, y >= -h, y <= 2 h
+        if len(image) < 3:
+            return None
+    return np.array(image)
 
 
 def _covers(quad: np.ndarray, w: int, h: int) -> bool:

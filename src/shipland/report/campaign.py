@@ -17,7 +17,8 @@ from shipland.config.dotted import nested
 from shipland.report.data import histogram, series
 
 #: How bad each status is, worst first (the order of the worst-runs list).
-SEVERITY = ("failed", "diverged", "target_lost", "no_window", "timeout", "converged", "landed")
+SEVERITY = ("failed", "diverged", "missed_deck", "target_lost", "no_window", "timeout",
+            "converged", "landed")
 #: Runs listed with their replay command.
 WORST_RUNS = 5
 #: Captions of the four histograms (their dashed lines).

@@ -44,13 +44,18 @@ def _value_at(signal: np.ndarray, time: np.ndarray, at_s: float):
 
 
 def contact_record(time, gear_height, position, velocity, ship_position, ship_velocity,
-                   ship_euler, quaternion, desired_depth_m) -> dict | None:
+                   ship_euler, quaternion, desired_depth_m,
+                   deck_bounds_m: tuple[float, float, float, float] | None = None
+                   ) -> dict | None:
     """First touchdown: the landing gear (``z*`` below the camera along the body axis) meets the
     deck plane. Linear interpolation between the two logged steps that bracket it.
 
     Returns ``None`` without contact, else time (s), position error from the deck centre in the
     deck plane (m), relative speed of the gear to the deck centre along the deck normal and across
-    it (m/s), and the deck roll and pitch (deg).
+    it (m/s), the deck roll and pitch (deg), the gear's position from the spot in deck axes
+    (``deck_x_m`` forward, ``deck_y_m`` to starboard, m) and, with ``deck_bounds_m`` (the flight
+    deck's outline ``(x_min, x_max, y_min, y_max)`` from the spot, m, deck axes), ``on_deck``:
+    whether the gear met the plane within the outline (``None`` without an outline).
     """
     k = first_touchdown(gear_height)
     if k is None:
@@ -62,7 +67,8 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         return a[k] + frac * (a[k + 1] - a[k])
 
     roll, pitch, yaw = at(ship_euler)
-    normal = rotation_zyx(yaw, pitch, roll)[:, 2]  # deck normal R_ship e3
+    deck_axes = rotation_zyx(yaw, pitch, roll)
+    normal = deck_axes[:, 2]  # deck normal R_ship e3
     body_z = np.array([body_z_axis(quaternion[k]), body_z_axis(quaternion[k + 1])])
     gear = at(position) + desired_depth_m * (body_z[0] + frac * (body_z[1] - body_z[0]))
     offset = gear - at(ship_position)
@@ -70,6 +76,11 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
     rel_v = at(velocity) - at(ship_velocity)
     v_normal = float(rel_v @ normal)
     v_tangent = rel_v - v_normal * normal
+    deck_x, deck_y = float(offset @ deck_axes[:, 0]), float(offset @ deck_axes[:, 1])
+    on_deck = None
+    if deck_bounds_m is not None:
+        x_min, x_max, y_min, y_max = deck_bounds_m
+        on_deck = bool(x_min <= deck_x <= x_max and y_min <= deck_y <= y_max)
     return {
         "time_s": float(at(time)),
         "position_error_m": float(np.linalg.norm(in_plane)),
@@ -77,6 +88,9 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         "horizontal_speed_mps": float(np.linalg.norm(v_tangent)),
         "deck_roll_deg": math.degrees(roll),
         "deck_pitch_deg": math.degrees(pitch),
+        "deck_x_m": deck_x,
+        "deck_y_m": deck_y,
+        "on_deck": on_deck,
     }
 
 
@@ -133,7 +147,8 @@ def command_tilt_deg(u_applied: np.ndarray) -> float:
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
                     desired_depth_m: float, barrier_k1: float = 10.0,
                     focal_length_m: float | None = None, thrust_max_n: float | None = None,
-                    max_tilt_deg: float | None = None) -> dict:
+                    max_tilt_deg: float | None = None,
+                    deck_bounds_m: tuple[float, float, float, float] | None = None) -> dict:
     """Metrics of docs/paper-corrections.md §12 from the logged signals of one run.
 
     Parameters
@@ -156,6 +171,9 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         The rotor's thrust limit (N) and the tilt limit of the command (deg): the margins
         ``thrust_margin`` (``1 - peak demand / limit``) and ``tilt_margin_deg`` (the limit less
         ``peak_tilt_deg``, the largest angle of the passed-on ``U_con`` from the vertical).
+    deck_bounds_m : tuple of float, optional
+        The flight deck's outline ``(x_min, x_max, y_min, y_max)`` from the spot (m, deck axes;
+        ``ship.flight_deck``): the contact record says whether the gear met the deck within it.
     """
     time = signals["time"]
     err = signals["feature_error"]
@@ -169,7 +187,7 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     contact = contact_record(time, signals["gear_height"], signals["position"],
                              signals["velocity"], signals["ship_position"],
                              signals["ship_velocity"], signals["ship_euler"],
-                             signals["quaternion"], desired_depth_m)
+                             signals["quaternion"], desired_depth_m, deck_bounds_m)
     return {
         "time_to_5cm_s": float(time[inside[0]]) if inside.size else None,
         "error_at_10s_m": float(np.linalg.norm(at10)) if at10 is not None else None,

@@ -20,7 +20,8 @@ if TYPE_CHECKING:
 class RunStatus(enum.StrEnum):
     """How a run ended (docs/paper-corrections.md §12)."""
 
-    LANDED = "landed"  # the landing gear met the deck
+    LANDED = "landed"  # the landing gear met the deck within its outline
+    MISSED_DECK = "missed_deck"  # the gear crossed the deck's plane outside the flight deck
     CONVERGED = "converged"  # within 5 cm of q_d at the end, without contact
     TIMEOUT = "timeout"  # neither, when the time ran out
     TARGET_LOST = "target_lost"  # a target point left the camera's view (or went behind it)

@@ -230,15 +230,22 @@ def simulate(
                               cfg.camera.desired_depth_m, cfg.controller.safety.k1,
                               cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
                               thrust_max_n=cfg.helicopter.thrust_max_n,
-                              max_tilt_deg=cfg.controller.limits.max_tilt_deg)
+                              max_tilt_deg=cfg.controller.limits.max_tilt_deg,
+                              deck_bounds_m=cfg.ship.flight_deck.bounds_from_spot_m())
     if code in END_REASONS:
         status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
-    elif metrics["contact"] is not None:
+    elif metrics["contact"] is not None and metrics["contact"]["on_deck"]:
         status = RunStatus.LANDED
         c = metrics["contact"]
         message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
                    f"{100 * c['position_error_m']:.1f} cm from the centre")
+    elif metrics["contact"] is not None:
+        status = RunStatus.MISSED_DECK
+        c = metrics["contact"]
+        message = (f"gear crossed the deck's plane off the flight deck at tau = "
+                   f"{c['time_s']:.3f} s, {c['deck_x_m']:.2f} m forward and {c['deck_y_m']:.2f} m "
+                   f"to starboard of the spot (ship.flight_deck)")
     elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
         status = RunStatus.CONVERGED
         message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
