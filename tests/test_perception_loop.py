@@ -217,7 +217,8 @@ def test_a_rendered_run_writes_its_contact_sheet(tmp_path):
 def test_a_rendered_camera_with_50_ms_latency_lands_as_the_ideal_camera(scenario, t0):
     """30 Hz and 50 ms on what the detector finds: with the latency compensated the touchdown is
     within a centimetre and a half second of the ideal camera's at every step (A: 2.7 against
-    2.5 cm); uncompensated it lands 21-24 cm off (h < 0 on the way)."""
+    2.5 cm); uncompensated it misses the touchdown goals (h < 0 on the way, the target lost:
+    in A it waves off and times out, in B it lands decimetres off)."""
     pytest.importorskip("cv2")
     base = {**IN_VIEW, "simulation.t0_s": t0}
     del base["camera.frame_rate_hz"], base["camera.latency_s"]
@@ -231,4 +232,6 @@ def test_a_rendered_camera_with_50_ms_latency_lands_as_the_ideal_camera(scenario
     assert abs(a["position_error_m"] - b["position_error_m"]) < 0.01
     assert b["position_error_m"] < 0.05 and abs(b["vertical_speed_mps"]) < 0.5
     assert abs(a["time_s"] - b["time_s"]) < 0.5
-    assert uncompensated.metrics["contact"]["position_error_m"] > 0.1
+    contact = uncompensated.metrics["contact"]
+    assert uncompensated.metrics["time_h_negative_s"] > 0.0
+    assert contact is None or contact["position_error_m"] > 0.05

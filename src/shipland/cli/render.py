@@ -66,15 +66,20 @@ def frame_at(cfg, row: dict) -> tuple[np.ndarray, object, np.ndarray]:
     """The rendered frame of the logged ``row`` (signals of one instant), the detection in it
     (or None) and the true pixel corners. The pixel noise comes from the run's seed."""
     from shipland.perception.detect import MarkerDetector
-    from shipland.perception.perception import camera_pose, sensor_from_config, vision_stream
-    from shipland.perception.render import FrameRenderer, MarkerBoard, true_corners_px
+    from shipland.perception.perception import (
+        board_from_config,
+        camera_pose,
+        sensor_from_config,
+        vision_stream,
+    )
+    from shipland.perception.render import FrameRenderer, true_corners_px
     from shipland.ship.motion import deck_points_into, deck_rotation_into
     from shipland.sim.params import build_params
 
     params = build_params(cfg, cfg.simulation.t0_s)
     rc = cfg.camera.rendered
-    sensor = sensor_from_config(rc, exposure_s=0.0)  # one instant: no motion to blur
-    board = MarkerBoard.create(cfg.target.half_side_m)
+    sensor = sensor_from_config(cfg.camera, exposure_s=0.0)  # one instant: no motion to blur
+    board = board_from_config(cfg)
     r_ship = np.empty((3, 3))
     roll, pitch, yaw = (float(v) for v in row["ship_euler"])
     deck_rotation_into(roll, pitch, yaw, r_ship)

@@ -25,6 +25,8 @@ NonNegativeFloat = Annotated[float, Field(ge=0)]
 
 NoiseMode = Literal["paper", "centered", "none"]
 Profile = Literal["paper", "improved"]
+#: Largest side (px) of a rendered image.
+MAX_IMAGE_PX = 4096
 #: Seeds are stored in int64 table columns (campaign rows, Parquet).
 MAX_SEED = 2**63 - 1
 
@@ -108,16 +110,26 @@ class RenderedCameraConfig(_Model):
     ``shipland/perception/perception.py``): the sensor, the marker board, the detector's gates and
     what the loop does when it loses the target."""
 
-    width_px: Annotated[int, Field(ge=64, le=4096)] = 640
-    height_px: Annotated[int, Field(ge=48, le=4096)] = 480
+    width_px: Annotated[int, Field(ge=64, le=MAX_IMAGE_PX)] = Field(
+        default=640, description="the gimbal camera's sensor (a body-fixed camera's image is "
+                                 "its field of view at focal_length_px)")
+    height_px: Annotated[int, Field(ge=48, le=MAX_IMAGE_PX)] = 480
     horizontal_fov_deg: Annotated[float, Field(gt=5.0, lt=170.0)] = 70.0
+    focal_length_px: Annotated[float, Field(gt=0.0, le=10000.0)] | None = Field(
+        default=None, description="the lens's focal length in pixels (null: from width_px and "
+                                  "horizontal_fov_deg, 457 px). A body-fixed camera's image is "
+                                  "the field of view its visibility filter keeps the target in "
+                                  "(camera.fov_shape: the circle camera.fov_radius_m, or the "
+                                  "rectangle camera.fov_half_widths_m, at "
+                                  "camera.focal_length_m) at this focal length")
     k1: Annotated[float, Field(ge=-1.0, le=1.0)] = Field(default=0.0, description="radial "
                                                          "distortion r^2 coefficient")
     k2: Annotated[float, Field(ge=-1.0, le=1.0)] = Field(default=0.0, description="radial "
                                                          "distortion r^4 coefficient")
-    exposure_s: Annotated[float, Field(ge=0.0, le=0.1)] = Field(
-        default=0.004, description="exposure time: motion blur of the body's and the deck's "
-                                   "motion during it")
+    exposure_s: Annotated[float, Field(ge=0.0, le=0.1)] | None = Field(
+        default=None, description="exposure time: motion blur of the camera's and the deck's "
+                                  "motion during it (null: 4 ms for the gimbal, 1 ms for a "
+                                  "body-fixed camera, which turns with the body)")
     pixel_noise: Annotated[float, Field(ge=0.0, le=50.0)] = Field(
         default=2.0, description="standard deviation of the pixel noise (grey levels of 255)")
     edge_margin_px: Annotated[float, Field(ge=0.0, le=50.0)] = Field(
@@ -141,6 +153,20 @@ class RenderedCameraConfig(_Model):
         default=1.0, description="after blind frames, the time over which the features hand "
                                  "over from the dead-reckoned estimate to the detection (0: at "
                                  "once)")
+    start_in_view: bool = Field(
+        default=True, description="start the landing phase where the camera sees the landing "
+                                  "spot within start_view_fraction of the image's half-width "
+                                  "from its centre (each side of a rectangle, the radius of a "
+                                  "circle): a start from which it does not is moved towards the "
+                                  "spot at its height, where the approach before t0 would have "
+                                  "brought the helicopter (false: start at "
+                                  "helicopter.initial_position_m as given)")
+    start_view_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.75
+    reacquire_blend_after_s: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
+        default=0.2, description="a loss at least this long is handed over (reacquire_blend_s); "
+                                 "after a shorter one, over which the dead reckoning drifts by "
+                                 "less than a frame's step, the detection is used as it is and "
+                                 "a hand-over in progress goes on as it was")
     blackout: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
         default=None, description="[start, end] (s) of a camera blackout: no image at all")
 
@@ -202,6 +228,31 @@ class CameraConfig(_Model):
                     "frame_rate_hz and the vision extra)",
     )
     rendered: RenderedCameraConfig = RenderedCameraConfig()
+
+    def rendered_focal_length_px(self) -> float:
+        """The rendered lens's focal length (px): ``rendered.focal_length_px``, or that of
+        ``rendered.horizontal_fov_deg`` across ``rendered.width_px``."""
+        rendered = self.rendered
+        if rendered.focal_length_px is not None:
+            return float(rendered.focal_length_px)
+        return 0.5 * rendered.width_px / math.tan(math.radians(0.5 * rendered.horizontal_fov_deg))
+
+    def rendered_image_px(self) -> tuple[int, int, float | None]:
+        """Width and height (px) of the rendered image and the radius (px) of its image circle
+        (``None`` for a rectangle). The gimbal's is ``rendered``'s sensor. A body-fixed camera's
+        image is the field of view in which its visibility filter keeps the target, at the
+        lens's focal length in pixels: the circle of ``fov_radius_m`` or the rectangle of
+        ``fov_half_widths_m`` on the image plane at ``focal_length_m``, so that what the filter
+        holds in view is what the image shows."""
+        if self.model != "strapdown":
+            return self.rendered.width_px, self.rendered.height_px, None
+        scale = self.rendered_focal_length_px() / self.focal_length_m  # px per metre of plane
+        if self.fov_shape == "rectangle":
+            a, b = self.fov_half_widths_m
+            return max(16, round(2.0 * a * scale)), max(16, round(2.0 * b * scale)), None
+        radius = self.fov_radius_m * scale
+        side = max(16, 2 * math.ceil(radius))
+        return side, side, radius
 
 
 class TargetConfig(_Model):
@@ -797,6 +848,13 @@ class ScenarioConfig(_Model):
         if cam.perception == "rendered" and cam.frame_rate_hz is None:
             raise ValueError("camera.frame_rate_hz: rendered perception needs a frame rate "
                              "(a camera's, e.g. 30)")
+        if cam.perception == "rendered":
+            width, height, _ = cam.rendered_image_px()
+            if max(width, height) > MAX_IMAGE_PX:
+                raise ValueError(
+                    f"camera.rendered.focal_length_px: the body-fixed camera's field of view at "
+                    f"{cam.rendered_focal_length_px():g} px is a {width} x {height} px image, "
+                    f"more than {MAX_IMAGE_PX} px a side; lower it")
         blackout = cam.rendered.blackout
         if blackout is not None and not 0.0 <= blackout[0] < blackout[1]:
             raise ValueError(f"camera.rendered.blackout: needs 0 <= start < end (got "

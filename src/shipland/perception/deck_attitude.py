@@ -57,7 +57,12 @@ import numpy as np
 from shipland.config.loader import ConfigError
 from shipland.config.schema import ScenarioConfig
 from shipland.frames.quaternion import quat_from_euler_zyx
-from shipland.perception.perception import _euler_of_deck, camera_pose, sensor_from_config
+from shipland.perception.perception import (
+    _euler_of_deck,
+    board_from_config,
+    camera_pose,
+    sensor_from_config,
+)
 from shipland.ship.motion import (
     deck_points_into,
     deck_rotation_into,
@@ -176,20 +181,18 @@ def _check_in_view(cfg: ScenarioConfig, sensor, r_ic: np.ndarray, position: np.n
     from shipland.perception.render import true_corners_px
 
     px = true_corners_px(sensor, r_ic, position, corners)
-    margin = cfg.camera.rendered.edge_margin_px
-    w, h = sensor.size
-    inside = (np.all(np.isfinite(px)) and np.all(px >= margin)
-              and np.all(px[:, 0] <= w - 1 - margin) and np.all(px[:, 1] <= h - 1 - margin))
-    if not inside:
+    if not sensor.in_view(px, cfg.camera.rendered.edge_margin_px):
         where = ", ".join(f"{v:g}" for v in np.round(station_m, 3))
         off_axis_deg = _angle_deg(-position, r_ic[:, 2])
+        w, h = sensor.size
+        half = min(0.5 * w, 0.5 * h, sensor.circle_radius_px or math.inf)
+        sees_deg = math.degrees(math.atan(half / sensor.f_px))
         raise ConfigError(
             f"{PURPOSE}: the camera at helicopter.initial_position_m (station [{where}] m from "
             f"the deck centre) does not see the whole target: it is {off_axis_deg:.0f} deg off "
-            f"the camera's axis, the lens (camera.rendered.horizontal_fov_deg = "
-            f"{cfg.camera.rendered.horizontal_fov_deg:g}) sees at most "
-            f"{0.5 * cfg.camera.rendered.horizontal_fov_deg:g} deg; start closer to above the "
-            "deck, e.g. --set \"helicopter.initial_position_m=[-1, 1, -4]\"")
+            f"the camera's axis, its image (camera.rendered) sees {sees_deg:.0f} deg from the "
+            "axis on its shorter side; start closer to above the deck, e.g. --set "
+            "\"helicopter.initial_position_m=[-1, 1, -4]\"")
 
 
 def image_deck_attitude(cfg: ScenarioConfig, roll_true_rad: np.ndarray,
@@ -219,11 +222,11 @@ def image_deck_attitude(cfg: ScenarioConfig, roll_true_rad: np.ndarray,
 
     require("cv2", "vision", PURPOSE)
     from shipland.perception.detect import MarkerDetector, deck_attitude_from_corners
-    from shipland.perception.render import FrameRenderer, MarkerBoard
+    from shipland.perception.render import FrameRenderer
 
     rc = cfg.camera.rendered
-    sensor = sensor_from_config(rc)
-    board = MarkerBoard.create(cfg.target.half_side_m)
+    sensor = sensor_from_config(cfg.camera)
+    board = board_from_config(cfg)
     renderer = FrameRenderer(sensor, board)
     detector = MarkerDetector(sensor, board, edge_margin_px=rc.edge_margin_px,
                               max_jump_px=rc.max_jump_px)

@@ -21,7 +21,8 @@ Gates (a frame fails rather than gives wrong corners)
 -----------------------------------------------------
 * a marker whose side is under ``min_side_px`` (the nested one: ``min_nested_side_px``, as its
   errors are magnified on the target's corners);
-* a marker with a corner within ``edge_margin_px`` of the image border (its edge may be cut);
+* a marker with a corner within ``edge_margin_px`` of the image border, or of the rim of the
+  sensor's image circle (its edge may be cut);
 * edges that do not fit lines (occlusion): RMS residual over ``max_edge_rms_px``, or the refined
   corners away from OpenCV's by more than a tenth of the side;
 * blurred edges: a side whose median edge width exceeds ``max_edge_width_modules`` cells;
@@ -487,11 +488,11 @@ class MarkerDetector:
         side = _side_px(corners)
         least = self.min_side_px if kind == "big" else max(self.min_side_px,
                                                             self.min_nested_side_px)
-        if side < least or not _within(corners, self.sensor.size, self.edge_margin_px):
+        if side < least or not self.sensor.in_view(corners, self.edge_margin_px):
             return None
         if self.refine_edges and side / 8.0 >= _MIN_MODULE_PX:
             corners = self._refine(image, corners, side)
-            if corners is None or not _within(corners, self.sensor.size, self.edge_margin_px):
+            if corners is None or not self.sensor.in_view(corners, self.edge_margin_px):
                 return None
         target = corners if kind == "big" else self._big_from_nested(corners)
         if previous is not None:

@@ -9,15 +9,32 @@ The compiled integrator pauses at each capture (:func:`shipland.sim.integrator.i
 1. computes the truth of that instant (the deck corners, the measured attitude) with the loop's
    own camera block, and the camera's pose: the gimbal camera looks straight down with the
    virtual plane's axes, a body-fixed one has the body's attitude and mounting;
-2. renders the frame (:class:`shipland.perception.render.FrameRenderer`: the textured deck, the
-   AprilTag and its nested marker, lens distortion, motion blur of the camera's and the deck's
-   motion over the exposure, pixel noise from the run's own ``vision`` stream) unless the camera
-   is blacked out;
+2. renders the frame (:class:`shipland.perception.render.FrameRenderer`: the deck over the
+   flight deck's outline and the sea beyond it, the AprilTag and its nested marker, lens
+   distortion, motion blur of the camera's and the deck's motion over the exposure, pixel noise
+   from the run's own ``vision`` stream) unless the camera is blacked out;
 3. detects the marker (:class:`shipland.perception.detect.MarkerDetector`, gated against the image
    edge, jumps from the last detection, small and blurred markers), undistorts the corners and
    puts them on the metric image plane, ``u = lambda x_n``;
 4. forms the features: on the virtual plane directly (gimbal), or derotated through the measured
    attitude (body-fixed, Remark 6), as the ideal camera does.
+
+**The body-fixed camera's image is its filter's field of view.** The visibility filter of a
+body-fixed camera keeps the target in the field of view of ``camera.fov_shape`` on the real image
+plane (a circle of 131 deg, or 124 x 109 deg, with the defaults), so its rendered image is that
+field of view at the lens's focal length in pixels (:func:`sensor_from_config`); a 640 x 480
+image of 70 deg lost the marker whenever the body's tilt or the paper's start (47 deg off the
+axis) put it outside, while the ideal camera still saw it. The camera turns with the body, at up
+to 3-5 rad/s while the loop answers 30 Hz frames: its exposure is short (1 ms,
+:data:`BODY_FIXED_EXPOSURE_S`), and the last detection is turned with the camera's rotation
+since its frame, as the measured attitude gives it, before it sets the search region and the
+jump gate (:meth:`RenderedCamera._previous_now`). The ideal camera's image of the same instant is
+logged beside each detection (``PerceptionLog.ideal_corners_px``).
+
+**The start.** Where the rendered camera does not see the landing spot from
+``helicopter.initial_position_m`` (the gimbal's 70 deg lens from the paper's start), the landing
+phase starts where the approach would have brought the helicopter (:func:`start_in_view`,
+``camera.rendered.start_in_view``).
 
 **Losing the target.** A frame without a detection is a normal output: it is marked blind
 (``vision.camera.FRAME_BLIND``), and while it is held the loop measures the observer's own estimate
@@ -30,7 +47,14 @@ set-point climbs to ``camera.rendered.wave_off_height_m`` instead of descending 
 where the dead reckoning put it: the frames hand over from the one to the other over
 ``camera.rendered.reacquire_blend_s`` (the difference at the first detection, fading linearly),
 so that the controller and its estimator see a ramp instead of a jump of the features (a jump of
-0.4-0.6 m after 2 s saturates ``D_hat`` and loses B's target again). The initial state of a
+0.4-0.6 m after 2 s saturates ``D_hat`` and loses B's target again). The difference is taken
+against what the loop will hold until the frame is released, the observer's estimate carried over
+the latency at its rate since the last capture (taken at the capture, it held the relative
+velocity times the latency, 5-8 cm), and only after a loss of at least
+``camera.rendered.reacquire_blend_after_s``: a shorter one, over which the dead reckoning drifts
+less than a frame's step, is picked up as it is, and a hand-over in progress goes on as it was
+(re-locked at every short loss, the offset never faded and steered the body-fixed helicopter off
+the marker). The initial state of a
 run is made from the ideal measurement (the camera is taken to have tracked the target before
 the landing phase); without a detection in the first frames the loss timer runs from tau = 0.
 
@@ -81,20 +105,103 @@ class PerceptionLog:
     deck_pitch_image_rad: list[float] = field(default_factory=list)
     deck_roll_true_rad: list[float] = field(default_factory=list)
     deck_pitch_true_rad: list[float] = field(default_factory=list)
+    corners_px: list[np.ndarray] = field(default_factory=list)  # (4, 2) detected, NaN if none
+    # (4, 2) the loop's ideal camera's image of the same instant on this sensor
+    ideal_corners_px: list[np.ndarray] = field(default_factory=list)
 
     def as_arrays(self) -> dict[str, np.ndarray]:
         return {name: np.asarray(values) for name, values in self.__dict__.items()}
 
 
-def sensor_from_config(rendered, exposure_s: float | None = None):
-    """The :class:`~shipland.perception.sensor.SensorModel` of ``camera.rendered`` (its exposure
-    replaced by ``exposure_s`` when given)."""
+#: Exposure (s) of a rendered camera without ``camera.rendered.exposure_s``: the gimbal holds
+#: its axes still, a body-fixed camera turns with the body, at up to 3-5 rad/s while the
+#: improved profile answers a 30 Hz camera's frames, which smears a 25 px marker at 4 m by up to
+#: 9 px in 4 ms; the detector finds none from about 6 px on (docs/results.md).
+GIMBAL_EXPOSURE_S = 0.004
+BODY_FIXED_EXPOSURE_S = 0.001
+
+
+def exposure_of(camera) -> float:
+    """Exposure (s) of the rendered camera of ``camera`` (a ``CameraConfig``): its own, or the
+    default of its mount (:data:`GIMBAL_EXPOSURE_S`, :data:`BODY_FIXED_EXPOSURE_S`)."""
+    if camera.rendered.exposure_s is not None:
+        return float(camera.rendered.exposure_s)
+    return BODY_FIXED_EXPOSURE_S if camera.model == "strapdown" else GIMBAL_EXPOSURE_S
+
+
+def sensor_from_config(camera, exposure_s: float | None = None):
+    """The :class:`~shipland.perception.sensor.SensorModel` of the rendered camera of
+    ``camera`` (a ``CameraConfig``): the image of ``CameraConfig.rendered_image_px`` (for a
+    body-fixed camera its field of view), ``camera.rendered``'s lens and noise, the exposure of
+    :func:`exposure_of` unless ``exposure_s`` is given."""
     from shipland.perception.sensor import SensorModel
 
-    return SensorModel(width_px=rendered.width_px, height_px=rendered.height_px,
-                       hfov_deg=rendered.horizontal_fov_deg, k1=rendered.k1, k2=rendered.k2,
-                       exposure_s=rendered.exposure_s if exposure_s is None else exposure_s,
-                       noise_std=rendered.pixel_noise)
+    rendered = camera.rendered
+    width, height, circle = camera.rendered_image_px()
+    return SensorModel(width_px=width, height_px=height,
+                       focal_px=camera.rendered_focal_length_px(), k1=rendered.k1, k2=rendered.k2,
+                       exposure_s=exposure_of(camera) if exposure_s is None else exposure_s,
+                       noise_std=rendered.pixel_noise, circle_radius_px=circle)
+
+
+def board_from_config(cfg):
+    """The :class:`~shipland.perception.render.MarkerBoard` of a scenario: its target and its
+    flight deck (``ship.flight_deck``)."""
+    from shipland.perception.render import MarkerBoard
+
+    return MarkerBoard.create(cfg.target.half_side_m,
+                              deck_outline_m=cfg.ship.flight_deck.bounds_from_spot_m())
+
+
+def start_in_view(cfg, camera_params, spot_m: np.ndarray) -> np.ndarray | None:
+    """Where the landing phase starts so that the rendered camera sees the landing spot
+    (``camera.rendered.start_in_view``), or ``None`` when it sees it from
+    ``helicopter.initial_position_m`` (or that option is off).
+
+    The spot's image at the start (the initial attitude, the camera's mount
+    ``camera_params``, ``LoopParams.camera``) must lie within the fraction
+    ``camera.rendered.start_view_fraction`` of the image's half-width from its centre, per side
+    of a rectangle or within the radius of a circle, on the undistorted image. A start from
+    which it does not is moved along the horizontal line to the spot ``spot_m`` (inertial, m,
+    at tau = 0), at its height, to the first point from which it does (bisection); where even
+    the point above the spot does not see it (a steep mount), the start is kept.
+    """
+    if not cfg.camera.rendered.start_in_view:
+        return None
+    fraction = cfg.camera.rendered.start_view_fraction
+    from shipland.frames.quaternion import quat_from_euler_zyx
+
+    heli = cfg.helicopter
+    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
+    quaternion = quat_from_euler_zyx(yaw, pitch, roll)
+    width, height, circle = cfg.camera.rendered_image_px()
+    f_px = cfg.camera.rendered_focal_length_px()
+    spot = np.asarray(spot_m, dtype=np.float64)
+
+    def sees(position: np.ndarray) -> bool:
+        r_ic, camera_at = camera_pose(camera_params, position, quaternion)
+        x, y, z = r_ic.T @ (spot - camera_at)
+        if z <= 0.0:
+            return False
+        if circle is not None:
+            return math.hypot(x / z, y / z) <= fraction * circle / f_px
+        return (abs(x / z) <= fraction * 0.5 * width / f_px
+                and abs(y / z) <= fraction * 0.5 * height / f_px)
+
+    start = np.asarray(heli.initial_position_m, dtype=np.float64)
+    if sees(start):
+        return None
+    toward = np.array([spot[0] - start[0], spot[1] - start[1], 0.0])
+    if not sees(start + toward):
+        return None
+    lo, hi = 0.0, 1.0  # sees(start + hi toward) holds throughout
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if sees(start + mid * toward):
+            hi = mid
+        else:
+            lo = mid
+    return start + hi * toward
 
 
 class CameraInstant(NamedTuple):
@@ -126,6 +233,15 @@ def camera_pose(camera, position_m: np.ndarray,
     return r_body @ camera.r_bc, position + r_body @ camera.r_c_m
 
 
+def turned_pixels(sensor, pixels: np.ndarray, turn: np.ndarray) -> np.ndarray:
+    """Where the points ``pixels`` (k, 2, distorted px) of a frame lie after the camera turned
+    by ``turn`` (3, 3: the earlier camera axes in the later ones): their rays turned and
+    projected through the lens again; NaN for a ray that turned behind the camera."""
+    normalised = sensor.undistort_pixels(np.asarray(pixels, dtype=np.float64))
+    rays = np.column_stack([normalised, np.ones(normalised.shape[0])]) @ turn.T
+    return sensor.project(rays)
+
+
 def corner_error_px(detected_px: np.ndarray, truth_px: np.ndarray) -> float:
     """RMS (px) over the four corners of the distance of the detected ones from the truth."""
     return float(np.sqrt(np.mean(np.sum((detected_px - truth_px) ** 2, axis=1))))
@@ -142,12 +258,12 @@ class RenderedCamera:
 
     def __init__(self, cfg, params, *, keep_frames: bool = False) -> None:
         from shipland.perception.detect import MarkerDetector
-        from shipland.perception.render import FrameRenderer, MarkerBoard
+        from shipland.perception.render import FrameRenderer
 
         rc = cfg.camera.rendered
         self.params = params
-        self.sensor = sensor_from_config(rc)
-        self.board = MarkerBoard.create(cfg.target.half_side_m)
+        self.sensor = sensor_from_config(cfg.camera)
+        self.board = board_from_config(cfg)
         self.renderer = FrameRenderer(self.sensor, self.board)
         self.detector = MarkerDetector(self.sensor, self.board, edge_margin_px=rc.edge_margin_px,
                                        max_jump_px=rc.max_jump_px)
@@ -158,6 +274,7 @@ class RenderedCamera:
         self.blackout = rc.blackout
         self.log = PerceptionLog()
         self.previous = None
+        self.previous_axes: np.ndarray | None = None  # measured camera axes of its frame
         self.last_detection_s = 0.0
         self.consecutive = 0
         self.waving_off = False
@@ -167,6 +284,9 @@ class RenderedCamera:
         self.last_q = np.zeros(3)  # features of the last detection (m)
         self.blend_offset = np.zeros(3)
         self.blend_start_s = -math.inf
+        self.blend_after_s = rc.reacquire_blend_after_s
+        self.latency_s = cfg.camera.latency_s
+        self.q_hat_before: tuple[float, np.ndarray] | None = None  # at the last capture
         self.sheet: list[tuple[float, np.ndarray, np.ndarray | None]] = []
         self.keep_frames = keep_frames
         self.video: list[tuple[float, np.ndarray, np.ndarray | None]] = []
@@ -198,7 +318,7 @@ class RenderedCamera:
                                         corners_velocity_mps=now.deck_velocity_mps.copy())
             image = self.renderer.render(r_ic, position, corners, rng=self.rng,
                                          blur_displacement_px=blur)
-            detection = self.detector.detect(image, previous=self.previous)
+            detection = self.detector.detect(image, previous=self._previous_now(now))
         lam = p.camera.focal_length_m
         frame = np.empty(CAMERA_FRAME_SIZE)
         roll_img = pitch_img = math.nan
@@ -217,9 +337,12 @@ class RenderedCamera:
                 image_features_into(u, n, lam, p.camera.desired_depth_m,
                                     p.camera.desired_area_m2, q)
             self.seen[:4], self.seen[4:] = u, n
-            if self.consecutive == 0 and self.log.time_s and self.blend_s > 0.0:
-                # found again after blind frames: what the loop dead-reckoned less what it sees
-                self.blend_offset = now.q_hat_m - q
+            lost_s = tau - self.last_detection_s
+            if (self.consecutive == 0 and self.log.time_s and self.blend_s > 0.0
+                    and lost_s >= self.blend_after_s):
+                # found again after a loss: what the loop will hold when this frame is released
+                # (its dead-reckoned estimate carried over the latency) less what it sees
+                self.blend_offset = self._estimate_at_release(tau, now.q_hat_m) - q
                 self.blend_start_s = tau
             weight = (max(0.0, 1.0 - (tau - self.blend_start_s) / self.blend_s)
                       if self.blend_s > 0.0 else 0.0)
@@ -255,7 +378,11 @@ class RenderedCamera:
         frame[3:11] = self.seen
         frame[FRAME_WAVE_OFF] = 1.0 if self.waving_off else 0.0
         self.previous = detection  # after a miss, the next frame is searched whole
-        self._record(tau, detection, dark, error, roll_img, pitch_img, now)
+        self.previous_axes = self._measured_axes(now)
+        self.q_hat_before = (tau, now.q_hat_m.copy())
+        ideal_px = self.sensor.normalised_to_pixel(
+            np.stack([ideal[3:7] / lam, ideal[7:11] / lam], axis=-1))
+        self._record(tau, detection, dark, error, roll_img, pitch_img, now, ideal_px)
         if self.keep_frames and image is not None:
             self.video.append((tau, image[::2, ::2].copy(), None if detection is None
                                else 0.5 * detection.corners_px))
@@ -265,8 +392,48 @@ class RenderedCamera:
                                else detection.corners_px.copy()))
         return frame
 
-    def _record(self, tau, detection, dark, error, roll_img, pitch_img, now) -> None:
+    def _measured_axes(self, now: CameraInstant) -> np.ndarray | None:
+        """Camera axes to inertial as the measured attitude gives them (a body-fixed camera;
+        ``None`` for the gimbal, whose axes do not turn)."""
+        camera = self.params.camera
+        return now.r_measured @ camera.r_bc if camera.strapdown else None
+
+    def _previous_now(self, now: CameraInstant):
+        """The last detection as the detector should look for it now: for a body-fixed
+        camera, its corners turned with the camera's rotation since its frame, as the measured
+        attitude gives it (the image of a rotation about the camera's centre does not depend on
+        the depth), so that its search region and its jump gate follow the body's turn (at
+        2-3 rad/s the image moves 30-80 px between frames at 30 Hz, past the 40 px gate)."""
+        previous = self.previous
+        axes = self._measured_axes(now)
+        if previous is None or axes is None or self.previous_axes is None:
+            return previous
+        import dataclasses
+
+        turn = axes.T @ self.previous_axes  # previous camera axes to the present ones
+        return dataclasses.replace(
+            previous, corners_px=turned_pixels(self.sensor, previous.corners_px, turn),
+            marker_corners_px=turned_pixels(self.sensor, previous.marker_corners_px, turn))
+
+    def _estimate_at_release(self, tau: float, q_hat_m: np.ndarray) -> np.ndarray:
+        """The observer's estimate ``q_hat`` (m) carried from the capture at ``tau`` (s) to the
+        frame's release one latency later, at its rate since the last capture: what the loop
+        measures until the frame is used (a blind frame is held), so that the hand-over starts
+        from it. Compared at the capture itself, the offset would hold the relative velocity
+        times the latency besides the drift of the dead reckoning."""
+        if self.q_hat_before is None or self.latency_s == 0.0:
+            return q_hat_m.copy()
+        before_s, before = self.q_hat_before
+        if tau <= before_s:
+            return q_hat_m.copy()
+        return q_hat_m + self.latency_s * (q_hat_m - before) / (tau - before_s)
+
+    def _record(self, tau, detection, dark, error, roll_img, pitch_img, now,
+                ideal_px) -> None:
         log = self.log
+        log.corners_px.append(np.full((4, 2), np.nan) if detection is None
+                              else detection.corners_px.copy())
+        log.ideal_corners_px.append(ideal_px)
         log.time_s.append(tau)
         log.detected.append(detection is not None)
         log.nested.append(detection is not None and detection.marker == "nested")

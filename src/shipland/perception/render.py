@@ -47,7 +47,10 @@ Rendering (:class:`FrameRenderer`)
    1 m/s of horizontal motion or 0.5 rad/s of pitch: the translation dominates except for long
    exposures close to the deck in a fast descent. Pass the pose at mid-exposure: the line is
    centred, so the blurred edges sit where the mid-exposure image has them.
-5. Pixel noise: per pixel, ``round(sigma N(0, 1))`` grey levels added with saturation, drawn from
+5. A sensor with an image circle (:attr:`~shipland.perception.sensor.SensorModel.circle_radius_px`,
+   a body-fixed camera's circular field of view) gets no light beyond it: black there, before
+   the noise.
+6. Pixel noise: per pixel, ``round(sigma N(0, 1))`` grey levels added with saturation, drawn from
    the given :class:`numpy.random.Generator` as one byte per pixel through a 256-entry inverse
    CDF (a Gaussian quantised to grey levels, tails cut at the 1/512 quantiles, +-2.9 sigma), a
    rise or a fall by one saturating uint8 operation each. This costs about a fifth of drawing
@@ -532,6 +535,7 @@ class FrameRenderer:
             self._noise_down = np.clip(-table, 0, 255).astype(np.uint8)
         else:
             self._noise_up = self._noise_down = None
+        self._field = sensor.field_mask()  # the image circle's stop, or None
         self._deck_centre = np.linalg.inv(board.texture_to_deck("deck", 0))[:2, 2]
         self._patch_centre = np.linalg.inv(board.texture_to_deck("patch", 0))[:2, 2]
 
@@ -566,6 +570,8 @@ class FrameRenderer:
             kernel = motion_blur_kernel(blur_displacement_px)
             if kernel is not None:
                 cv2.filter2D(image, -1, kernel, dst=image, borderType=cv2.BORDER_REPLICATE)
+        if self._field is not None:  # no light beyond the image circle
+            cv2.bitwise_and(image, self._field, dst=image)
         if self._noise_up is not None:
             raw = np.frombuffer(rng.bytes(image.size), np.uint8).reshape(image.shape)
             cv2.add(image, cv2.LUT(raw, self._noise_up), dst=image)

@@ -95,6 +95,11 @@ class SensorModel:
         (:func:`shipland.perception.render.blur_displacement_px`).
     noise_std : float
         Standard deviation of the pixel noise (grey levels).
+    circle_radius_px : float or None
+        Radius (px) of an image circle about the principal point, on the undistorted image: a
+        circular field stop (the circular field of view of a body-fixed camera,
+        ``camera.fov_radius_m``). No light reaches the sensor beyond it, and a point there is out
+        of view (:meth:`in_view`). ``None``: the whole rectangle sees.
     """
 
     width_px: int = 640
@@ -107,6 +112,7 @@ class SensorModel:
     k2: float = 0.0
     exposure_s: float = 0.0
     noise_std: float = 2.0
+    circle_radius_px: float | None = None
     _maps: DistortionMaps | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -118,6 +124,8 @@ class SensorModel:
             raise ValueError("focal_px: must be positive")
         if self.exposure_s < 0.0 or self.noise_std < 0.0:
             raise ValueError("exposure_s, noise_std: must be non-negative")
+        if self.circle_radius_px is not None and not self.circle_radius_px > 0.0:
+            raise ValueError("circle_radius_px: must be positive")
         if self.has_distortion:
             object.__setattr__(self, "_maps", _distortion_maps(self))
 
@@ -161,6 +169,32 @@ class SensorModel:
     def distortion_maps(self) -> DistortionMaps | None:
         """The remap maps of a distorting lens (computed at construction), ``None`` without."""
         return self._maps
+
+    def in_view(self, pixels: np.ndarray, margin_px: float = 0.0) -> bool:
+        """Whether every point (k, 2) (distorted pixels) is finite and at least ``margin_px``
+        inside the image: the rectangle's border (pixel-centre coordinates) and, with an image
+        circle, its rim (on the undistorted image)."""
+        p = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+        w, h = self.size
+        if not (np.all(np.isfinite(p)) and p[:, 0].min() >= margin_px
+                and p[:, 1].min() >= margin_px and p[:, 0].max() <= w - 1 - margin_px
+                and p[:, 1].max() <= h - 1 - margin_px):
+            return False
+        if self.circle_radius_px is None:
+            return True
+        radius = np.hypot(*self.undistort_pixels(p).T) * self.f_px
+        return bool(radius.max() <= self.circle_radius_px - margin_px)
+
+    def field_mask(self) -> np.ndarray | None:
+        """uint8 (H, W): 255 where the image circle lets light through, 0 beyond it (``None``
+        without a circle)."""
+        if self.circle_radius_px is None:
+            return None
+        w, h = self.size
+        cols, rows = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        grid = np.stack([cols.ravel(), rows.ravel()], axis=-1)
+        radius = np.hypot(*self.undistort_pixels(grid).T) * self.f_px
+        return np.where(radius <= self.circle_radius_px, 255, 0).astype(np.uint8).reshape(h, w)
 
     def pixel_pitch_m(self, focal_length_m: float) -> float:
         """Size of a pixel on the metric image plane (m) for the metric focal length (m)."""

@@ -210,7 +210,10 @@ def simulate(
         stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
                            else sim.profile == "improved")
     camera = None
+    start_moved_m = 0.0
     with compile_notice((integrate_from,)):
+        if cfg.camera.perception == "rendered":
+            cfg, start_moved_m = _start_in_view(cfg, params, noise[0])
         x0 = initial_state(cfg, params, noise[0])
         if cfg.camera.perception == "rendered":
             camera, n_logged, code = _integrate_rendered(cfg, params, x0, noise, n_steps,
@@ -272,7 +275,8 @@ def simulate(
         metrics["prediction"] = prediction.to_dict()
     if camera is not None:
         height = signals["ship_position"][:, 2] - signals["position"][:, 2]
-        metrics["perception"] = camera.metrics(signals["time"], height)
+        metrics["perception"] = {**camera.metrics(signals["time"], height),
+                                 "start_moved_m": start_moved_m}
     metrics["wall_time_s"] = _time.perf_counter() - wall_start
     metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
     result = SimResult(cfg, status, message, metrics, signals, prediction)
@@ -281,6 +285,28 @@ def simulate(
         result.frames = camera.sheet
         result.video_frames = camera.video or None
     return result
+
+
+def _start_in_view(cfg: ScenarioConfig, params: LoopParams,
+                   first_noise: np.ndarray) -> tuple[ScenarioConfig, float]:
+    """The scenario with the start from which the rendered camera sees the landing spot
+    (:func:`shipland.perception.perception.start_in_view`; the spot where the loop's first
+    evaluation puts it at tau = 0), and how far the start moved (m, 0 when it did not)."""
+    from shipland.perception.perception import start_in_view
+
+    heli = cfg.helicopter
+    x = np.zeros(STATE_SIZE)
+    x[STATE_SLICES["position"]] = heli.initial_position_m
+    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
+    x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
+    x[STATE_SLICES["filter_x1"]] = (1.0, 0.0, 0.0, 0.0)
+    spot = first_evaluation(x, first_noise, params, cfg.simulation.dt_s).ship[0:3].copy()
+    moved = start_in_view(cfg, params.camera, spot)
+    if moved is None:
+        return cfg, 0.0
+    distance = float(np.linalg.norm(moved - np.asarray(heli.initial_position_m)))
+    heli = heli.model_copy(update={"initial_position_m": [float(v) for v in moved]})
+    return cfg.model_copy(update={"helicopter": heli}), distance
 
 
 def _integrate_rendered(cfg: ScenarioConfig, params: LoopParams, x0: np.ndarray,
