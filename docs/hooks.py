@@ -44,8 +44,8 @@ def _unit(unit: str) -> str:
 
 
 def signals_table() -> str:
-    from shipland.sim.timeseries import signal_dims
     from shipland.sim.layout import SIGNAL_FIELDS
+    from shipland.sim.timeseries import signal_dims
 
     rows = [[f"`{f.name}`", ", ".join(signal_dims(f.name, f.size)) if f.name != "time"
              else "time (the coordinate)", f.size, _unit(f.unit), f.description]
