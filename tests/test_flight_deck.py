@@ -72,7 +72,7 @@ def test_landed_means_on_the_deck_in_the_touchdown_goals():
                       "contact_vertical_speed_mps": [0.1, 0.1, 0.1],
                       "contact_time_s": [9.0, 9.0, 9.0],
                       "contact_on_deck": [True, False, None]})
-    assert touchdown_goals(table)["count"] == 1
+    assert touchdown_goals(table)["count"] == 2  # null: a table made before the deck's edges
 
 
 def test_a_campaign_counts_missed_deck_as_its_own_outcome(tmp_path):

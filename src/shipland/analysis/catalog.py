@@ -53,6 +53,12 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
                                                        "across its normal"),
     OutputField("contact.deck_roll_deg", "deg", "deck roll at touchdown"),
     OutputField("contact.deck_pitch_deg", "deg", "deck pitch at touchdown"),
+    OutputField("contact.deck_x_m", "m", "gear position from the spot along the deck's x axis "
+                                         "(forward)"),
+    OutputField("contact.deck_y_m", "m", "gear position from the spot along the deck's y axis "
+                                         "(to starboard)"),
+    OutputField("contact.on_deck", "", "true when the gear met the deck within the flight "
+                                       "deck's outline (ship.flight_deck); false: missed_deck"),
     OutputField("min_h_m2", "m^2", "smallest barrier h (61) over the run (< 0: a point left "
                                    "the view)"),
     OutputField("worst_image_radius_m", "m", "image radius of the worst point, "
@@ -116,6 +122,9 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
     OutputField("perception.nested_fraction", "1", "frames measured on the nested marker"),
     OutputField("perception.deck_attitude_error_deg_rms", "deg",
                 "RMS of the deck roll and pitch from the image against the true ones"),
+    OutputField("perception.start_moved_m", "m", "how far the start was moved so that the "
+                                                 "camera sees the spot "
+                                                 "(camera.rendered.start_in_view)"),
     OutputField("wall_time_s", "s", "wall-clock time of the run"),
 )
 

@@ -57,13 +57,14 @@ def touchdown_goals(table: pa.Table, max_error_m: float = 0.05, max_speed_mps: f
                     max_time_s: float = 15.0) -> dict[str, Any]:
     """Runs whose gear met the deck within ``max_error_m`` of its centre, at a vertical speed
     of at most ``max_speed_mps``, within ``max_time_s`` of t0 (the improved profile's landing
-    goals), on the flight deck (``contact_on_deck``, where the table has it), among all rows."""
+    goals), and not off the flight deck (``contact_on_deck`` false: ``missed_deck``; null, as in
+    tables made before the deck had edges, is not judged), among all rows."""
     error = column(table, "contact_position_error_m")
     speed = np.abs(column(table, "contact_vertical_speed_mps"))
     time = column(table, "contact_time_s")
     met = (error <= max_error_m) & (speed <= max_speed_mps) & (time <= max_time_s)  # NaN fails
     if "contact_on_deck" in table.column_names:
-        met &= np.array([v is True for v in table.column("contact_on_deck").to_pylist()])
+        met &= np.array([v is not False for v in table.column("contact_on_deck").to_pylist()])
     return {"max_error_m": max_error_m, "max_speed_mps": max_speed_mps,
             "max_time_s": max_time_s, "count": int(met.sum()), "of": table.num_rows,
             "fraction": _fraction(int(met.sum()), table.num_rows)}
