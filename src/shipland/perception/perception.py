@@ -65,6 +65,7 @@ logged per frame beside the true deck roll and pitch.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -408,12 +409,12 @@ class RenderedCamera:
         axes = self._measured_axes(now)
         if previous is None or axes is None or self.previous_axes is None:
             return previous
-        import dataclasses
-
         turn = axes.T @ self.previous_axes  # previous camera axes to the present ones
-        return dataclasses.replace(
-            previous, corners_px=turned_pixels(self.sensor, previous.corners_px, turn),
-            marker_corners_px=turned_pixels(self.sensor, previous.marker_corners_px, turn))
+        corners = turned_pixels(self.sensor, previous.corners_px, turn)
+        marker = turned_pixels(self.sensor, previous.marker_corners_px, turn)
+        if not (np.all(np.isfinite(corners)) and np.all(np.isfinite(marker))):
+            return None  # turned behind the camera: search the whole frame, ungated
+        return dataclasses.replace(previous, corners_px=corners, marker_corners_px=marker)
 
     def _estimate_at_release(self, tau: float, q_hat_m: np.ndarray) -> np.ndarray:
         """The observer's estimate ``q_hat`` (m) carried from the capture at ``tau`` (s) to the
