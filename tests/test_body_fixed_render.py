@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from shipland.config.loader import load_scenario
+from shipland.sim.params import build_params
 from shipland.sim.simulate import simulate
 
 pytest.importorskip("cv2")
@@ -114,7 +115,6 @@ def test_a_short_loss_is_picked_up_as_it_is_and_a_long_one_handed_over():
     offset held the relative velocity times the latency, 5-8 cm, and was re-locked at every
     short loss, which steered the body-fixed helicopter off the marker)."""
     from shipland.perception.perception import RenderedCamera
-    from shipland.sim.params import build_params
 
     cfg = load_scenario("A", {**BODY_FIXED, "camera.latency_s": 0.03})
     camera = RenderedCamera(cfg, build_params(cfg, 95.0))
@@ -129,8 +129,11 @@ def test_a_rendered_run_starts_where_its_camera_sees_the_spot():
     gimbal's 70 deg lens, and the detector missed the first 25 frames (91.7 % of them found in
     a landing of the improved profile at 30 Hz with 30 ms). The landing phase now starts where
     the approach would have brought the helicopter: at its height, towards the spot, until the
-    spot lies within three quarters of the image's half-width; the detector then finds the
-    marker in at least 95 % of the frames, and the run lands."""
+    camera sees the target (its corners inside the image by the detector's edge margin); the
+    detector then finds the marker in at least 95 % of the frames, and the run lands."""
+    from shipland.perception.perception import camera_pose, sensor_from_config
+    from shipland.perception.render import true_corners_px
+
     over = {"simulation.t0_s": 95.0, "simulation.profile": "improved",
             "camera.perception": "rendered", "camera.frame_rate_hz": 30.0,
             "camera.latency_s": 0.03}
@@ -141,25 +144,36 @@ def test_a_rendered_run_starts_where_its_camera_sees_the_spot():
     start = np.array(result.config.helicopter.initial_position_m)
     assert start[2] == -4.0 and start[0] == pytest.approx(-start[1])  # along the line, same height
     assert m["start_moved_m"] == pytest.approx(np.hypot(3.0 - abs(start[0]), 3.0 - abs(start[1])))
-    # 3/4 of the half height of the image: |east| / 4 m = 0.75 * 240 px / 457 px
-    assert abs(start[1]) / 4.0 == pytest.approx(0.75 * 240.0 / (320.0 / np.tan(np.radians(35))),
-                                                rel=1e-9)
+    # from there the farthest corner lies on the edge margin of the image (the top: the spot is
+    # to the north, image right, and the west, image up): just in view
+    from shipland.ship.motion import deck_points_into, deck_rotation_into
+
+    params = build_params(result.config, 95.0)
+    r_ship, corners = np.empty((3, 3)), np.empty((4, 3))
+    deck_rotation_into(*(float(v) for v in result["ship_euler"][0]), r_ship)
+    deck_points_into(np.ascontiguousarray(result["ship_position"][0]), r_ship,
+                     params.target.corners_ship_m, corners)
+    r_ic, at = camera_pose(params.camera, start, result["quaternion"][0])
+    px = true_corners_px(sensor_from_config(result.config.camera), r_ic, at, corners)
+    assert px[:, 1].min() == pytest.approx(2.0, abs=1e-6)
+    assert px[:, 0].max() < 637.0
 
 
 def test_a_start_in_view_is_kept_and_the_option_can_be_switched_off():
     from shipland.perception.perception import start_in_view
-    from shipland.sim.params import build_params
 
-    spot = np.zeros(3)
+    corners = np.array([[0.1, 0.1, 0.0], [-0.1, 0.1, 0.0], [-0.1, -0.1, 0.0], [0.1, -0.1, 0.0]])
     for position, kept in (([-1.0, 1.0, -4.0], True), ([-3.0, 3.0, -4.0], False)):
         cfg = load_scenario("A", {"helicopter.initial_position_m": position,
                                   "camera.perception": "rendered", "camera.frame_rate_hz": 30.0})
-        moved = start_in_view(cfg, build_params(cfg, 95.0).camera, spot)
+        moved = start_in_view(cfg, build_params(cfg, 95.0).camera, corners)
         assert (moved is None) == kept
         off = cfg.model_copy(update={"camera": cfg.camera.model_copy(update={
             "rendered": cfg.camera.rendered.model_copy(update={"start_in_view": False})})})
-        assert start_in_view(off, build_params(off, 95.0).camera, spot) is None
-    # the body-fixed camera's wide image sees the spot from the paper's start: nothing moves
-    cfg = load_scenario("A", {"camera.model": "strapdown", "camera.perception": "rendered",
-                              "camera.frame_rate_hz": 30.0})
-    assert start_in_view(cfg, build_params(cfg, 95.0).camera, spot) is None
+        assert start_in_view(off, build_params(off, 95.0).camera, corners) is None
+    # the body-fixed camera's image, the filter's field of view, sees the paper's start (and the
+    # ideal camera does): nothing moves
+    for shape in ("circle", "rectangle"):
+        cfg = load_scenario("A", {"camera.model": "strapdown", "camera.perception": "rendered",
+                                  "camera.frame_rate_hz": 30.0, "camera.fov_shape": shape})
+        assert start_in_view(cfg, build_params(cfg, 95.0).camera, corners) is None

@@ -154,14 +154,12 @@ class RenderedCameraConfig(_Model):
                                  "over from the dead-reckoned estimate to the detection (0: at "
                                  "once)")
     start_in_view: bool = Field(
-        default=True, description="start the landing phase where the camera sees the landing "
-                                  "spot within start_view_fraction of the image's half-width "
-                                  "from its centre (each side of a rectangle, the radius of a "
-                                  "circle): a start from which it does not is moved towards the "
-                                  "spot at its height, where the approach before t0 would have "
-                                  "brought the helicopter (false: start at "
+        default=True, description="start the landing phase where the camera sees the target "
+                                  "(its four corners inside the image by edge_margin_px): a "
+                                  "start from which it does not is moved towards the target at "
+                                  "its height, where the approach before t0 would have brought "
+                                  "the helicopter (false: start at "
                                   "helicopter.initial_position_m as given)")
-    start_view_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.75
     reacquire_blend_after_s: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
         default=0.2, description="a loss at least this long is handed over (reacquire_blend_s); "
                                  "after a shorter one, over which the dead reckoning drifts by "

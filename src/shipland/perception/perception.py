@@ -154,45 +154,40 @@ def board_from_config(cfg):
                               deck_outline_m=cfg.ship.flight_deck.bounds_from_spot_m())
 
 
-def start_in_view(cfg, camera_params, spot_m: np.ndarray) -> np.ndarray | None:
-    """Where the landing phase starts so that the rendered camera sees the landing spot
+def start_in_view(cfg, camera_params, corners_m: np.ndarray) -> np.ndarray | None:
+    """Where the landing phase starts so that the rendered camera sees the target
     (``camera.rendered.start_in_view``), or ``None`` when it sees it from
     ``helicopter.initial_position_m`` (or that option is off).
 
-    The spot's image at the start (the initial attitude, the camera's mount
-    ``camera_params``, ``LoopParams.camera``) must lie within the fraction
-    ``camera.rendered.start_view_fraction`` of the image's half-width from its centre, per side
-    of a rectangle or within the radius of a circle, on the undistorted image. A start from
-    which it does not is moved along the horizontal line to the spot ``spot_m`` (inertial, m,
-    at tau = 0), at its height, to the first point from which it does (bisection); where even
-    the point above the spot does not see it (a steep mount), the start is kept.
+    Seen means as the detector has it: the four corners ``corners_m`` (inertial, m, at
+    tau = 0) project into the image at the start (the initial attitude and the camera's mount
+    ``camera_params``, ``LoopParams.camera``) at least ``camera.rendered.edge_margin_px``
+    inside its border and its image circle. A start from which they do not is moved along the
+    horizontal line to the target's centre, at its height, to the first point from which they
+    do (bisection); where even the point above the target does not see it (a steep mount), the
+    start is kept.
     """
     if not cfg.camera.rendered.start_in_view:
         return None
-    fraction = cfg.camera.rendered.start_view_fraction
     from shipland.frames.quaternion import quat_from_euler_zyx
+    from shipland.perception.render import true_corners_px
 
     heli = cfg.helicopter
     yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
     quaternion = quat_from_euler_zyx(yaw, pitch, roll)
-    width, height, circle = cfg.camera.rendered_image_px()
-    f_px = cfg.camera.rendered_focal_length_px()
-    spot = np.asarray(spot_m, dtype=np.float64)
+    sensor = sensor_from_config(cfg.camera)
+    margin = cfg.camera.rendered.edge_margin_px
+    corners = np.asarray(corners_m, dtype=np.float64)
 
     def sees(position: np.ndarray) -> bool:
         r_ic, camera_at = camera_pose(camera_params, position, quaternion)
-        x, y, z = r_ic.T @ (spot - camera_at)
-        if z <= 0.0:
-            return False
-        if circle is not None:
-            return math.hypot(x / z, y / z) <= fraction * circle / f_px
-        return (abs(x / z) <= fraction * 0.5 * width / f_px
-                and abs(y / z) <= fraction * 0.5 * height / f_px)
+        return sensor.in_view(true_corners_px(sensor, r_ic, camera_at, corners), margin)
 
     start = np.asarray(heli.initial_position_m, dtype=np.float64)
     if sees(start):
         return None
-    toward = np.array([spot[0] - start[0], spot[1] - start[1], 0.0])
+    centre = corners.mean(axis=0)
+    toward = np.array([centre[0] - start[0], centre[1] - start[1], 0.0])
     if not sees(start + toward):
         return None
     lo, hi = 0.0, 1.0  # sees(start + hi toward) holds throughout

@@ -289,9 +289,10 @@ def simulate(
 
 def _start_in_view(cfg: ScenarioConfig, params: LoopParams,
                    first_noise: np.ndarray) -> tuple[ScenarioConfig, float]:
-    """The scenario with the start from which the rendered camera sees the landing spot
-    (:func:`shipland.perception.perception.start_in_view`; the spot where the loop's first
-    evaluation puts it at tau = 0), and how far the start moved (m, 0 when it did not)."""
+    """The scenario with the start from which the rendered camera sees the target
+    (:func:`shipland.perception.perception.start_in_view`; the target's corners where the
+    loop's first evaluation puts them at tau = 0), and how far the start moved (m, 0 when it
+    did not)."""
     from shipland.perception.perception import start_in_view
 
     heli = cfg.helicopter
@@ -300,8 +301,8 @@ def _start_in_view(cfg: ScenarioConfig, params: LoopParams,
     yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
     x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
     x[STATE_SLICES["filter_x1"]] = (1.0, 0.0, 0.0, 0.0)
-    spot = first_evaluation(x, first_noise, params, cfg.simulation.dt_s).ship[0:3].copy()
-    moved = start_in_view(cfg, params.camera, spot)
+    corners = first_evaluation(x, first_noise, params, cfg.simulation.dt_s).corners.copy()
+    moved = start_in_view(cfg, params.camera, corners)
     if moved is None:
         return cfg, 0.0
     distance = float(np.linalg.norm(moved - np.asarray(heli.initial_position_m)))
