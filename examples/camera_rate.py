@@ -44,8 +44,8 @@ def main() -> None:
                             "simulation.seed": seed, **camera}
                     m = simulate(scenario, overrides=over).metrics
                     contact = m["contact"] or {}
-                    ratios = [e / d for e, d in zip(m["d_hat_rmse_after_3s"], m["d_rms_after_3s"],
-                                                    strict=True)]
+                    ratios = [e / d for e, d in zip(m["d_hat_rmse_after_3s_mps2"],
+                                                    m["d_rms_after_3s_mps2"], strict=True)]
                     error = contact.get("position_error_m")
                     print(f"| {scenario} | {profile} | {label} | "
                           f"{seed} | {m['status']} | {_fmt(m['time_to_5cm_s'])} | "
@@ -53,7 +53,7 @@ def main() -> None:
                           f"{_fmt(None if error is None else 100 * error, 1)} | "
                           f"{_fmt(1e6 * m['min_h_m2'], 1)} | {_fmt(m['time_h_negative_s'])} | "
                           f"{' '.join(_fmt(r) for r in ratios)} | "
-                          f"{' '.join(_fmt(v, 3) for v in m['v_hat_rmse_after_1s'])} |",
+                          f"{' '.join(_fmt(v, 3) for v in m['v_hat_rmse_after_1s_mps'])} |",
                           flush=True)
 
 if __name__ == "__main__":

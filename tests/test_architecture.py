@@ -19,7 +19,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
     ("ship", "wind", "dynamics", "vision"),  # the world: sea, air, airframe, camera geometry
     ("control", "prediction", "perception", "analysis"),  # what flies and sees; figures of data
     ("sim",),  # the closed loop, a run and its metrics
-    ("campaign", "report"),  # many runs, their tables and pages
+    ("campaign", "report", "envs"),  # many runs, their tables and pages; Gymnasium
     ("cli",),  # every command
 )
 ROOF = ("shipland", "shipland.__main__")
@@ -116,13 +116,55 @@ def test_every_command_lives_in_the_cli_package():
     assert not [p for p in PACKAGE.rglob("cli.py")]
 
 
-def test_closed_loop_module_is_wiring():
-    """closed_loop_rates calls blocks and holds no arithmetic of its own."""
-    source = (PACKAGE / "sim" / "closed_loop.py").read_text()
-    tree = ast.parse(source)
-    rates = next(n for n in tree.body if isinstance(n, ast.FunctionDef)
-                 and n.name == "closed_loop_rates")
-    assert not [n for n in ast.walk(rates) if isinstance(n, ast.BinOp | ast.AugAssign)]
-    body = [n for n in rates.body if not isinstance(n, ast.Expr)
-            or not isinstance(n.value, ast.Constant)]
-    assert len(body) <= 20
+def test_no_block_reads_another_blocks_state_or_work():
+    """Blocks talk through their ports: no module of a block (``*_block.py``) imports another
+    block's module, and none reads the state or the work of another block by offset (the loop's
+    layout is the diagram's, the generated module's own)."""
+    blocks = {p.relative_to(PACKAGE).with_suffix("").as_posix().replace("/", "."): p
+              for p in PACKAGE.rglob("*_block.py")}
+    assert len(blocks) >= 12
+    graph = import_graph()
+    for name in blocks:
+        module = f"shipland.{name}"
+        others = {m for m in graph[module] if m.endswith("_block") and m != module}
+        # a block may use another block's pure parameter helpers only through a function
+        # named in ALLOWED (a predicate on the scenario, no state or work)
+        assert others <= ALLOWED_BLOCK_IMPORTS.get(module, set()), (module, others)
+        text = blocks[name].read_text()
+        assert "sim.layout" not in text and "STATE_SLICES" not in text, module
+
+
+#: Imports between block modules, each of a predicate on the scenario or a parameter builder.
+ALLOWED_BLOCK_IMPORTS = {
+    "shipland.control.visibility_block": {"shipland.control.attitude_block",
+                                          "shipland.vision.camera_block"},
+}
+
+
+def test_the_generated_loop_is_wiring_only():
+    """The loop generated from a diagram calls the blocks and holds no arithmetic of the
+    method: a block's call passes signals, state slices and records, nothing computed; and
+    the statements that compute (RK4, the schedule, the log's offsets) are the integrator's
+    own, the same for two diagrams of different blocks."""
+    from shipland.config import load_scenario
+    from shipland.sim.wiring import loop_diagram
+
+    computing = []
+    for over in ({}, {"simulation.profile": "improved", "camera.model": "strapdown",
+                      "camera.frame_rate_hz": 30.0, "camera.latency_s": 0.05}):
+        diagram = loop_diagram(load_scenario("A", over))
+        aliases = {b.name for b in diagram.blocks}
+        tree = ast.parse(diagram.source())
+        loop = next(n for n in tree.body if isinstance(n, ast.FunctionDef)
+                    and n.name == "integrate_from")
+        calls = [n for n in ast.walk(loop) if isinstance(n, ast.Call)
+                 and isinstance(n.func, ast.Name)
+                 and any(n.func.id.startswith(f"{name}_") for name in aliases)]
+        assert len(calls) >= len(diagram.blocks)
+        for call in calls:
+            assert not [n for a in call.args for n in ast.walk(a) if isinstance(n, ast.BinOp)]
+        computing.append({ast.unparse(n) for n in ast.walk(loop)
+                          if isinstance(n, ast.Assign | ast.AugAssign)
+                          and any(isinstance(m, ast.BinOp) for m in ast.walk(n))})
+    assert len(computing[0]) >= 5  # the RK4 stages, the step, the schedule's tolerance
+    assert computing[0] == computing[1]

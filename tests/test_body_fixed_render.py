@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shipland.config.loader import load_scenario
-from shipland.sim.params import build_params
+from shipland.perception.perception import perception_params
 from shipland.sim.simulate import simulate
 
 pytest.importorskip("cv2")
@@ -117,7 +117,7 @@ def test_a_short_loss_is_picked_up_as_it_is_and_a_long_one_handed_over():
     from shipland.perception.perception import RenderedCamera
 
     cfg = load_scenario("A", {**BODY_FIXED, "camera.latency_s": 0.03})
-    camera = RenderedCamera(cfg, build_params(cfg, 95.0))
+    camera = RenderedCamera(cfg, perception_params(cfg))
     camera.q_hat_before = (1.0, np.array([0.0, 0.0, 3.0]))
     np.testing.assert_allclose(camera._estimate_at_release(1.0 + 1 / 30, np.array([0.1, 0.0, 2.9])),
                                [0.1 + 0.03 * 3.0, 0.0, 2.9 - 0.03 * 3.0])
@@ -148,7 +148,7 @@ def test_a_rendered_run_starts_where_its_camera_sees_the_spot():
     # to the north, image right, and the west, image up): just in view
     from shipland.ship.motion import deck_points_into, deck_rotation_into
 
-    params = build_params(result.config, 95.0)
+    params = perception_params(result.config)
     r_ship, corners = np.empty((3, 3)), np.empty((4, 3))
     deck_rotation_into(*(float(v) for v in result["ship_euler"][0]), r_ship)
     deck_points_into(np.ascontiguousarray(result["ship_position"][0]), r_ship,
@@ -166,14 +166,14 @@ def test_a_start_in_view_is_kept_and_the_option_can_be_switched_off():
     for position, kept in (([-1.0, 1.0, -4.0], True), ([-3.0, 3.0, -4.0], False)):
         cfg = load_scenario("A", {"helicopter.initial_position_m": position,
                                   "camera.perception": "rendered", "camera.frame_rate_hz": 30.0})
-        moved = start_in_view(cfg, build_params(cfg, 95.0).camera, corners)
+        moved = start_in_view(cfg, perception_params(cfg).camera, corners)
         assert (moved is None) == kept
         off = cfg.model_copy(update={"camera": cfg.camera.model_copy(update={
             "rendered": cfg.camera.rendered.model_copy(update={"start_in_view": False})})})
-        assert start_in_view(off, build_params(off, 95.0).camera, corners) is None
+        assert start_in_view(off, perception_params(off).camera, corners) is None
     # the body-fixed camera's image, the filter's field of view, sees the paper's start (and the
     # ideal camera does): nothing moves
     for shape in ("circle", "rectangle"):
         cfg = load_scenario("A", {"camera.model": "strapdown", "camera.perception": "rendered",
                                   "camera.frame_rate_hz": 30.0, "camera.fov_shape": shape})
-        assert start_in_view(cfg, build_params(cfg, 95.0).camera, corners) is None
+        assert start_in_view(cfg, perception_params(cfg).camera, corners) is None

@@ -50,11 +50,11 @@ def test_resolved_config_round_trips(tmp_path):
 
 @pytest.mark.parametrize("override,fragment", [
     ({"helicopter.mas_kg": 1.0}, "helicopter.mas_kg: unknown key"),
-    ({"helicopter.mass_kg": -1.0}, "helicopter.mass_kg: Input should be greater than 0"),
+    ({"helicopter.mass_kg": -1.0}, "helicopter.mass_kg: must be in [0.05, 50000]"),
     ({"helicopter.mass_kg": "heavy"}, "helicopter.mass_kg: Input should be a valid number"),
-    ({"camera.focal_length_m": 0.0}, "camera.focal_length_m: Input should be greater than 0"),
-    ({"simulation.dt_s": 0.0}, "simulation.dt_s: Input should be greater than 0"),
-    ({"simulation.dt_s": -1e-3}, "simulation.dt_s: Input should be greater than 0"),
+    ({"camera.focal_length_m": 0.0}, "camera.focal_length_m: must be in [0.0001, 1]"),
+    ({"simulation.dt_s": 0.0}, "simulation.dt_s: must be in (0, 0.05]"),
+    ({"simulation.dt_s": -1e-3}, "simulation.dt_s: must be in (0, 0.05]"),
     ({"simulation.noise": "loud"}, "simulation.noise: Input should be 'paper', 'centered' or"),
     ({"helicopter.inertia_kgm2": [1.0, 2.0]}, "helicopter.inertia_kgm2: List should have at"),
 ])
@@ -91,8 +91,8 @@ def test_cli_validate_ok(capsys):
 REQUIRED_KEYS = {
     "status", "t0_s", "time_to_5cm_s", "error_at_10s_m", "landing_point_10s_m",
     "max_error_after_10s_m", "contact", "min_h_m2", "worst_image_radius_m", "time_h_negative_s",
-    "peak_thrust_demand_n", "peak_torque_demand_nm", "time_saturated_s", "d_hat_rmse_after_3s",
-    "v_hat_rmse_after_1s", "seed", "profile", "visibility", "wall_time_s",
+    "peak_thrust_demand_n", "peak_torque_demand_nm", "time_saturated_s", "d_hat_rmse_after_3s_mps2",
+    "v_hat_rmse_after_1s_mps", "seed", "profile", "visibility", "wall_time_s",
 }
 
 
@@ -120,7 +120,7 @@ def test_cli_run_writes_metrics_signals_config_figures(tmp_path, capsys):
 def test_cli_run_reports_divergence_and_keeps_files(tmp_path, capsys):
     out = tmp_path / "div"
     code = main(["run", "A", "--t0", "95", "--no-plots", "--out", str(out),
-                 "--set", "disturbance.force_sin_amplitude=[1e4, 0, 0]"])
+                 "--set", "disturbance.force_sin_amplitude_mps2=[50, 0, 0]"])
     assert code == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "diverged"
@@ -134,7 +134,7 @@ def test_cli_entry_point_in_a_subprocess(tmp_path):
         capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
-        "shipland: error: helicopter.mass_kg: Input should be greater than 0 (got -1)"]
+        "shipland: error: helicopter.mass_kg: must be in [0.05, 50000] (got -1)"]
 
 
 def test_cli_predict_writes_predictions_and_figures(tmp_path, capsys):
@@ -165,7 +165,7 @@ def test_cli_compare_writes_table_and_overlays(tmp_path, capsys):
                  "--out", str(out)]) == 0
     table = (out / "comparison.md").read_text()
     assert "| metric | paper | improved | paper (2 runs) | improved (2 runs) |" in table
-    data = json.loads((out / "comparison.json").read_text())
+    data = json.loads((out / "comparison.json").read_text())["columns"]
     assert data["paper"]["profile"] == "paper" and data["improved"]["profile"] == "improved"
     assert data["improved"]["min_h_m2"] > data["paper"]["min_h_m2"]  # the improved keeps h up
     for name in ("image_plane.png", "barrier.png", "landing_points.png"):
@@ -179,7 +179,9 @@ def test_cli_compare_rejects_unknown_profile(tmp_path, capsys):
 
 
 def test_cli_compare_rejects_negative_runs_before_any_work(tmp_path, capsys):
-    assert main(["compare", "A", "--runs", "-1", "--out", str(tmp_path / "c")]) == 2
+    with pytest.raises(SystemExit) as done:  # the parser's own one-line error
+        main(["compare", "A", "--runs", "-1", "--out", str(tmp_path / "c")])
+    assert done.value.code == 2
     err = capsys.readouterr().err
     assert "--runs: must be an integer >= 0" in err and "Traceback" not in err
     assert not (tmp_path / "c").exists()

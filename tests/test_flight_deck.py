@@ -68,10 +68,10 @@ def test_gear_that_meets_the_plane_off_the_deck_missed_it_and_the_loop_is_unchan
 
 
 def test_landed_means_on_the_deck_in_the_touchdown_goals():
-    table = pa.table({"contact_position_error_m": [0.02, 0.02, 0.02],
-                      "contact_vertical_speed_mps": [0.1, 0.1, 0.1],
-                      "contact_time_s": [9.0, 9.0, 9.0],
-                      "contact_on_deck": [True, False, None]})
+    table = pa.table({"contact.position_error_m": [0.02, 0.02, 0.02],
+                      "contact.vertical_speed_mps": [0.1, 0.1, 0.1],
+                      "contact.time_s": [9.0, 9.0, 9.0],
+                      "contact.on_deck": [True, False, None]})
     assert touchdown_goals(table)["count"] == 2  # null: a table made before the deck's edges
 
 
@@ -81,8 +81,8 @@ def test_a_campaign_counts_missed_deck_as_its_own_outcome(tmp_path):
                           master_seed=7, workers=0, progress=False, plots=False)
     rows = result.table.to_pylist()
     assert [r["status"] for r in rows] == ["missed_deck", "missed_deck"]
-    assert [r["contact_on_deck"] for r in rows] == [False, False]
-    assert all(isinstance(r["contact_deck_x_m"], float) for r in rows)
+    assert [r["contact.on_deck"] for r in rows] == [False, False]
+    assert all(isinstance(r["contact.deck_x_m"], float) for r in rows)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status_counts"]["missed_deck"] == 2
     assert summary["status_counts"]["landed"] == 0

@@ -35,6 +35,26 @@ def test_one_version_in_one_place():
     assert f'version: "{version}"' in citation  # the citation file follows it
 
 
+def test_the_version_is_a_release_of_the_changelog():
+    """Outputs record the version, so it moves with the changes: it is the CHANGELOG's latest
+    release, or, while changes are listed as unreleased, a development version of the next
+    one."""
+    version = PYPROJECT["project"]["version"]
+    changelog = (ROOT / "CHANGELOG.md").read_text()
+    sections = re.split(r"^## ", changelog, flags=re.M)[1:]
+    releases = [re.match(r"\[(\d+\.\d+\.\d+)\] - \d{4}-\d{2}-\d{2}\n", s) for s in sections]
+    latest = next(m.group(1) for m in releases if m)
+    unreleased = [s for s in sections if s.startswith("[Unreleased]")]
+    listed = bool(unreleased and re.search(r"^- ", unreleased[0], re.M))
+    if listed:
+        match = re.fullmatch(r"(\d+)\.(\d+)\.(\d+)\.dev\d+", version)
+        assert match, "changes listed as unreleased: the version is a .devN of the next release"
+        assert tuple(map(int, match.groups())) > tuple(map(int, latest.split(".")))
+    else:
+        assert version == latest, (version, latest)
+    assert sections[0].startswith(("[Unreleased]", f"[{latest}]"))  # newest first
+
+
 def test_version_and_python_m(capsys):
     with pytest.raises(SystemExit) as done:
         main(["--version"])
@@ -56,6 +76,24 @@ def test_typed_marker_and_extras():
     assert {d.split(">")[0] for d in extras["analysis"]} >= {"xarray", "pandas"}
     assert "Typing :: Typed" in project["classifiers"]
     assert PYPROJECT["tool"]["setuptools"]["package-data"]["shipland"] == ["py.typed"]
+
+
+def test_the_solver_is_an_extra_and_imported_only_inside_functions():
+    """Capytaine and meshio come with the ``hydro`` extra alone (the test extra includes it),
+    never with the core install, and no module imports them at its top level; the shipped RAO
+    tables are package data."""
+    project = PYPROJECT["project"]
+    extras = project["optional-dependencies"]
+    assert {d.split(">")[0] for d in extras["hydro"]} == {"capytaine", "meshio"}
+    assert "shipland[analysis,dask,hydro]" in extras["test"]
+    assert not [d for d in project["dependencies"] if d.startswith(("capytaine", "meshio"))]
+    assert "data/*.csv" in PYPROJECT["tool"]["setuptools"]["package-data"]["shipland.ship"]
+    for path in SRC.rglob("*.py"):
+        tree = ast.parse(path.read_text())
+        top = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)
+               and any((a.name if isinstance(n, ast.Import) else n.module or "").split(".")[0]
+                       in ("capytaine", "meshio") for a in n.names)]
+        assert not top, f"{path}: imports the solver at module level"
 
 
 def _imports_dask(node: ast.AST) -> bool:
@@ -172,11 +210,11 @@ def test_validate_lists_every_bad_field(tmp_path, capsys):
     assert len(lines) == 5, lines
     assert all(line.startswith("shipland: error: ") for line in lines)
     text = "\n".join(lines)
-    assert "simulation.dt_s: Input should be greater than 0 (got -0.001)" in text
+    assert "simulation.dt_s: must be in (0, 0.05] (got -0.001)" in text
     assert "simulation.noise: Input should be 'paper', 'centered' or 'none' (got 'loud')" in text
     assert "helicopter.mass_kg: Input should be a valid number" in text
     assert "helicopter.colour: unknown key" in text
-    assert "camera.focal_length_m: Input should be greater than 0 (got 0.0)" in text
+    assert "camera.focal_length_m: must be in [0.0001, 1] (got 0.0)" in text
 
 
 def test_run_still_says_one_line_for_many_bad_fields(tmp_path, capsys):

@@ -39,7 +39,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 #: The modules of this package that register sub-commands, in the order of ``--help``.
-COMMAND_MODULES = ("run", "predict", "sea", "campaign", "report", "render")
+COMMAND_MODULES = ("run", "predict", "sea", "rao", "campaign", "report", "render", "blocks")
 
 
 def _load_commands() -> None:
@@ -111,7 +111,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from shipland.ship.recorded import RecordError
 
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.argv = argv  # the command line, for the provenance of what it writes
     try:
         return int(args.func(args) or 0)
     except ConfigError as exc:

@@ -10,11 +10,11 @@ from typing import Any
 import numpy as np
 
 import shipland.report.html as html
+from shipland.analysis.catalog import flatten_metrics
 from shipland.config.dotted import nested
 from shipland.report.data import (
     REPLAY_RATE_HZ,
     decimation_indices,
-    flatten_metrics,
     load_config,
     load_run_signals,
     series,
@@ -142,9 +142,8 @@ def subtitle(metrics: Mapping[str, Any], config: Mapping[str, Any]) -> str:
              f"status {metrics.get('status', '?')}"]
     if metrics.get("message"):
         parts[-1] += f" ({metrics['message']})"
-    version = metrics.get("shipland_version")
-    if version:
-        parts.append(f"shipland {version}")
+    if html.made_by(metrics):
+        parts.append(html.made_by(metrics))
     return "; ".join(parts)
 
 
@@ -170,6 +169,6 @@ def run_report(folder: str | Path) -> str:
         html.section("Metrics", html.metrics_table(flatten_metrics(metrics)), "metrics"),
         html.section("Configuration", f"<pre>{html.escape(config_text)}</pre>", "config",
                      open_=False),
-        html.section("Figures", html.figures(sorted(folder.glob("*.png"))), "figures"),
+        html.section("Figures", html.figures(html.figure_paths(folder)), "figures"),
     ])
     return html.page(f"shipland run: {folder.name}", subtitle(metrics, config), body, data)

@@ -11,47 +11,28 @@ import numpy as np
 
 from shipland.config.loader import ConfigError, load_scenario
 from shipland.config.schema import ScenarioConfig
-from shipland.frames.quaternion import quat_from_euler_zyx
+from shipland.framework.runtime import (
+    RUN_PAUSED,
+)
 from shipland.jit import compile_notice
-from shipland.jsonio import finite_or_none
-from shipland.metadata import __version__
-from shipland.sim.blocks import Scratch
-from shipland.sim.integrator import (
-    MIN_DEPTH_M,
-    RUN_DIVERGED,
-    RUN_FRAME_DUE,
-    RUN_RAN_AWAY,
-    RUN_SPUN_UP,
-    RUN_TARGET_BEHIND,
-    RUN_TARGET_LOST,
-    integrate,
-    integrate_from,
-    make_carry,
-    queue_frame,
-)
-from shipland.sim.layout import (
-    HELD_SIZE,
-    SIGNAL_FIELDS,
-    SIGNAL_SIZE,
-    SIGNAL_SLICES,
-    STATE_SIZE,
-    STATE_SLICES,
-)
+from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
-from shipland.sim.params import LoopParams, build_params
 from shipland.sim.result import RunStatus, SimResult
+from shipland.sim.wiring import Loop, build_loop
+from shipland.sim.world import (  # noqa: F401  (the run's pieces, shared with the World)
+    END_REASONS,
+    _made_by,
+    camera_instant,
+    finish_run,
+    first_evaluation,
+    initial_state,
+    resolve_t0,
+    run_rule,
+    start_in_view,
+)
+from shipland.vision.camera import HELD_SIZE
+from shipland.vision.camera_block import queue_frame_into
 
-#: How a failed run ended, by the compiled loop's code: its status and the reason given.
-END_REASONS = {
-    RUN_DIVERGED: (RunStatus.DIVERGED, "the state became non-finite"),
-    RUN_RAN_AWAY: (RunStatus.DIVERGED, "the helicopter ran away from the deck "
-                                       "(simulation.divergence_distance_m)"),
-    RUN_SPUN_UP: (RunStatus.DIVERGED, "a body rate exceeded simulation.divergence_rate_radps"),
-    RUN_TARGET_LOST: (RunStatus.TARGET_LOST, "a target point left the camera's view"),
-    RUN_TARGET_BEHIND: (RunStatus.TARGET_LOST,
-                        f"a target point is at or behind the camera (depth <= "
-                        f"{MIN_DEPTH_M * 1e3:g} mm)"),
-}
 #: Share of the available memory a run may plan to use for its log and noise arrays.
 MEMORY_SHARE = 0.8
 
@@ -75,6 +56,13 @@ def _gib(n_bytes: float) -> str:
     return f"{n_bytes / 2**30:.3g} GiB"
 
 
+def run_memory_bytes(n_steps: int, log_every: int) -> int:
+    """Bytes a run of ``n_steps`` steps, logging every ``log_every``-th, allocates for its log
+    and its noise samples (what grows with the run)."""
+    log_rows = n_steps // log_every + 2
+    return 8 * (log_rows * SIGNAL_SIZE + (n_steps + 1) * HELD_SIZE)
+
+
 def check_run_size(n_steps: int, log_every: int, available: int | None) -> None:
     """Refuse, before anything is allocated, a run whose log and noise arrays would not fit.
 
@@ -83,8 +71,7 @@ def check_run_size(n_steps: int, log_every: int, available: int | None) -> None:
     ConfigError
         With the estimate and the way out (a log stride, a longer step, a shorter run).
     """
-    log_rows = n_steps // log_every + 2
-    need = 8 * (log_rows * SIGNAL_SIZE + (n_steps + 1) * HELD_SIZE)
+    need = run_memory_bytes(n_steps, log_every)
     if available is None or need <= MEMORY_SHARE * available:
         return
     hint = ("raise simulation.log_period_s (e.g. 0.01 logs every 10 ms), "
@@ -95,63 +82,21 @@ def check_run_size(n_steps: int, log_every: int, available: int | None) -> None:
         "simulation.dt_s or shorten simulation.duration_s")
 
 
-def initial_state(cfg: ScenarioConfig, params: LoopParams, first_noise: np.ndarray) -> np.ndarray:
-    """Packed initial state (docs/paper-corrections.md §3 and §6-§8).
+def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
+    """Compile the closed loop of a scenario's blocks, or load it from numba's cache: an
+    evaluation of no steps (the switching time and the duration do not change which blocks the
+    loop has). Campaigns call it before their runs, so that every worker finds the loop in the
+    cache."""
+    cfg = load_scenario(scenario, {"simulation.t0_s": 0.0, "simulation.duration_s": 0.004})
+    plan = None
+    if cfg.simulation.controller is not None:  # the loop a controller of one's own flies
+        from shipland.control.interface import load_controller, plan_of
 
-    Helicopter from the scenario; ``zeta1(0) = q(0) - q_d`` (measured), ``zeta1_dot = zeta2 =
-    rho = 0``, ``M = N = 0``; command filter ``X1(0) = Q_c(0)``, ``X2(0) = 0``;
-    ``d_tau_hat(0) = 0``; observer ``q_hat(0) = q_f_hat(0) = q(0)``, ``v_o(0) = 0``.
-    """
-    heli = cfg.helicopter
-    x = np.zeros(STATE_SIZE)
-    x[STATE_SLICES["position"]] = heli.initial_position_m
-    x[STATE_SLICES["velocity"]] = heli.initial_velocity_mps
-    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
-    x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
-    x[STATE_SLICES["omega"]] = heli.initial_angular_velocity_radps
-    # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
-    q0 = first_evaluation(x, first_noise, params, cfg.simulation.dt_s).q_meas.copy()
-    x[STATE_SLICES["feature_filtered"]] = q0
-    q_d0 = params.target.q_d.copy()
-    if params.descent.enabled:  # the height set-point starts at the initial height
-        q_d0[2] = q0[2]
-        x[STATE_SLICES["descent_ref"]] = q0[2]
-    x[STATE_SLICES["zeta1"]] = q0 - q_d0
-    x[STATE_SLICES["q_hat"]] = q0
-    x[STATE_SLICES["q_f_hat"]] = q0
-    # The command filter starts at the attitude command Q_c(0) that the extraction (46) of one
-    # evaluation of the loop gives on this state: the blocks before it do not read the filter's
-    # own state (a unit quaternion here until it is replaced).
-    x[STATE_SLICES["filter_x1"]] = (1.0, 0.0, 0.0, 0.0)
-    x[STATE_SLICES["filter_x1"]] = first_evaluation(x, first_noise, params,
-                                                    cfg.simulation.dt_s).q_c
-    return x
-
-
-def first_evaluation(x: np.ndarray, first_noise: np.ndarray, params: LoopParams,
-                     dt_s: float) -> Scratch:
-    """The work arrays after the integrator's first evaluation of the closed loop on ``x`` at
-    tau = 0 (with a sampled camera's first frame), ``x`` left as it is: a run of no steps.
-
-    Going through the integrator keeps the closed loop a compiled-only function (no Python
-    entry point to compile for its tuples of parameters and work arrays)."""
-    carry = make_carry(x, params)
-    log = np.empty((2, SIGNAL_SIZE))
-    integrate_from(carry, np.ascontiguousarray(first_noise[None, :]), params, dt_s, 0, False,
-                   log, 1, False)
-    return carry.s
-
-
-def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
-    """Switching time: ``simulation.t0_s`` if set (``fixed``), else from the ship-motion
-    predictor (``predicted``; ``full_prediction=False`` skips the pitch fits that cannot change
-    ``t0``). Returns ``(t0_s or None, source, prediction or None)``."""
-    if cfg.simulation.t0_s is not None:
-        return cfg.simulation.t0_s, "fixed", None
-    from shipland.prediction.schedule import predict_landing_window
-
-    prediction = predict_landing_window(cfg, decision_only=not full_prediction)
-    return prediction.t0_s, "predicted", prediction
+        plan = plan_of(load_controller(cfg.simulation.controller), cfg)
+    loop = build_loop(cfg, 0.0, False, plan)
+    noise = np.zeros((1, HELD_SIZE))
+    with compile_notice((loop.module.integrate_from,)):
+        initial_state(cfg, loop, noise[0])
 
 
 def simulate(
@@ -161,6 +106,7 @@ def simulate(
     stop_at_contact: bool | None = None,
     full_prediction: bool = True,
     keep_frames: bool = False,
+    controller: Any = None,
 ) -> SimResult:
     """Simulate one landing phase of a scenario.
 
@@ -182,10 +128,21 @@ def simulate(
     keep_frames : bool
         With a rendered camera, keep every frame at half size (``SimResult.video_frames``, for
         the video of ``shipland run``); otherwise only the contact sheet's twelve.
+    controller : object or str, optional
+        A controller of one's own (:mod:`shipland.control.interface`), or its ``module:Class``
+        or ``.py`` file; default ``simulation.controller`` (none: the profile's built-in
+        controller). In Python it runs between the steps of the compiled world
+        (:class:`~shipland.sim.world.World`); compiled, inside the loop.
 
     Returns
     -------
     SimResult
+
+    Raises
+    ------
+    ControllerError
+        The controller could not be loaded, raised, or gave a command that is not four
+        finite numbers (one line naming it).
     """
     wall_start = _time.perf_counter()
     cfg = load_scenario(scenario, overrides)
@@ -194,11 +151,29 @@ def simulate(
         from shipland.metadata import require
 
         require("cv2", "vision", "camera.perception = \"rendered\"")
+    plan = None
+    if controller is None and sim.controller is not None:
+        controller = sim.controller
+    if controller is not None:  # named (loaded, checked, reset) before anything is computed
+        from shipland.control.interface import (
+            compiled_control,
+            controller_name,
+            load_controller,
+            plan_of,
+        )
+
+        if isinstance(controller, str):
+            controller = load_controller(controller)
+        if compiled_control(controller) is None:
+            return _simulate_python(cfg, controller, stop_at_contact, full_prediction,
+                                    keep_frames, wall_start)
+        plan = plan_of(controller, cfg)
+        name = controller_name(controller)
     t0_s, t0_source, prediction = resolve_t0(cfg, full_prediction=full_prediction)
     if t0_s is None:
-        return _no_window_result(cfg, prediction, wall_start)
+        return _no_window_result(cfg, prediction, wall_start, None if plan is None else name)
     cfg = cfg.model_copy(update={"simulation": sim.model_copy(update={"t0_s": float(t0_s)})})
-    params = build_params(cfg, t0_s)
+    stop_at_contact = run_rule(cfg, stop_at_contact)
     n_steps = int(round(sim.duration_s / sim.dt_s))
     log_every = sim.log_every_steps
     check_run_size(n_steps, log_every, available_memory_bytes())
@@ -206,146 +181,90 @@ def simulate(
                        cfg.noise.attitude_amplitude_rad)
     # one row every log_every steps and the last step's; rows past the last logged are dropped
     log = np.empty((n_steps // log_every + 2, SIGNAL_SIZE))
-    if stop_at_contact is None:
-        stop_at_contact = (sim.stop_at_contact if sim.stop_at_contact is not None
-                           else sim.profile == "improved")
     camera = None
+    loop = build_loop(cfg, t0_s, stop_at_contact, plan)
     start_moved_m = 0.0
-    with compile_notice((integrate_from,)):
+    with compile_notice((loop.module.integrate_from,)):  # the first call compiles (or loads)
         if cfg.camera.perception == "rendered":
-            cfg, start_moved_m = _start_in_view(cfg, params, noise[0])
-        x0 = initial_state(cfg, params, noise[0])
-        if cfg.camera.perception == "rendered":
-            camera, n_logged, code = _integrate_rendered(cfg, params, x0, noise, n_steps,
-                                                         keep_frames,
-                                                         stop_at_contact, log, log_every)
-        else:
-            n_logged, code, _ = integrate(x0, noise, params, sim.dt_s, n_steps,
-                                          stop_at_contact, log, log_every)
-    log = log[:n_logged]
-    # named views into the one log array (no copies)
-    signals = {f.name: (log[:, SIGNAL_SLICES[f.name]] if f.size > 1
-                        else log[:, SIGNAL_SLICES[f.name].start])
-               for f in SIGNAL_FIELDS}
-    from shipland.sim.metrics import CONVERGED_RADIUS_M, landing_metrics
+            cfg, start_moved_m = start_in_view(cfg, loop, noise[0])
+        x0 = initial_state(cfg, loop, noise[0])
+    carry = loop.new_carry(x0)
+    if plan is not None:
+        from shipland.sim.world import _forecast
 
-    metrics = landing_metrics(signals, sim.dt_s * log_every, cfg.camera.fov_radius_m,
-                              cfg.camera.desired_depth_m, cfg.controller.safety.k1,
-                              cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
-                              thrust_max_n=cfg.helicopter.thrust_max_n,
-                              max_tilt_deg=cfg.controller.limits.max_tilt_deg,
-                              deck_bounds_m=cfg.ship.flight_deck.bounds_from_spot_m())
-    if code in END_REASONS:
-        status, message = END_REASONS[code]
-        message = f"{message} at tau = {signals['time'][-1]:.3f} s"
-    elif metrics["contact"] is not None and metrics["contact"]["on_deck"]:
-        status = RunStatus.LANDED
-        c = metrics["contact"]
-        message = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
-                   f"{100 * c['position_error_m']:.1f} cm from the centre")
-    elif metrics["contact"] is not None:
-        status = RunStatus.MISSED_DECK
-        c = metrics["contact"]
-        message = (f"gear crossed the deck's plane off the flight deck at tau = "
-                   f"{c['time_s']:.3f} s, {c['deck_x_m']:.2f} m forward and {c['deck_y_m']:.2f} m "
-                   f"to starboard of the spot (ship.flight_deck)")
-    elif metrics["final_error_m"] < CONVERGED_RADIUS_M:
-        status = RunStatus.CONVERGED
-        message = f"within {metrics['final_error_m'] * 100:.1f} cm of q_d at the end"
+        _fill_forecast(carry.work.controller, *_forecast(cfg, prediction, float(t0_s)))
+    if cfg.camera.perception == "rendered":
+        camera, n_logged, code = _integrate_rendered(cfg, loop, carry, noise, n_steps,
+                                                     keep_frames, log, log_every)
     else:
-        status = RunStatus.TIMEOUT
-        message = f"{metrics['final_error_m']:.3f} m from q_d when the time ran out"
-    metrics = {
-        "status": str(status),
-        "message": message,
-        "scenario": cfg.name,
-        "t0_s": float(t0_s),
-        "t0_source": t0_source,
-        **metrics,
-        "seed": sim.seed,
-        "profile": sim.profile,
-        "visibility": cfg.controller.safety.enabled,
-        "noise": sim.noise,
-        "dt_s": sim.dt_s,
-        "duration_s": sim.duration_s,
-        "log_period_s": sim.dt_s * log_every,
-        "shipland_version": __version__,
-    }
-    if prediction is not None:
-        metrics["prediction"] = prediction.to_dict()
-    if camera is not None:
-        height = signals["ship_position"][:, 2] - signals["position"][:, 2]
-        metrics["perception"] = {**camera.metrics(signals["time"], height),
-                                 "start_moved_m": start_moved_m}
-    metrics["wall_time_s"] = _time.perf_counter() - wall_start
-    metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
-    result = SimResult(cfg, status, message, metrics, signals, prediction)
-    if camera is not None:
-        result.perception = camera.log.as_arrays()
-        result.frames = camera.sheet
-        result.video_frames = camera.video or None
+        n_logged, code = loop.integrate(carry, noise, sim.dt_s, n_steps, log, log_every)
+    if plan is not None and carry.work.controller.fault[0] > 0.0:
+        from shipland.control.interface import ControllerError
+
+        tau = float(log[n_logged - 1, SIGNAL_SLICES["time"].start]) if n_logged else 0.0
+        raise ControllerError(f"controller {name} gave a command that is not finite "
+                              f"({np.array2string(carry.work.controller.command, precision=4)})"
+                              f" at tau = {tau:.3f} s")
+    return finish_run(cfg, float(t0_s), t0_source, prediction, log, n_logged, code, camera,
+                      wall_start, None if plan is None else name, start_moved_m)
+
+
+def _fill_forecast(work, times: np.ndarray, values: np.ndarray, window: np.ndarray) -> None:
+    k = min(work.forecast_time.size, times.size)
+    work.forecast_time[:k] = times[:k]
+    work.forecast[:, :k] = values[:, :k]
+    work.window[:] = window
+
+
+def _simulate_python(cfg: ScenarioConfig, controller: Any, stop_at_contact: bool | None,
+                     full_prediction: bool, keep_frames: bool, wall_start: float) -> SimResult:
+    """A controller in Python flies the World: a call at each of its samples, its command held
+    in between."""
+    from shipland.control.interface import checked_command, controller_name, plan_of
+    from shipland.sim.world import World
+
+    name = controller_name(controller)
+    plan = plan_of(controller, cfg)  # checked and reset, before anything is computed
+    world = World(cfg, command="thrust_torque" if plan.torque else "thrust_attitude",
+                  rate_hz=plan.rate_hz, stop_at_contact=stop_at_contact,
+                  keep_frames=keep_frames, full_prediction=full_prediction, name=name)
+    resolved = resolve_t0(cfg, full_prediction=full_prediction)
+    if resolved[0] is None:
+        return _no_window_result(cfg, resolved[2], wall_start, name)
+    world._resolved = resolved
+    observation = world.reset()
+    command = np.empty(4)
+    while not world.done:
+        checked_command(controller, observation, command, name)
+        observation = world.step(command)
+    result = world.result(name)
+    result.metrics["wall_time_s"] = _time.perf_counter() - wall_start
     return result
 
 
-def _start_in_view(cfg: ScenarioConfig, params: LoopParams,
-                   first_noise: np.ndarray) -> tuple[ScenarioConfig, float]:
-    """The scenario with the start from which the rendered camera sees the target
-    (:func:`shipland.perception.perception.start_in_view`; the target's corners where the
-    loop's first evaluation puts them at tau = 0), and how far the start moved (m, 0 when it
-    did not)."""
-    from shipland.perception.perception import start_in_view
+def _integrate_rendered(cfg: ScenarioConfig, loop: Loop, carry, noise: np.ndarray,
+                        n_steps: int, keep_frames: bool, log: np.ndarray, log_every: int):
+    """The run (from ``carry``) with a rendered camera: the compiled loop pauses at every
+    frame's capture (the camera block's update), which :class:`shipland.perception.perception.
+    RenderedCamera` renders and detects, and goes on with it queued for its release. Returns
+    ``(camera, n_logged, code)``."""
+    from shipland.perception.perception import RenderedCamera, perception_params
 
-    heli = cfg.helicopter
-    x = np.zeros(STATE_SIZE)
-    x[STATE_SLICES["position"]] = heli.initial_position_m
-    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
-    x[STATE_SLICES["quaternion"]] = quat_from_euler_zyx(yaw, pitch, roll)
-    x[STATE_SLICES["filter_x1"]] = (1.0, 0.0, 0.0, 0.0)
-    corners = first_evaluation(x, first_noise, params, cfg.simulation.dt_s).corners.copy()
-    moved = start_in_view(cfg, params.camera, corners)
-    if moved is None:
-        return cfg, 0.0
-    distance = float(np.linalg.norm(moved - np.asarray(heli.initial_position_m)))
-    heli = heli.model_copy(update={"initial_position_m": [float(v) for v in moved]})
-    return cfg.model_copy(update={"helicopter": heli}), distance
-
-
-def _integrate_rendered(cfg: ScenarioConfig, params: LoopParams, x0: np.ndarray,
-                        noise: np.ndarray, n_steps: int, keep_frames: bool,
-                        stop_at_contact: bool, log: np.ndarray,
-                        log_every: int):
-    """The run with a rendered camera: the compiled loop pauses at every frame, which
-    :class:`shipland.perception.perception.RenderedCamera` renders and detects, and goes on with it
-    queued for its release. Returns ``(camera, n_logged, code)``."""
-    from shipland.perception.perception import RenderedCamera
-
-    camera = RenderedCamera(cfg, params, keep_frames=keep_frames)
-    carry = make_carry(x0, params)
+    camera = RenderedCamera(cfg, perception_params(cfg), keep_frames=keep_frames)
     dt = cfg.simulation.dt_s
+    latency_s = cfg.camera.latency_s
+    work = carry.work.camera
     while True:
-        n_logged, code = integrate_from(carry, noise, params, dt, n_steps, stop_at_contact, log,
-                                        log_every, True)
-        if code != RUN_FRAME_DUE:
+        n_logged, code = loop.integrate(carry, noise, dt, n_steps, log, log_every, True)
+        if code != RUN_PAUSED:
             return camera, n_logged, code
         k = int(carry.cursor[0])
-        queue_frame(carry, camera.capture(k * dt, camera_instant(carry), carry.frame), k, dt,
-                    params)
+        frame = camera.capture(k * dt, camera_instant(loop, carry), work.frame)
+        queue_frame_into(work, np.ascontiguousarray(frame, dtype=np.float64), k, dt, latency_s)
 
 
-def camera_instant(carry):
-    """What the rendered camera reads of the paused loop (``perception.CameraInstant``): the
-    state and the work arrays of the instant of its frame."""
-    from shipland.perception.perception import CameraInstant
-
-    x, s = carry.x, carry.s
-    return CameraInstant(
-        position_m=x[STATE_SLICES["position"]], quaternion=x[STATE_SLICES["quaternion"]],
-        velocity_mps=x[STATE_SLICES["velocity"]], omega_radps=x[STATE_SLICES["omega"]],
-        q_hat_m=x[STATE_SLICES["q_hat"]], corners_m=s.corners, deck_velocity_mps=s.ship[3:6],
-        deck_euler_rad=s.ship_euler, r_measured=s.r_meas)
-
-
-def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> SimResult:
+def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float,
+                      controller: str | None = None) -> SimResult:
     limit = cfg.prediction.search_limit_s
     message = f"no landing window predicted before t = {limit:g} s"
     metrics = {
@@ -356,10 +275,11 @@ def _no_window_result(cfg: ScenarioConfig, prediction, wall_start: float) -> Sim
         "t0_source": "predicted",
         "seed": cfg.simulation.seed,
         "profile": cfg.simulation.profile,
+        "controller": controller or "built-in",
         "visibility": cfg.controller.safety.enabled,
         "prediction": prediction.to_dict(),
         "wall_time_s": _time.perf_counter() - wall_start,
-        "shipland_version": __version__,
+        **_made_by(),
     }
     empty = {f.name: np.zeros((0, f.size)) if f.size > 1 else np.zeros(0) for f in SIGNAL_FIELDS}
     return SimResult(cfg, RunStatus.NO_WINDOW, message, metrics, empty, prediction)
