@@ -46,6 +46,11 @@ def test_the_rendered_body_fixed_camera_sees_the_points_the_ideal_camera_sees(sh
                            axis=2)  # (frames, 4) px
     assert np.sqrt(np.mean(error ** 2)) < 0.3
     assert error.max() < 1.5
+    # the renderer projects the marker where the ideal camera does, frame by frame: the error
+    # against the renderer's own true corners is the error against the ideal camera's (a pose
+    # or a capture time of its own would show here at the body's 0.6-5 rad/s)
+    np.testing.assert_allclose(np.sqrt(np.mean(error ** 2, axis=1)),
+                               log["corner_error_px"][detected], rtol=0.0, atol=1e-6)
     contact = result.metrics["contact"]
     assert contact["position_error_m"] <= 0.05 and abs(contact["vertical_speed_mps"]) <= 0.5
 
