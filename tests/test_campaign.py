@@ -361,6 +361,17 @@ def test_body_fixed_rectangular_sensor_campaign_meets_the_goals(tmp_path, scenar
                                                 "--set", "camera.fov_shape=rectangle")
 
 
+def test_a_campaign_of_a_camera_with_latency_warms_its_loop():
+    """The loop a campaign compiles before its runs is that of a short run of the scenario, and
+    a camera's latency must be shorter than a run: with a duration of 4 ms a campaign at 30 ms
+    of latency was refused before its first run (``camera.latency_s ... is not shorter than
+    simulation.duration_s = 0.004 s``)."""
+    from shipland.config.loader import load_scenario
+    from shipland.sim.simulate import warm_loop
+
+    warm_loop(load_scenario("A", {"camera.frame_rate_hz": 30.0, "camera.latency_s": 0.03}))
+
+
 # --- failures, summary, figures -----------------------------------------------------------------
 
 def test_failing_runs_are_recorded_and_the_others_complete(tmp_path):

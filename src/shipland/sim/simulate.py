@@ -87,7 +87,9 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
     evaluation of no steps (the switching time and the duration do not change which blocks the
     loop has). Campaigns call it before their runs, so that every worker finds the loop in the
     cache."""
-    cfg = load_scenario(scenario, {"simulation.t0_s": 0.0, "simulation.duration_s": 0.004})
+    cfg = load_scenario(scenario, {"simulation.t0_s": 0.0})
+    # a short duration that still outlasts the camera's latency (which must be shorter)
+    cfg = load_scenario(cfg, {"simulation.duration_s": 0.004 + cfg.camera.latency_s})
     plan = None
     if cfg.simulation.controller is not None:  # the loop a controller of one's own flies
         from shipland.control.interface import load_controller, plan_of
