@@ -97,6 +97,12 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
     _flag("contact.safe", "the touchdown kept every limit of the touchdown section"),
     _text("contact.limits_broken", "the touchdown limits it broke (vertical_speed, "
                                    "lateral_speed, deck_inclination, distance), comma-separated"),
+    OutputField("contact.deck_x_m", "m", "gear position from the spot along the deck's x axis "
+                                         "(forward)"),
+    OutputField("contact.deck_y_m", "m", "gear position from the spot along the deck's y axis "
+                                         "(to starboard)"),
+    _flag("contact.on_deck", "true when the gear met the deck within the flight deck's outline "
+                             "(ship.flight_deck); false: missed_deck"),
     OutputField("min_h_m2", "m^2", "smallest barrier h (61) over the run (< 0: a point left "
                                    "the view)"),
     OutputField("worst_image_radius_m", "m", "image radius of the worst point, "
@@ -205,6 +211,9 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
     OutputField("perception.nested_fraction", "1", "frames measured on the nested marker"),
     OutputField("perception.deck_attitude_error_rms_deg", "deg",
                 "RMS of the deck roll and pitch from the image against the true ones"),
+    OutputField("perception.start_moved_m", "m", "how far the start was moved so that the "
+                                                 "camera sees the spot "
+                                                 "(camera.rendered.start_in_view)"),
     OutputField("wall_time_s", "s", "wall-clock time of the run"),
 )
 

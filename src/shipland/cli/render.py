@@ -104,18 +104,19 @@ def frame_at(cfg, row: dict) -> tuple[np.ndarray, object, np.ndarray]:
     is the run's configuration (the row holds the deck's pose of that instant)."""
     from shipland.perception.detect import MarkerDetector
     from shipland.perception.perception import (
+        board_from_config,
         camera_pose,
         perception_params,
         sensor_from_config,
         vision_stream,
     )
-    from shipland.perception.render import FrameRenderer, MarkerBoard, true_corners_px
+    from shipland.perception.render import FrameRenderer, true_corners_px
     from shipland.ship.motion import deck_points_into, deck_rotation_into
 
     params = perception_params(cfg)
     rc = cfg.camera.rendered
-    sensor = sensor_from_config(rc, exposure_s=0.0)  # one instant: no motion to blur
-    board = MarkerBoard.create(cfg.target.half_side_m)
+    sensor = sensor_from_config(cfg.camera, exposure_s=0.0)  # one instant: no motion to blur
+    board = board_from_config(cfg)
     r_ship = np.empty((3, 3))
     roll, pitch, yaw = (float(v) for v in row["ship_euler"])
     deck_rotation_into(roll, pitch, yaw, r_ship)

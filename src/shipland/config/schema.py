@@ -36,6 +36,8 @@ Gain = Annotated[float, Field(ge=1e-6, le=1e4)]
 
 NoiseMode = Literal["paper", "centered", "none"]
 Profile = Literal["paper", "improved"]
+#: Largest side (px) of a rendered image.
+MAX_IMAGE_PX = 4096
 #: Seeds are stored in int64 table columns (campaign rows, Parquet).
 MAX_SEED = 2**63 - 1
 
@@ -150,16 +152,26 @@ class RenderedCameraConfig(_Model):
     ``shipland/perception/perception.py``): the sensor, the marker board, the detector's gates and
     what the loop does when it loses the target."""
 
-    width_px: Annotated[int, Field(ge=64, le=4096)] = 640
-    height_px: Annotated[int, Field(ge=48, le=4096)] = 480
+    width_px: Annotated[int, Field(ge=64, le=MAX_IMAGE_PX)] = Field(
+        default=640, description="the gimbal camera's sensor (a body-fixed camera's image is "
+                                 "its field of view at focal_length_px)")
+    height_px: Annotated[int, Field(ge=48, le=MAX_IMAGE_PX)] = 480
     horizontal_fov_deg: Annotated[float, Field(gt=5.0, lt=170.0)] = 70.0
+    focal_length_px: Annotated[float, Field(gt=0.0, le=10000.0)] | None = Field(
+        default=None, description="the lens's focal length in pixels (null: from width_px and "
+                                  "horizontal_fov_deg, 457 px). A body-fixed camera's image is "
+                                  "the field of view its visibility filter keeps the target in "
+                                  "(camera.fov_shape: the circle camera.fov_radius_m, or the "
+                                  "rectangle camera.fov_half_widths_m, at "
+                                  "camera.focal_length_m) at this focal length")
     k1: Annotated[float, Field(ge=-1.0, le=1.0)] = Field(default=0.0, description="radial "
                                                          "distortion r^2 coefficient")
     k2: Annotated[float, Field(ge=-1.0, le=1.0)] = Field(default=0.0, description="radial "
                                                          "distortion r^4 coefficient")
-    exposure_s: Annotated[float, Field(ge=0.0, le=0.1)] = Field(
-        default=0.004, description="exposure time: motion blur of the body's and the deck's "
-                                   "motion during it")
+    exposure_s: Annotated[float, Field(ge=0.0, le=0.1)] | None = Field(
+        default=None, description="exposure time: motion blur of the camera's and the deck's "
+                                  "motion during it (null: 4 ms for the gimbal, 1 ms for a "
+                                  "body-fixed camera, which turns with the body)")
     pixel_noise: Annotated[float, Field(ge=0.0, le=50.0)] = Field(
         default=2.0, description="standard deviation of the pixel noise (grey levels of 255)")
     edge_margin_px: Annotated[float, Field(ge=0.0, le=50.0)] = Field(
@@ -183,6 +195,18 @@ class RenderedCameraConfig(_Model):
         default=1.0, description="after blind frames, the time over which the features hand "
                                  "over from the dead-reckoned estimate to the detection (0: at "
                                  "once)")
+    start_in_view: bool = Field(
+        default=True, description="start the landing phase where the camera sees the target "
+                                  "(its four corners inside the image by edge_margin_px): a "
+                                  "start from which it does not is moved towards the target at "
+                                  "its height, where the approach before t0 would have brought "
+                                  "the helicopter (false: start at "
+                                  "helicopter.initial_position_m as given)")
+    reacquire_blend_after_s: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
+        default=0.2, description="a loss at least this long is handed over (reacquire_blend_s); "
+                                 "after a shorter one, over which the dead reckoning drifts by "
+                                 "less than a frame's step, the detection is used as it is and "
+                                 "a hand-over in progress goes on as it was")
     blackout: vec(0.0, 1e5, size=2) | None = Field(
         default=None, description="[start, end] (s) of a camera blackout: no image at all")
 
@@ -242,6 +266,31 @@ class CameraConfig(_Model):
                     "frame_rate_hz and the vision extra)",
     )
     rendered: RenderedCameraConfig = RenderedCameraConfig()
+
+    def rendered_focal_length_px(self) -> float:
+        """The rendered lens's focal length (px): ``rendered.focal_length_px``, or that of
+        ``rendered.horizontal_fov_deg`` across ``rendered.width_px``."""
+        rendered = self.rendered
+        if rendered.focal_length_px is not None:
+            return float(rendered.focal_length_px)
+        return 0.5 * rendered.width_px / math.tan(math.radians(0.5 * rendered.horizontal_fov_deg))
+
+    def rendered_image_px(self) -> tuple[int, int, float | None]:
+        """Width and height (px) of the rendered image and the radius (px) of its image circle
+        (``None`` for a rectangle). The gimbal's is ``rendered``'s sensor. A body-fixed camera's
+        image is the field of view in which its visibility filter keeps the target, at the
+        lens's focal length in pixels: the circle of ``fov_radius_m`` or the rectangle of
+        ``fov_half_widths_m`` on the image plane at ``focal_length_m``, so that what the filter
+        holds in view is what the image shows."""
+        if self.model != "strapdown":
+            return self.rendered.width_px, self.rendered.height_px, None
+        scale = self.rendered_focal_length_px() / self.focal_length_m  # px per metre of plane
+        if self.fov_shape == "rectangle":
+            a, b = self.fov_half_widths_m
+            return max(16, round(2.0 * a * scale)), max(16, round(2.0 * b * scale)), None
+        radius = self.fov_radius_m * scale
+        side = max(16, 2 * math.ceil(radius))
+        return side, side, radius
 
 
 class TargetConfig(_Model):
@@ -345,6 +394,38 @@ class RecordedShipConfig(_Model):
     grid_rate_hz: Annotated[float, Field(ge=10, le=10000)] = 100.0
 
 
+class FlightDeckConfig(_Model):
+    """The flight deck's outline: a rectangle in the deck plane (deck axes: x forward, y to
+    starboard) with the landing spot, the target's centre, on it. Gear that crosses the deck's
+    plane outside it has met the water or the ship's structure beyond the deck (``missed_deck``);
+    the rendered camera's deck covers the same outline, the sea lies beyond it. The default is a
+    frigate's deck (about 20 m x 14 m, the beam) with the spot at its centre."""
+
+    length_m: Annotated[float, Field(gt=0, le=1000)] = Field(
+        default=20.0, description="along the deck's x axis (fore and aft)")
+    width_m: Annotated[float, Field(gt=0, le=1000)] = Field(
+        default=14.0, description="along the deck's y axis (athwartships)")
+    spot_m: vec(-500.0, 500.0, size=2) = Field(
+        default=[0.0, 0.0], description="the landing spot from the outline's centre, deck axes "
+                                        "[forward, starboard] (m)")
+
+    @model_validator(mode="after")
+    def _spot_on_deck(self) -> FlightDeckConfig:
+        x, y = self.spot_m
+        if not (abs(x) < 0.5 * self.length_m and abs(y) < 0.5 * self.width_m):
+            raise ValueError(f"spot_m: the spot must lie on the deck, within "
+                             f"+-{0.5 * self.length_m:g} m fore and aft and "
+                             f"+-{0.5 * self.width_m:g} m athwartships of its centre (got "
+                             f"{self.spot_m})")
+        return self
+
+    def bounds_from_spot_m(self) -> tuple[float, float, float, float]:
+        """The outline as ``(x_min, x_max, y_min, y_max)`` (m) in deck axes from the spot."""
+        x, y = self.spot_m
+        half_l, half_w = 0.5 * self.length_m, 0.5 * self.width_m
+        return (-half_l - x, half_l - x, -half_w - y, half_w - y)
+
+
 class ShipConfig(_Model):
     """Ship motion: ``sinusoids`` (Section V: drift plus sums of sines; roll and pitch in absolute
     time), ``spectral`` (wave spectra and the ship's RAOs, ``spectral``) or ``recorded`` (deck
@@ -366,6 +447,7 @@ class ShipConfig(_Model):
     yaw: Literal["bearing", "zero"] = Field(
         default="bearing", description="bearing: psi_s = atan2(y_s, x_s) as printed"
     )
+    flight_deck: FlightDeckConfig = FlightDeckConfig()
 
     @model_validator(mode="after")
     def _recorded_needs_a_file(self) -> ShipConfig:
@@ -996,6 +1078,13 @@ class ScenarioConfig(_Model):
         if cam.perception == "rendered" and cam.frame_rate_hz is None:
             raise ValueError("camera.frame_rate_hz: rendered perception needs a frame rate "
                              "(a camera's, e.g. 30)")
+        if cam.perception == "rendered":
+            width, height, _ = cam.rendered_image_px()
+            if max(width, height) > MAX_IMAGE_PX:
+                raise ValueError(
+                    f"camera.rendered.focal_length_px: the body-fixed camera's field of view at "
+                    f"{cam.rendered_focal_length_px():g} px is a {width} x {height} px image, "
+                    f"more than {MAX_IMAGE_PX} px a side; lower it")
         blackout = cam.rendered.blackout
         if blackout is not None and not 0.0 <= blackout[0] < blackout[1]:
             raise ValueError(f"camera.rendered.blackout: needs 0 <= start < end (got "

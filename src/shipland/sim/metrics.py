@@ -45,20 +45,25 @@ def _value_at(signal: np.ndarray, time: np.ndarray, at_s: float):
 
 
 def contact_record(time, gear_height, position, velocity, ship_position, ship_velocity,
-                   ship_euler, quaternion, desired_depth_m, omega=None) -> dict | None:
+                   ship_euler, quaternion, desired_depth_m, omega=None,
+                   deck_bounds_m: tuple[float, float, float, float] | None = None
+                   ) -> dict | None:
     """First touchdown: the landing gear (``z*`` below the camera along the body axis) meets the
     deck plane. Linear interpolation between the two logged steps that bracket it.
 
     Returns ``None`` without contact, else time (s), position error from the deck centre in the
     deck plane (m), relative speed of the gear to the deck centre along the deck normal and across
-    it (m/s), the deck roll and pitch (deg), and, judged relative to the deck: the gear's
-    velocity against the deck's point under it (the deck centre's velocity plus the deck's
-    rotation about it, the gear's own the helicopter's velocity plus its rotation about the
-    centre of mass, with the body rates ``omega`` when given) along the deck's normal
-    (``relative_vertical_speed_mps``, positive into the deck) and across it
-    (``relative_lateral_speed_mps``), and the deck's inclination, the angle of its normal from
-    the vertical (deg). The deck's rotation rate is that of the deck's attitude between the two
-    rows.
+    it (m/s), the deck roll and pitch (deg), the gear's position from the spot in deck axes
+    (``deck_x_m`` forward, ``deck_y_m`` to starboard, m) and, with ``deck_bounds_m`` (the flight
+    deck's outline ``(x_min, x_max, y_min, y_max)`` from the spot, m, deck axes), ``on_deck``:
+    whether the gear met the plane within the outline (``None`` without an outline); and, judged
+    relative to the deck: the gear's velocity against the deck's point under it (the deck
+    centre's velocity plus the deck's rotation about it, the gear's own the helicopter's
+    velocity plus its rotation about the centre of mass, with the body rates ``omega`` when
+    given) along the deck's normal (``relative_vertical_speed_mps``, positive into the deck) and
+    across it (``relative_lateral_speed_mps``), and the deck's inclination, the angle of its
+    normal from the vertical (deg). The deck's rotation rate is that of the deck's attitude
+    between the two rows.
     """
     k = first_touchdown(gear_height)
     if k is None:
@@ -70,7 +75,8 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         return a[k] + frac * (a[k + 1] - a[k])
 
     roll, pitch, yaw = at(ship_euler)
-    normal = rotation_zyx(yaw, pitch, roll)[:, 2]  # deck normal R_ship e3
+    deck_axes = rotation_zyx(yaw, pitch, roll)
+    normal = deck_axes[:, 2]  # deck normal R_ship e3
     body_z = np.array([body_z_axis(quaternion[k]), body_z_axis(quaternion[k + 1])])
     gear = at(position) + desired_depth_m * (body_z[0] + frac * (body_z[1] - body_z[0]))
     offset = gear - at(ship_position)
@@ -93,6 +99,11 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
     deck_v = at(ship_velocity) + np.cross(deck_rate, gear - at(ship_position))
     rel_deck = gear_v - deck_v
     rel_normal = float(rel_deck @ normal)
+    deck_x, deck_y = float(offset @ deck_axes[:, 0]), float(offset @ deck_axes[:, 1])
+    on_deck = None
+    if deck_bounds_m is not None:
+        x_min, x_max, y_min, y_max = deck_bounds_m
+        on_deck = bool(x_min <= deck_x <= x_max and y_min <= deck_y <= y_max)
     return {
         "time_s": float(at(time)),
         "position_error_m": float(np.linalg.norm(in_plane)),
@@ -103,6 +114,9 @@ def contact_record(time, gear_height, position, velocity, ship_position, ship_ve
         "relative_vertical_speed_mps": rel_normal,
         "relative_lateral_speed_mps": float(np.linalg.norm(rel_deck - rel_normal * normal)),
         "deck_inclination_deg": math.degrees(math.acos(min(1.0, abs(float(normal[2]))))),
+        "deck_x_m": deck_x,
+        "deck_y_m": deck_y,
+        "on_deck": on_deck,
     }
 
 
@@ -176,7 +190,8 @@ def command_tilt_deg(u_applied: np.ndarray) -> float:
 def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: float,
                     desired_depth_m: float, barrier_k1: float = 10.0,
                     focal_length_m: float | None = None, thrust_max_n: float | None = None,
-                    max_tilt_deg: float | None = None) -> dict:
+                    max_tilt_deg: float | None = None,
+                    deck_bounds_m: tuple[float, float, float, float] | None = None) -> dict:
     """Metrics of docs/paper-corrections.md §12 from the logged signals of one run.
 
     Parameters
@@ -199,6 +214,9 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
         The rotor's thrust limit (N) and the tilt limit of the command (deg): the margins
         ``thrust_margin`` (``1 - peak demand / limit``) and ``tilt_margin_deg`` (the limit less
         ``peak_tilt_deg``, the largest angle of the passed-on ``U_con`` from the vertical).
+    deck_bounds_m : tuple of float, optional
+        The flight deck's outline ``(x_min, x_max, y_min, y_max)`` from the spot (m, deck axes;
+        ``ship.flight_deck``): the contact record says whether the gear met the deck within it.
     """
     time = signals["time"]
     err = signals["feature_error"]
@@ -212,7 +230,8 @@ def landing_metrics(signals: dict[str, np.ndarray], dt_s: float, fov_radius_m: f
     contact = contact_record(time, signals["gear_height"], signals["position"],
                              signals["velocity"], signals["ship_position"],
                              signals["ship_velocity"], signals["ship_euler"],
-                             signals["quaternion"], desired_depth_m, signals["omega"])
+                             signals["quaternion"], desired_depth_m, signals["omega"],
+                             deck_bounds_m)
     return {
         "time_to_5cm_s": float(time[inside[0]]) if inside.size else None,
         "error_at_10s_m": float(np.linalg.norm(at10)) if at10 is not None else None,

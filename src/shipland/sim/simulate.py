@@ -31,6 +31,7 @@ from shipland.sim.world import (  # noqa: F401  (the run's pieces, shared with t
     recovery_record,
     resolve_t0,
     run_rule,
+    start_in_view,
     with_recovery_schedule,
     without_manager,
 )
@@ -90,7 +91,9 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
     evaluation of no steps (the switching time and the duration do not change which blocks the
     loop has). Campaigns call it before their runs, so that every worker finds the loop in the
     cache."""
-    cfg = load_scenario(scenario, {"simulation.t0_s": 0.0, "simulation.duration_s": 0.004})
+    cfg = load_scenario(scenario, {"simulation.t0_s": 0.0})
+    # a short duration that still outlasts the camera's latency (which must be shorter)
+    cfg = load_scenario(cfg, {"simulation.duration_s": 0.004 + cfg.camera.latency_s})
     plan = None
     if cfg.simulation.controller is not None:  # the loop a controller of one's own flies
         from shipland.control.interface import load_controller, plan_of
@@ -217,7 +220,10 @@ def simulate(
     log = np.empty((n_steps // log_every + 2, SIGNAL_SIZE))
     camera = None
     loop = build_loop(cfg, t0_s, stop_at_contact, plan)
+    start_moved_m = 0.0
     with compile_notice((loop.module.integrate_from,)):  # the first call compiles (or loads)
+        if cfg.camera.perception == "rendered":
+            cfg, start_moved_m = start_in_view(cfg, loop, noise[0])
         x0 = initial_state(cfg, loop, noise[0])
     carry = loop.new_carry(x0)
     if plan is not None:
@@ -239,7 +245,8 @@ def simulate(
                               f" at tau = {tau:.3f} s")
     return finish_run(cfg, float(t0_s), t0_source, prediction, log, n_logged, code, camera,
                       wall_start, None if plan is None else name,
-                      carry.work.recovery if pauses.forecaster is not None else None)
+                      carry.work.recovery if pauses.forecaster is not None else None,
+                      start_moved_m)
 
 
 def _fill_forecast(work, times: np.ndarray, values: np.ndarray, window: np.ndarray) -> None:

@@ -105,6 +105,7 @@ class World:
         self.done = True
         self.code: int | None = None
         self.loop: Loop | None = None
+        self.start_moved_m = 0.0  # how far a rendered camera's start was moved (reset)
 
     # ------------------------------------------------------------------------------ reset
 
@@ -152,7 +153,11 @@ class World:
         self.plan = plan
         self.loop = loop = build_loop(cfg, t0_s, stop, plan,
                                       None if plan is not None else self.rate_hz)
+        self.start_moved_m = 0.0
         with compile_notice((loop.module.integrate_from,)):
+            if cfg.camera.perception == "rendered":
+                cfg, self.start_moved_m = start_in_view(cfg, loop, self.noise[0])
+                self.config = cfg
             x0 = initial_state(cfg, loop, self.noise[0])
         self.carry = loop.new_carry(x0)
         self.forecast_time, self.forecast, self.window = _forecast(cfg, self.prediction,
@@ -297,7 +302,8 @@ class World:
         return finish_run(self.config, self.t0_s, self.t0_source, self.prediction,
                           self.log.copy(), self.n_logged, code, self.camera, self.wall_start,
                           controller or (self.name if self.plan is not None else None),
-                          work.recovery if hasattr(work, "recovery") else None)
+                          work.recovery if hasattr(work, "recovery") else None,
+                          self.start_moved_m)
 
 
 def _forecast(cfg, prediction, t0_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -378,6 +384,31 @@ def initial_state(cfg: ScenarioConfig, loop: Loop, first_noise: np.ndarray) -> n
     return x
 
 
+def start_in_view(cfg: ScenarioConfig, loop: Loop,
+                  first_noise: np.ndarray) -> tuple[ScenarioConfig, float]:
+    """The scenario with the start from which the rendered camera sees the target
+    (:func:`shipland.perception.perception.start_in_view`; the target's corners where the
+    loop's first evaluation puts them at tau = 0), and how far the start moved (m, 0 when it
+    did not)."""
+    from shipland.perception.perception import perception_params
+    from shipland.perception.perception import start_in_view as moved_start
+
+    heli = cfg.helicopter
+    at = loop.state_slice
+    x = np.zeros(loop.diagram.state_size)
+    x[at("position")] = heli.initial_position_m
+    yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
+    x[at("quaternion")] = quat_from_euler_zyx(yaw, pitch, roll)
+    x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+    corners = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).ship.corners.copy()
+    moved = moved_start(cfg, perception_params(cfg).camera, corners)
+    if moved is None:
+        return cfg, 0.0
+    distance = float(np.linalg.norm(moved - np.asarray(heli.initial_position_m)))
+    heli = heli.model_copy(update={"initial_position_m": [float(v) for v in moved]})
+    return cfg.model_copy(update={"helicopter": heli}), distance
+
+
 def first_evaluation(x: np.ndarray, first_noise: np.ndarray, loop: Loop, dt_s: float):
     """The blocks' work records after the loop's first evaluation on ``x`` at tau = 0 (with a
     sampled camera's first frame), ``x`` left as it is: a run of no steps."""
@@ -419,10 +450,12 @@ def run_rule(cfg: ScenarioConfig, stop_at_contact: bool | None) -> bool:
 
 def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log: np.ndarray,
                n_logged: int, code: int, camera, wall_start: float,
-               controller: str | None = None, recovery_work=None) -> SimResult:
+               controller: str | None = None, recovery_work=None,
+               start_moved_m: float = 0.0) -> SimResult:
     """The :class:`SimResult` of a run from its log (``n_logged`` rows) and end code: status,
     message and metrics; ``controller`` names a controller of one's own, ``recovery_work`` is
-    the recovery manager's work record at the run's end (its ``recovery`` metrics)."""
+    the recovery manager's work record at the run's end (its ``recovery`` metrics),
+    ``start_moved_m`` how far a rendered camera's start was moved (:func:`start_in_view`)."""
     sim = cfg.simulation
     log_every = sim.log_every_steps
     log = log[:n_logged]
@@ -436,7 +469,8 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
                               cfg.camera.desired_depth_m, cfg.controller.safety.k1,
                               cfg.camera.focal_length_m if cfg.camera.model == "gimbal" else None,
                               thrust_max_n=cfg.helicopter.thrust_max_n,
-                              max_tilt_deg=cfg.controller.limits.max_tilt_deg)
+                              max_tilt_deg=cfg.controller.limits.max_tilt_deg,
+                              deck_bounds_m=cfg.ship.flight_deck.bounds_from_spot_m())
     from shipland.sim.metrics import touchdown_verdict
 
     if metrics["contact"] is not None:
@@ -444,6 +478,12 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
     if code in END_REASONS:
         status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
+    elif metrics["contact"] is not None and not metrics["contact"]["on_deck"]:
+        status = RunStatus.MISSED_DECK
+        c = metrics["contact"]
+        message = (f"gear crossed the deck's plane off the flight deck at tau = "
+                   f"{c['time_s']:.3f} s, {c['deck_x_m']:.2f} m forward and {c['deck_y_m']:.2f} m "
+                   f"to starboard of the spot (ship.flight_deck)")
     elif metrics["contact"] is not None:
         c = metrics["contact"]
         where = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
@@ -483,7 +523,8 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
         metrics["recovery"] = recovery_record(recovery_work, metrics["contact"], signals)
     if camera is not None:
         height = signals["ship_position"][:, 2] - signals["position"][:, 2]
-        metrics["perception"] = camera.metrics(signals["time"], height)
+        metrics["perception"] = {**camera.metrics(signals["time"], height),
+                                 "start_moved_m": start_moved_m}
     metrics["wall_time_s"] = _time.perf_counter() - wall_start
     metrics = finite_or_none(metrics)  # what a failed run could not give is None (JSON null)
     result = SimResult(cfg, status, message, metrics, signals, prediction)
