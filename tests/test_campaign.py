@@ -47,6 +47,9 @@ def _campaign(out_dir: Path, **kwargs):
 def assert_same_rows(a: pa.Table, b: pa.Table) -> None:
     """Bit-identical values, column by column, after sorting by index (timing excluded)."""
     a, b = a.sort_by("index"), b.sort_by("index")
+    if "error" in a.column_names and "error" in b.column_names:  # a failed run says why first
+        errors = {e for e in a.column("error").to_pylist() + b.column("error").to_pylist() if e}
+        assert not errors, sorted(errors)[:3]
     names = [n for n in a.column_names if n not in TIMING_COLUMNS]
     assert sorted(names) == sorted(n for n in b.column_names if n not in TIMING_COLUMNS)
     for name in names:
