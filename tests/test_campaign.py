@@ -361,6 +361,45 @@ def test_body_fixed_rectangular_sensor_campaign_meets_the_goals(tmp_path, scenar
                                                 "--set", "camera.fov_shape=rectangle")
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario, t0, seed", [("A", "95", 7), ("B", "130", 11),
+                                                ("SS4", None, 101)])
+def test_body_fixed_rendered_camera_campaign_meets_the_ideal_camera_s_goals(tmp_path, scenario,
+                                                                            t0, seed):
+    """Issue #32, reduced to 40 runs on held-out master seeds: the improved profile with the
+    body-fixed camera and the rendered image at 30 Hz with 30 ms of latency meets the touchdown
+    goals in as many runs as the ideal camera at the same rate and latency on the same seeds,
+    but one at most; in A in every run. In A and B the detector finds the marker in at least
+    99 % of each run's frames; in SS4 in at least half of the runs, because there the gusts push
+    the target to the rim of the view (h just below 0 with the ideal camera too), where the
+    detector's edge margin loses it: measured on these runs (the first 40 of the campaigns of
+    docs/results.md), goals A 40 / 40 against the ideal camera's 40, B 40 against 37, SS4 39
+    against 38, detection below 99 % in six SS4 runs, 15 % in the one that came down 60 cm off
+    the spot at 2.3 m/s."""
+    from shipland.config.profiles import HELD_OUT_MASTER_SEEDS
+
+    assert seed in HELD_OUT_MASTER_SEEDS
+    counts = {}
+    for perception in ("ideal", "rendered"):
+        out = tmp_path / perception
+        args = ["campaign", scenario, "--runs", "40", "--profile", "improved", "--camera",
+                "strapdown", "--seed", str(seed), "--set", "camera.frame_rate_hz=30",
+                "--set", "camera.latency_s=0.03", "--set", f"camera.perception={perception}",
+                "--out", str(out), "--no-progress", "--no-plots", "--no-report"]
+        if t0 is not None:
+            args += ["--t0", t0]
+        assert main(args) == 0
+        counts[perception] = json.loads((out / "summary.json").read_text())["touchdown_goals"]
+    assert counts["rendered"]["count"] >= counts["ideal"]["count"] - 1
+    if scenario == "A":
+        assert counts["rendered"]["count"] == 40
+    table = pq.read_table(sorted((tmp_path / "rendered" / "runs").glob("*.parquet")))
+    detected = sorted(table.column("perception.detected_fraction").to_pylist())
+    assert len(detected) == 40
+    assert (detected[20] if scenario == "SS4" else detected[0]) >= 0.99
+    assert "missed_deck" not in table.column("status").to_pylist()
+
+
 def test_a_campaign_of_a_camera_with_latency_warms_its_loop():
     """The loop a campaign compiles before its runs is that of a short run of the scenario, and
     a camera's latency must be shorter than a run: with a duration of 4 ms a campaign at 30 ms
