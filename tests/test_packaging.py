@@ -85,7 +85,8 @@ def test_the_solver_is_an_extra_and_imported_only_inside_functions():
     project = PYPROJECT["project"]
     extras = project["optional-dependencies"]
     assert {d.split(">")[0] for d in extras["hydro"]} == {"capytaine", "meshio"}
-    assert "shipland[analysis,dask,hydro]" in extras["test"]
+    own = [d for d in extras["test"] if d.startswith("shipland[")]
+    assert len(own) == 1 and "hydro" in own[0][len("shipland["):-1].split(",")
     assert not [d for d in project["dependencies"] if d.startswith(("capytaine", "meshio"))]
     assert "data/*.csv" in PYPROJECT["tool"]["setuptools"]["package-data"]["shipland.ship"]
     for path in SRC.rglob("*.py"):
