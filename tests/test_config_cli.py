@@ -24,11 +24,16 @@ def test_builtin_scenarios_differ_where_the_paper_says():
     assert a.controller == b.controller and a.camera == b.camera
 
 
-def test_schema_defaults_are_scenario_a_but_for_the_flight_deck():
-    """The schema's flight deck is a frigate's; A's is one no landing reaches the edge of."""
+def test_schema_defaults_are_scenario_a_but_for_the_flight_deck_and_the_touchdown_limits():
+    """The schema's flight deck is a frigate's; A's is one no landing reaches the edge of. The
+    schema judges a touchdown by a frigate's safe-touchdown limits; A, as the paper, by its
+    contact on the deck (and the precise goals)."""
     schema, a = ScenarioConfig(), load_scenario("A")
-    skip = {"name": True, "description": True, "ship": {"flight_deck"}}
+    skip = {"name": True, "description": True, "ship": {"flight_deck"},
+            "touchdown": {"enabled"}}
     assert schema.model_dump(exclude=skip) == a.model_dump(exclude=skip)
+    assert schema.touchdown.enabled and not a.touchdown.enabled
+    assert not load_scenario("B").touchdown.enabled and load_scenario("SS4").touchdown.enabled
     assert (schema.ship.flight_deck.length_m, schema.ship.flight_deck.width_m) == (20.0, 14.0)
     assert (a.ship.flight_deck.length_m, a.ship.flight_deck.width_m) == (250.0, 250.0)
 

@@ -142,7 +142,7 @@ def test_with_the_rendered_camera_the_observation_holds_the_detector_s_corners_i
     at = OBSERVATION_SLICES
     detected = seen[:, at["detected"]][:, 0] == 1.0
     assert detected.sum() > 20
-    sensor = sensor_from_config(world.config.camera.rendered)
+    sensor = sensor_from_config(world.config.camera)
     lam = world.config.camera.focal_length_m
     for row in seen[detected]:
         corners = np.stack([row[at["pixel_u"]], row[at["pixel_v"]]], axis=1)

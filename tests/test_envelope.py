@@ -273,7 +273,8 @@ def test_rows_are_tagged_run_major_and_the_outputs_written(reference):
     assert reference.cells.num_rows == len(cells)
     assert reference.cells.column("runs").to_pylist() == [RUNS] * len(cells)
     record = json.loads((out / "envelope.json").read_text())
-    judged = "contact.safe" if "contact.safe" in table.column_names else "envelope"
+    own = table.column("contact.safe").to_pylist() if "contact.safe" in table.column_names else []
+    judged = "contact.safe" if any(v is not None for v in own) else "envelope"  # A judges none
     assert record["safe_judged_by"] == judged and record["runs_per_cell"] == RUNS
     manifest = json.loads((out / "campaign.json").read_text())
     assert manifest["runs"] == RUNS * len(cells) and manifest["cells"]["runs_per_cell"] == RUNS

@@ -305,8 +305,10 @@ def safe_touchdowns(table: pa.Table) -> tuple[np.ndarray, str]:
     verdict) or ``"envelope"`` (:data:`SAFE_TOUCHDOWN` on the row's contact numbers)."""
     status = np.array(table.column("status").to_pylist(), dtype=object)
     landed = status == "landed"
-    if "contact.safe" in table.column_names:
-        verdict = np.array([v is True for v in table.column("contact.safe").to_pylist()])
+    judged = (table.column("contact.safe").to_pylist() if "contact.safe" in table.column_names
+              else [])
+    if any(v is not None for v in judged):  # the runs judged their touchdowns themselves
+        verdict = np.array([v is True for v in judged])
         return landed & verdict, "contact.safe"
     limits = SAFE_TOUCHDOWN
     speed = _column(table, "contact.relative_vertical_speed_mps")

@@ -884,6 +884,11 @@ class TouchdownConfig(_Model):
     distance from the landing spot in the deck's plane. The paper's precise goals (5 cm, 0.5 m/s)
     are a second tier (the touchdown goal of ``goal_verdicts``)."""
 
+    enabled: bool = Field(
+        default=True,
+        description="judge a touchdown by these limits; false: by its contact on the flight "
+                    "deck alone, as the paper's Scenarios A and B are judged (its precise goals "
+                    "then judge the touchdown; contact.safe is null)")
     max_vertical_speed_mps: span(0.0, 20.0, above=True) = Field(
         default=1.0,
         description="relative speed of the gear into the deck along its normal: less than "

@@ -246,16 +246,16 @@ class ShipLandingEnv(gym.Env):
         if self.render_mode != "rgb_array" or self.world is None:
             return None
         from shipland.perception.perception import camera_pose, perception_params
-        from shipland.perception.render import FrameRenderer, MarkerBoard
+        from shipland.perception.render import FrameRenderer
         from shipland.sim.world import camera_instant
 
         if self._renderer is None:
-            from shipland.perception.perception import sensor_from_config
+            from shipland.perception.perception import board_from_config, sensor_from_config
 
             cfg = self.world.config
             params = perception_params(cfg)
-            board = MarkerBoard.create(cfg.target.half_side_m)
-            self._renderer = (FrameRenderer(sensor_from_config(cfg.camera.rendered), board),
+            board = board_from_config(cfg)  # the target on the flight deck, as the camera sees it
+            self._renderer = (FrameRenderer(sensor_from_config(cfg.camera), board),
                               params, np.random.default_rng(0))
         renderer, params, rng = self._renderer
         now = camera_instant(self.world.loop, self.world.carry)

@@ -399,7 +399,8 @@ def start_in_view(cfg: ScenarioConfig, loop: Loop,
     x[at("position")] = heli.initial_position_m
     yaw, pitch, roll = np.radians(heli.initial_euler_zyx_deg)
     x[at("quaternion")] = quat_from_euler_zyx(yaw, pitch, roll)
-    x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+    if "attitude" in loop.diagram.index:  # a unit quaternion until the first command's Q_c
+        x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
     corners = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).ship.corners.copy()
     moved = moved_start(cfg, perception_params(cfg).camera, corners)
     if moved is None:
@@ -474,7 +475,9 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
     from shipland.sim.metrics import touchdown_verdict
 
     if metrics["contact"] is not None:
-        metrics["contact"].update(touchdown_verdict(metrics["contact"], cfg.touchdown))
+        metrics["contact"].update(touchdown_verdict(metrics["contact"], cfg.touchdown)
+                                  if cfg.touchdown.enabled
+                                  else {"safe": None, "limits_broken": None})
     if code in END_REASONS:
         status, message = END_REASONS[code]
         message = f"{message} at tau = {signals['time'][-1]:.3f} s"
@@ -489,7 +492,7 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
         where = (f"gear met the deck at tau = {c['time_s']:.3f} s, "
                  f"{100 * c['position_error_m']:.1f} cm from the centre, "
                  f"{c['relative_vertical_speed_mps']:.2f} m/s into it")
-        if c["safe"]:
+        if c["safe"] is not False:  # within the limits, or none judged (touchdown.enabled)
             status, message = RunStatus.LANDED, where
         else:
             status = RunStatus.UNSAFE_TOUCHDOWN
