@@ -48,6 +48,23 @@ from shipland.framework.runtime import RUN_PAUSED
 from shipland.jit import inline_kernel
 
 
+def start_from_features(x: np.ndarray, at, q0: np.ndarray, cfg) -> None:
+    """The built-in controller's initial state in ``x`` (``at``: a state field's slice) from
+    the first measured features ``q0`` (docs/paper-corrections.md §3 and §6-§8): the filtered
+    features and the observer at ``q(0)``, ``zeta1(0) = q(0) - q_d`` (the gated descent's
+    height set-point at the initial height), and the command filter at a unit quaternion until
+    a first evaluation gives its ``Q_c(0)``."""
+    x[at("feature_filtered")] = q0
+    q_d0 = np.array([0.0, 0.0, cfg.camera.desired_depth_m])
+    if cfg.controller.descent.enabled:  # the height set-point starts at the initial height
+        q_d0[2] = q0[2]
+        x[at("descent_ref")] = q0[2]
+    x[at("zeta1")] = q0 - q_d0
+    x[at("q_hat")] = q0
+    x[at("q_f_hat")] = q0
+    x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+
+
 def builtin_controller_blocks(cfg) -> tuple[Block, ...]:
     """The blocks of the built-in controller of a validated scenario, in the loop's order (the
     loop of :mod:`shipland.sim.wiring` and the reference controllers use these)."""
@@ -208,15 +225,7 @@ class BuiltinController:
     # ---------------------------------------------------------------------------- the call
 
     def _new_carry(self, x: np.ndarray):
-        d, m = self.diagram, self.module
-        row = np.zeros(0)
-        work = m.Work(*(b.make_work(p, d.work_out(b, row))
-                        for b, p in zip(d.blocks, self.params, strict=True)))
-        clock = np.zeros(1 + len(d.periodic_updates()))
-        clock[0] = np.nan
-        n_x = d.state_size
-        return m.Carry(np.ascontiguousarray(x, dtype=np.float64).copy(), np.zeros((4, n_x)),
-                       np.zeros(n_x), clock, np.zeros(3, dtype=np.int64), row, work)
+        return self.diagram.new_carry(self.module, self.params, x, np.zeros(0))
 
     def _at(self, name: str) -> slice:
         matches = [v for k, v in self.diagram.state_fields.items() if k.split(".")[1] == name]
@@ -243,16 +252,7 @@ class BuiltinController:
         evaluation, the rest zero."""
         cfg, at = self.design, self._at
         x = np.zeros(self.diagram.state_size)
-        q0 = vector[OBS.features:OBS.features + 3].copy()
-        x[at("feature_filtered")] = q0
-        q_d0 = np.array([0.0, 0.0, cfg.camera.desired_depth_m])
-        if cfg.controller.descent.enabled:
-            q_d0[2] = q0[2]
-            x[at("descent_ref")] = q0[2]
-        x[at("zeta1")] = q0 - q_d0
-        x[at("q_hat")] = q0
-        x[at("q_f_hat")] = q0
-        x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+        start_from_features(x, at, vector[OBS.features:OBS.features + 3].copy(), cfg)
         first = self._new_carry(x)
         self._feed(first, vector)
         self._integrate(first, 0, False)

@@ -301,6 +301,20 @@ class Diagram:
         return [(b.name, i) for b in self.blocks for i, u in enumerate(b.updates)
                 if u.period_field is not None]
 
+    def new_carry(self, module: Any, params: Any, x0: np.ndarray, row: np.ndarray) -> Any:
+        """A run's carry at its first step (``module``: this diagram's compiled loop, ``params``
+        its blocks' records): the initial state ``x0``, fresh work records, the logged row
+        ``row`` (which the work records' logged outputs write into) and a clock that has seen
+        no time yet."""
+        work = module.Work(*(b.make_work(p, self.work_out(b, row))
+                             for b, p in zip(self.blocks, params, strict=True)))
+        clock = np.zeros(1 + len(self.periodic_updates()))
+        clock[0] = np.nan
+        n_x = self.state_size
+        return module.Carry(np.ascontiguousarray(x0, dtype=np.float64).copy(),
+                            np.zeros((4, n_x)), np.zeros(n_x), clock,
+                            np.zeros(3, dtype=np.int64), row, work)
+
     def step_start_phases(self) -> list[tuple[str, int]]:
         """``(block, update index)`` of each ``step_start`` update: the phases of a step."""
         return [(b.name, i) for b in self.blocks for i, u in enumerate(b.updates)

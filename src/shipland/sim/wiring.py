@@ -145,15 +145,8 @@ class Loop:
     def new_carry(self, x0: np.ndarray) -> Any:
         """A run's carry at its first step from the initial state ``x0`` (fresh work records;
         the logged row NaN until the first evaluation)."""
-        d, m = self.diagram, self.module
-        row = np.full(d.row_size, np.nan)
-        work = m.Work(*(b.make_work(p, d.work_out(b, row))
-                        for b, p in zip(d.blocks, self.params, strict=True)))
-        clock = np.zeros(1 + len(d.periodic_updates()))
-        clock[0] = np.nan
-        n_x = d.state_size
-        return m.Carry(np.ascontiguousarray(x0, dtype=np.float64).copy(), np.zeros((4, n_x)),
-                       np.zeros(n_x), clock, np.zeros(3, dtype=np.int64), row, work)
+        return self.diagram.new_carry(self.module, self.params, x0,
+                                      np.full(self.diagram.row_size, np.nan))
 
     def integrate(self, carry: Any, noise: np.ndarray, dt: float, n_steps: int,
                   log: np.ndarray, log_every: int, pause: bool = False) -> tuple[int, int]:

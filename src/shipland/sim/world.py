@@ -367,19 +367,13 @@ def initial_state(cfg: ScenarioConfig, loop: Loop, first_noise: np.ndarray) -> n
                                                   cfg.simulation.dt_s).attitude.q_c
         return x
     # the camera block at tau = 0 (a sampled camera's first frame): q(0), measured
+    from shipland.control.reference import start_from_features
+
     q0 = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).camera.q_meas.copy()
-    x[at("feature_filtered")] = q0
-    q_d0 = np.array([0.0, 0.0, cfg.camera.desired_depth_m])
-    if cfg.controller.descent.enabled:  # the height set-point starts at the initial height
-        q_d0[2] = q0[2]
-        x[at("descent_ref")] = q0[2]
-    x[at("zeta1")] = q0 - q_d0
-    x[at("q_hat")] = q0
-    x[at("q_f_hat")] = q0
+    start_from_features(x, at, q0, cfg)
     # The command filter starts at the attitude command Q_c(0) that the extraction (46) of one
     # evaluation of the loop gives on this state: the blocks before it do not read the filter's
-    # own state (a unit quaternion here until it is replaced).
-    x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
+    # own state (a unit quaternion until it is replaced).
     x[at("filter_x1")] = first_evaluation(x, first_noise, loop, cfg.simulation.dt_s).attitude.q_c
     return x
 
