@@ -110,8 +110,9 @@ def warm_loop_in_background(cfg: ScenarioConfig) -> threading.Thread | None:
     """:func:`warm_loop` in a thread of its own, when this process has not compiled or loaded
     the loop of ``cfg``'s blocks yet; returns the thread (to join before the loop is built), or
     None. The predictor's fits run meanwhile: most of a compile is LLVM's, which releases the
-    interpreter, so on a fresh machine the prediction costs no wall time. An error in the
-    thread is left for the run's own compile to raise."""
+    interpreter (the predictor's own kernels, where they are not cached yet, wait for it:
+    numba compiles one function at a time). An error in the thread is left for the run's own
+    compile to raise."""
     from shipland.sim.wiring import loop_diagram
 
     if len(loop_diagram(cfg, None, False).compile().integrate_from.overloads):
