@@ -21,6 +21,7 @@ metrics, once the run has ended (or the part run so far).
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from pathlib import Path
@@ -413,6 +414,16 @@ def first_evaluation(x: np.ndarray, first_noise: np.ndarray, loop: Loop, dt_s: f
     return carry.work
 
 
+@functools.cache
+def _blas_pools():
+    """The process's BLAS thread pools (a ``threadpoolctl.ThreadpoolController``), found once,
+    after the predictor has loaded LAPACK: limiting them through it costs about 0.03 ms a run,
+    against about 1.2 ms for ``threadpool_limits``, which looks for them at every call."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
 def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
     """Switching time: ``simulation.t0_s`` if set (``fixed``); with the recovery manager the
     helicopter's arrival, at ``prediction.first_prediction_s`` (``arrival``: the manager
@@ -423,13 +434,11 @@ def resolve_t0(cfg: ScenarioConfig, *, full_prediction: bool = True):
         return cfg.simulation.t0_s, "fixed", None
     if cfg.recovery.enabled:
         return cfg.prediction.first_prediction_s, "arrival", None
-    from threadpoolctl import threadpool_limits
-
     from shipland.prediction.schedule import predict_landing_window
 
     # one BLAS thread: the fits' factorizations are a few hundred wide, where more threads
     # only contend (with each other, and with a compile of the loop in the background)
-    with threadpool_limits(1, user_api="blas"):
+    with _blas_pools().limit(limits=1, user_api="blas"):
         prediction = predict_landing_window(cfg, decision_only=not full_prediction)
     return prediction.t0_s, "predicted", prediction
 
