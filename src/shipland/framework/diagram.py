@@ -585,8 +585,12 @@ class Diagram:
     # ----------------------------------------------------------------------------- compile
 
     def digest(self) -> str:
-        """SHA-256 of the generated source (names the module and its file)."""
-        return hashlib.sha256(f"{TEMPLATE_VERSION}\n{self.source()}".encode()).hexdigest()
+        """SHA-256 of the generated source (names the module and its file), generated once per
+        diagram: every run builds its loop from the same (cached) diagram."""
+        if getattr(self, "_digest", None) is None:
+            text = f"{TEMPLATE_VERSION}\n{self.source()}"
+            self._digest = hashlib.sha256(text.encode()).hexdigest()
+        return self._digest
 
     def compile(self, folder: Path | None = None) -> ModuleType:
         """The generated loop as a module, from ``folder`` (default: numba's cache folder, so
