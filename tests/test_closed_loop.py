@@ -217,6 +217,42 @@ def test_compile_notice_speaks_only_when_compiling_is_slow():
         assert ("compiling the closed loop" in out.getvalue()) is expect
 
 
+def test_a_fresh_loop_compiles_in_a_child_only_when_no_cache_has_it(tmp_path, monkeypatch):
+    """warm_loop_in_background starts a child only for a loop this process has not loaded and
+    numba's cache lacks; the forked child (Scenario A's loop, loaded from the cache here) runs
+    to its end."""
+    from shipland.sim import simulate as simulate_module
+    from shipland.sim.simulate import LoopCompile, needs_compile, warm_loop_in_background
+
+    class Cache:
+        def __init__(self, index):
+            self._cache_file = type("File", (), {"_index_path": str(index)})()
+
+    class Dispatcher:
+        def __init__(self, overloads, index):
+            self.overloads, self._cache = overloads, Cache(index)
+
+    missing, present = tmp_path / "none.nbi", tmp_path / "loop.nbi"
+    present.write_bytes(b"")
+    assert needs_compile(Dispatcher({}, missing))
+    assert not needs_compile(Dispatcher({}, present))  # an earlier process compiled it
+    assert not needs_compile(Dispatcher({"sig": None}, missing))  # this process has it
+
+    cfg = load_scenario("A")
+    started = []
+    monkeypatch.setattr(simulate_module, "needs_compile", lambda dispatcher: True)
+    monkeypatch.setattr(simulate_module, "_start_child", lambda c: started.append(c) or "child")
+    child = warm_loop_in_background(cfg)
+    assert isinstance(child, LoopCompile) and child.process == "child" and started == [cfg]
+    monkeypatch.setattr(simulate_module, "needs_compile", lambda dispatcher: False)
+    assert warm_loop_in_background(cfg) is None
+    monkeypatch.undo()
+
+    real = simulate_module._start_child(cfg)  # forked on Linux, spawned elsewhere
+    LoopCompile(real).join()
+    assert getattr(real, "exitcode", getattr(real, "returncode", None)) == 0
+
+
 @pytest.mark.parametrize("frequencies", [
     {},  # the paper's: every term at 0.5 rad/s
     {"force_sin_frequency_radps": [0.3, 0.5, 0.7], "force_cos_frequency_radps": [0.4, 0.5, 0.1],

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
+import threading
 
 import numpy as np
 import pytest
@@ -98,6 +100,36 @@ def test_save_all_figures_writes_pngs(result, tmp_path):
         data = path.read_bytes()
         assert data[:8] == PNG_SIGNATURE, path.name
         assert len(data) > 5000, path.name
+
+
+def test_figures_drawn_in_two_processes_are_the_serial_ones(result, tmp_path, monkeypatch):
+    """draw_jobs forks a child for every other figure where it can: the same files, byte for
+    byte, in the same order, as one process drawing them all; a child that fails leaves its
+    figures to the parent."""
+    serial_dir, parallel_dir, failed_dir = tmp_path / "serial", tmp_path / "two", tmp_path / "f"
+    monkeypatch.setattr(threading, "active_count", lambda: 2)  # "another thread": serial
+    serial = plots.save_all_figures(result, serial_dir)
+    monkeypatch.setattr(threading, "active_count", lambda: 1)
+    forks = []
+    context = multiprocessing.get_context("fork")
+    real_process = context.Process
+
+    def counting(*args, **kwargs):
+        forks.append(kwargs.get("args"))
+        return real_process(*args, **kwargs)
+
+    monkeypatch.setattr(context, "Process", counting)
+    parallel = plots.save_all_figures(result, parallel_dir)
+    assert len(forks) == 1 and len(forks[0][0]) == len(EXPECTED_FILES) // 2
+    assert [p.name for p in parallel] == [p.name for p in serial] == EXPECTED_FILES
+    for a, b in zip(serial, parallel, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name
+
+    def failing(jobs, conn):
+        conn.close()  # dies without sending: its figures are the parent's
+    monkeypatch.setattr(plots, "_draw_share", failing)
+    failed = plots.save_all_figures(result, failed_dir)
+    assert [p.name for p in failed] == EXPECTED_FILES and all(p.exists() for p in failed)
 
 
 @pytest.mark.parametrize("rows", [0, 1])

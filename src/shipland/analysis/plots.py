@@ -17,8 +17,12 @@ landing window, or one that ended at once) gives a figure with a "no data" note.
 
 from __future__ import annotations
 
+import os
+import sys
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -732,22 +736,71 @@ def figure_stem(name: str) -> str:
     return f"fig{FIGURE_NUMBERS[name]:02d}_{name}"
 
 
+def figure_jobs(result: SimResult, out_dir: Path,
+                options: FigureOptions | None = None) -> list[Callable[[], list[Path]]]:
+    """Each figure of :data:`FIGURES` (and of :data:`RUN_FIGURES` the run has) as a job that
+    draws it into ``out_dir`` in the formats of ``options`` and returns its paths; none for a
+    run with fewer than two logged rows."""
+    if _n_rows(result) < 2:
+        return []
+    makers = [*FIGURES.items(), *((name, make) for name, (make, has) in RUN_FIGURES.items()
+                                  if has(result))]
+    return [partial(_draw, make, result, Path(out_dir), figure_stem(name), options)
+            for name, make in makers]
+
+
+def _draw(make: Callable[[SimResult], Figure], result: SimResult, out_dir: Path, stem: str,
+          options: FigureOptions | None) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig = make(result)
+    paths = save_figure(fig, out_dir, stem, options)
+    fig.clear()  # a pyplot-free Figure has no manager to close; drop its artists
+    return paths
+
+
+def _draw_share(jobs: Sequence[Callable[[], list[Path]]], conn) -> None:
+    try:
+        conn.send([job() for job in jobs])
+    finally:
+        conn.close()
+
+
+def draw_jobs(jobs: Sequence[Callable[[], list[Path]]]) -> list[Path]:
+    """Run figure jobs (:func:`figure_jobs`) and return their paths, in the jobs' order.
+
+    With two cores or more on Linux, and no other thread in this process, every other job is
+    drawn in a forked child while this process draws the rest (matplotlib draws on one core:
+    about half the time of ``shipland run``'s figures). The files are the same either way; a
+    child that fails leaves its jobs to this process."""
+    jobs = list(jobs)
+    parallel = (len(jobs) >= 2 and (os.cpu_count() or 1) >= 2 and sys.platform == "linux"
+                and threading.active_count() == 1)
+    if not parallel:
+        return [path for job in jobs for path in job()]
+    import multiprocessing
+
+    context = multiprocessing.get_context("fork")
+    receive, send = context.Pipe(duplex=False)
+    theirs, ours = jobs[1::2], jobs[0::2]
+    child = context.Process(target=_draw_share, args=(theirs, send), daemon=True)
+    child.start()
+    send.close()
+    drawn = [job() for job in ours]
+    try:
+        their_paths = receive.recv()
+    except (EOFError, OSError):  # the child failed: its jobs are drawn here
+        their_paths = [job() for job in theirs]
+    child.join()
+    by_job = [None] * len(jobs)
+    by_job[0::2], by_job[1::2] = drawn, their_paths
+    return [path for paths in by_job for path in paths]
+
+
 def save_all_figures(result: SimResult, out_dir: Path,
                      options: FigureOptions | None = None) -> list[Path]:
     """Write every figure of :data:`FIGURES` into ``out_dir`` in the formats of ``options``
-    (PNG at 110 dpi by default); returns the paths.
+    (PNG at 110 dpi by default); returns the paths (:func:`draw_jobs`).
 
     A run with fewer than two logged rows writes nothing (an empty list).
     """
-    if _n_rows(result) < 2:
-        return []
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths: list[Path] = []
-    makers = [*FIGURES.items(), *((name, make) for name, (make, has) in RUN_FIGURES.items()
-                                  if has(result))]
-    for name, make in makers:
-        fig = make(result)
-        paths += save_figure(fig, out_dir, figure_stem(name), options)
-        fig.clear()  # a pyplot-free Figure has no manager to close; drop its artists
-    return paths
+    return draw_jobs(figure_jobs(result, out_dir, options))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -94,12 +95,15 @@ def _register_run(sub: argparse._SubParsersAction) -> None:
 def save_run_figures(result, out: Path, options=None) -> list[Path]:
     """Write every figure of a run into its folder (the predictor's too, when it chose t0),
     in the formats, dpi and style of ``options``; returns their paths."""
-    paths = result.plot_all(out, options) if result.signals["time"].size else []
+    from shipland.analysis.plots import draw_jobs, figure_jobs
+
+    jobs = figure_jobs(result, out, options) if result.signals["time"].size else []
     if result.prediction is not None:
         from shipland.cli.predict import save_prediction_figures
 
-        paths += save_prediction_figures(result.config, result.prediction, out, options)
-    return paths
+        jobs.append(partial(save_prediction_figures, result.config, result.prediction, out,
+                            options))
+    return draw_jobs(jobs)
 
 
 def figures_line(paths: list[Path]) -> str:

@@ -174,6 +174,33 @@ class VisibilityWork(NamedTuple):
     line_of_sight: np.ndarray  # (3,) a target point from the centre of mass (m, inertial)
 
 
+class WorstPointWork(NamedTuple):
+    """The work record of the filter on the worst point's row (no QP with a row per point):
+    the fields of :class:`VisibilityWork` it uses, and no more (every field of a record the loop
+    passes is work for the compiler, about 1 s of a fresh machine's first run for the QP's)."""
+
+    u_applied: np.ndarray
+    v_a: np.ndarray
+    h: np.ndarray
+    h_dot: np.ndarray
+    worst_point: np.ndarray
+    barrier_bound: np.ndarray
+    barrier_lhs: np.ndarray
+    qp_active: np.ndarray
+    command_limited: np.ndarray
+    barrier_relaxed: np.ndarray
+    barrier_slack: np.ndarray
+    target_yaw: np.ndarray
+    torque_held: np.ndarray
+    l_row: np.ndarray
+    l_dot_row: np.ndarray
+    p_c: np.ndarray
+    omega_dot_hat: np.ndarray
+    f_rows: np.ndarray
+    bounds: np.ndarray
+    qp: QPWork  # phase 1's work, for a rectangular sensor's two rows
+
+
 @inline_kernel
 def rows_violated(params, work, bound) -> bool:
     """Whether the (limited) ``U_con`` violates a barrier row of the filter, relative to the

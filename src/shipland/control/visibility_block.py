@@ -38,6 +38,7 @@ from shipland.control.visibility import (
     StrapdownViewInputs,
     VisibilityParams,
     VisibilityWork,
+    WorstPointWork,
     filter_work,
     gimbal_filter,
     gimbal_soft_rows,
@@ -115,15 +116,21 @@ def visibility_params(cfg, context: RunContext) -> VisibilityParams:
     )
 
 
-def visibility_work(params: VisibilityParams, out) -> VisibilityWork:
-    return VisibilityWork(
-        out("u_applied", 3), out("v_a", 3), out("h", 1), out("h_dot", 1),
-        out("worst_point", 1), out("barrier_bound", 1), out("barrier_lhs", 1),
-        out("qp_active", 1), out("command_limited", 1), out("barrier_relaxed", 1),
-        out("barrier_slack", 1), out("target_yaw", 1), np.zeros(3), np.zeros(3), np.zeros(3),
-        np.zeros(3), np.zeros(3), np.zeros((2, 3)), np.zeros(2), np.zeros((MAX_SOFT_ROWS, 3)),
-        np.zeros(MAX_SOFT_ROWS), filter_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS),
-        make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS), np.zeros(MAX_SOFT_ROWS), np.zeros(3))
+def visibility_work(params: VisibilityParams, out) -> VisibilityWork | WorstPointWork:
+    """The QP filter's :class:`VisibilityWork`, or the worst point's :class:`WorstPointWork`
+    (``params.every_point`` false, or the filter off)."""
+    outputs = (out("u_applied", 3), out("v_a", 3), out("h", 1), out("h_dot", 1),
+               out("worst_point", 1), out("barrier_bound", 1), out("barrier_lhs", 1),
+               out("qp_active", 1), out("command_limited", 1), out("barrier_relaxed", 1),
+               out("barrier_slack", 1), out("target_yaw", 1))
+    rows = (np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((2, 3)),
+            np.zeros(2))
+    qp = filter_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS)
+    if not (params.enabled and params.every_point):
+        return WorstPointWork(*outputs, *rows, qp)
+    return VisibilityWork(*outputs, *rows, np.zeros((MAX_SOFT_ROWS, 3)), np.zeros(MAX_SOFT_ROWS),
+                          qp, make_slack_work(MAX_SOFT_ROWS, MAX_LIMIT_ROWS),
+                          np.zeros(MAX_SOFT_ROWS), np.zeros(3))
 
 
 @inline_kernel

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
-import threading
+import pickle
+import subprocess
+import sys
 import time as _time
 from pathlib import Path
 from typing import Any
@@ -106,27 +108,78 @@ def warm_loop(scenario: str | Path | ScenarioConfig) -> None:
         initial_state(cfg, loop, noise[0])
 
 
-def warm_loop_in_background(cfg: ScenarioConfig) -> threading.Thread | None:
-    """:func:`warm_loop` in a thread of its own, when this process has not compiled or loaded
-    the loop of ``cfg``'s blocks yet; returns the thread (to join before the loop is built), or
-    None. The predictor's fits run meanwhile: most of a compile is LLVM's, which releases the
-    interpreter (the predictor's own kernels, where they are not cached yet, wait for it:
-    numba compiles one function at a time). An error in the thread is left for the run's own
-    compile to raise."""
+class LoopCompile:
+    """A child process compiling a loop into numba's on-disk cache
+    (:func:`warm_loop_in_background`); :meth:`join` waits for it. Its errors are left for the
+    run's own build to raise."""
+
+    def __init__(self, process: Any) -> None:
+        self.process = process
+
+    def join(self) -> None:
+        if isinstance(self.process, subprocess.Popen):
+            self.process.wait()
+        else:
+            self.process.join()
+
+
+#: The spawned child's program (where a process cannot fork): the configuration arrives
+#: pickled on its stdin.
+_CHILD = ("import pickle, sys; from shipland.sim.simulate import _warm_quietly; "
+          "_warm_quietly(pickle.load(sys.stdin.buffer))")
+
+
+def needs_compile(dispatcher: Any) -> bool:
+    """Whether this process has not loaded ``dispatcher`` yet and numba's on-disk cache has no
+    index for it (an index compiled by an earlier process for other types is taken as found:
+    the run then compiles the loop itself, as without a child)."""
+    if len(dispatcher.overloads):
+        return False
+    cache = getattr(dispatcher, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    return index is not None and not os.path.exists(index)
+
+
+def _warm_quietly(cfg: ScenarioConfig) -> None:
+    try:
+        warm_loop(cfg)
+    except Exception:  # noqa: BLE001 - the run's own build raises it, with its context
+        pass
+
+
+def _start_child(cfg: ScenarioConfig) -> Any:
+    """A forked child running :func:`warm_loop` (Linux: it has this process's imports
+    already), else a spawned interpreter; None if neither starts."""
+    if sys.platform == "linux":
+        import multiprocessing
+
+        child = multiprocessing.get_context("fork").Process(
+            target=_warm_quietly, args=(cfg,), name="shipland-compile-loop", daemon=True)
+        child.start()
+        return child
+    try:
+        child = subprocess.Popen([sys.executable, "-c", _CHILD], stdin=subprocess.PIPE,
+                                 stdout=subprocess.DEVNULL)
+        with child.stdin:
+            child.stdin.write(pickle.dumps(cfg))
+    except (OSError, pickle.PicklingError):
+        return None
+    return child
+
+
+def warm_loop_in_background(cfg: ScenarioConfig) -> LoopCompile | None:
+    """Compile the loop of ``cfg``'s blocks in a child process, while this one goes on (the
+    predictor's fits and its own kernels): on a fresh machine the loop's compile is most of the
+    first run, and a process of its own compiles it on the second core, where a thread would
+    share this interpreter (numba types in Python, and compiles one function at a time). Only
+    when this process has not loaded the loop and numba's cache has none on disk; returns the
+    child (to :meth:`LoopCompile.join` before the loop is built), or None."""
     from shipland.sim.wiring import loop_diagram
 
-    if len(loop_diagram(cfg, None, False).compile().integrate_from.overloads):
+    if not needs_compile(loop_diagram(cfg, None, False).compile().integrate_from):
         return None
-
-    def _warm() -> None:
-        try:
-            warm_loop(cfg)
-        except Exception:  # noqa: BLE001 - the run's own build raises it, with its context
-            pass
-
-    thread = threading.Thread(target=_warm, name="shipland-warm-loop", daemon=True)
-    thread.start()
-    return thread
+    child = _start_child(cfg)
+    return None if child is None else LoopCompile(child)
 
 
 def simulate(
