@@ -250,6 +250,43 @@ def test_a_descent_whose_touchdown_is_judged_too_hard_is_waved_off_and_tried_aga
     assert r.signals["time"][-1] >= 30.0
 
 
+def test_a_descent_whose_deck_is_forecast_near_its_inclination_limit_is_waved_off():
+    # an abort margin of all but 0.01 deg of the 3 deg limit: every descent's deck is too steep
+    r = simulate("SS3", overrides={**SHORT, "simulation.seed": 1, "recovery.max_wait_s": 30.0,
+                                   "recovery.reachability.abort_inclination_margin_deg": 2.99})
+    assert r.status == "no_safe_window", r.message
+    rec = r.metrics["recovery"]
+    assert rec["wave_offs"] >= 1 and rec["wave_offs"] == rec["wave_offs_predicted_touchdown"]
+    assert r.metrics["contact"] is None
+
+
+def test_a_wave_off_reads_the_forecast_inclination_until_abort_late_s_after_the_contact():
+    """The wave-off's test covers the deck from half the timing margin before the modelled
+    contact to ``abort_late_s`` after it: a roll of 4 deg 2 s after the contact is seen with
+    3 s, not with 0.5 s."""
+    from shipland.control.recovery_block import (
+        _inclination_near,
+        recovery_params,
+        recovery_work,
+    )
+    from shipland.framework.block import RunContext
+
+    cfg = load_scenario("SS3", {"recovery.reachability.abort_late_s": 3.0})
+    params = recovery_params(cfg, RunContext(0.0, 1e-3, 60.0, False))
+    assert params.abort_late_s == 3.0 and params.inclination_abort_deg == pytest.approx(2.5)
+    work = recovery_work(params, lambda name, size: np.zeros(size))
+    fc = _forecast(steps=params.fc_steps)
+    contact_s = 4.0
+    spike = slice(int(round((contact_s + 2.0) / DT)), int(round((contact_s + 2.2) / DT)))
+    fc[ROLL, spike] = math.radians(4.0)
+    work.fc[:] = fc
+    work.fc_start[0] = 0.0
+    work.prediction[0] = contact_s  # the modelled contact, from tau = 0
+    late = _inclination_near(0.0, 0.5, params.abort_late_s, params, work)
+    early = _inclination_near(0.0, 0.5, 0.5, params, work)
+    assert late == pytest.approx(4.0, abs=1e-9) and early == pytest.approx(0.0, abs=1e-9)
+
+
 def test_no_descent_within_the_wait_is_no_safe_window():
     r = simulate("SS3", overrides={**SHORT, "recovery.rule": "hold", "recovery.max_wait_s": 12.0,
                                    "recovery.final_s": 5.0})

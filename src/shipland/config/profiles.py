@@ -69,10 +69,12 @@ PROFILES: dict[str, dict[str, Any]] = {
 #: seeds of single runs (``simulation.seed``). The campaign goal tests check the profile on master
 #: seeds that are not among these (held out); the fixed-seed tests of single runs use the tuning
 #: seeds and say so.
-TUNING_MASTER_SEEDS: tuple[int, ...] = (0, 2, 3)  # 2, 3: the body-fixed preset (issue #15)
+TUNING_MASTER_SEEDS: tuple[int, ...] = (0, 2, 3, 5, 2027)  # 2, 3: the body-fixed preset;
+# 3, 5, 2027: the recovery manager's rule and wave-off settings
 TUNING_RUN_SEEDS: tuple[int, ...] = (0, 1)
 #: Master seeds never used for tuning, on which the campaign goals are checked.
-HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11, 101)  # 101: the body-fixed checks (issue #15)
+HELD_OUT_MASTER_SEEDS: tuple[int, ...] = (7, 11, 101, 4242)  # 101: the body-fixed checks;
+# 4242: the recovery manager's campaigns after its wave-off settings
 
 # Extra presets of a profile for one camera model. A body-fixed camera turns with the body, so its
 # image moves by about lambda tan(tilt) when the helicopter tilts (2.2 mm at 35 deg, against a

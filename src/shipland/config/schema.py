@@ -939,6 +939,12 @@ class ReachabilityRuleConfig(_Model):
     abort_speed_mps: span(0.0, 20.0, above=True) = Field(
         default=0.8, description="a descent under way is waved off when the modelled "
                                  "touchdown from where it is would meet the deck faster")
+    abort_inclination_margin_deg: span(0.0, 45.0) = Field(
+        default=0.5, description="a descent under way is waved off when the forecast deck "
+                                 "inclination about its modelled touchdown comes this close "
+                                 "to touchdown.max_deck_inclination_deg (0, at the limit, let "
+                                 "1 of 200 SS4 landings of tuning master seed 5 meet a deck "
+                                 "inclined 3.26 deg, forecast 1.44 deg 6 s before; 0.5: none)")
     thrust_reserve: Annotated[float, Field(ge=0.0, lt=1.0)] = Field(
         default=0.10, description="share of the rotor's thrust limit kept out of the envelope "
                                   "(turbulence, the attitude loop): the 10 % margin of the "
@@ -959,6 +965,13 @@ class ReachabilityRuleConfig(_Model):
                                  "centimetres can take longer than the model's (1 s let 2 of "
                                  "100 SS4 and 2 of 100 SS5 landings of tuning master seed 5 "
                                  "meet a deck beyond 3 deg; 3 s: 1 and 0)")
+    abort_late_s: span(0.0, 10.0) = Field(
+        default=3.0, description="a descent under way is waved off when the forecast deck "
+                                 "inclination breaks abort_inclination_margin_deg from half "
+                                 "of timing_margin_s before the modelled contact to this long "
+                                 "after it: the gated descent's last decimetres take 2-3 s "
+                                 "(0.5 let 1 of 200 SS5 landings of tuning master seed 3 meet "
+                                 "a deck inclined 3.18 deg; 3: none)")
     window_s: span(0.0, 60.0, above=True) = Field(
         default=12.0, description="the forecast window the modelled contact must fall in (s)")
 
@@ -1017,7 +1030,10 @@ class RecoveryConfig(_Model):
     climb_rate_mps: span(0.0, 20.0, above=True) = Field(
         default=1.0, description="rate of the height set-point's climb in a wave-off")
     commit_height_m: span(0.0, 50.0) = Field(
-        default=0.3, description="below this gear height the descent is committed: no abort")
+        default=0.15, description="below this gear height the descent is committed: no abort "
+                                  "(0.3 let 1 of 200 SS5 landings of tuning master seed 2027 "
+                                  "meet a deck inclined 3.34 deg, rolling through 2.4 deg at "
+                                  "0.18 m; 0.15: none)")
     saturation_abort_s: span(0.0, 60.0, above=True) = Field(
         default=0.3, description="the thrust demand at the rotor's limit this long in the "
                                  "descent aborts it (the thrust margin is spent)")

@@ -101,12 +101,13 @@ class RecoveryParams(NamedTuple):
     touchdown_speed_mps: float
     abort_speed_mps: float
     inclination_limit_deg: float  # touchdown limit less the rule's margin
-    inclination_abort_deg: float  # the touchdown limit itself
+    inclination_abort_deg: float  # the touchdown limit less the abort's margin
     thrust_reserve: float
     loop_frequency_radps: float
     loop_damping: float
     timing_margin_s: float
     late_margin_s: float
+    abort_late_s: float  # a wave-off's test: the inclination this long after the contact
     rate_gain: float
     rate_min_mps: float
     rate_max_mps: float
@@ -159,12 +160,14 @@ def recovery_params(cfg, context: RunContext) -> RecoveryParams:
         touchdown_speed_mps=r.reachability.touchdown_speed_mps,
         abort_speed_mps=r.reachability.abort_speed_mps,
         inclination_limit_deg=td.max_deck_inclination_deg - r.reachability.inclination_margin_deg,
-        inclination_abort_deg=td.max_deck_inclination_deg,
+        inclination_abort_deg=(td.max_deck_inclination_deg
+                               - r.reachability.abort_inclination_margin_deg),
         thrust_reserve=r.reachability.thrust_reserve,
         loop_frequency_radps=r.reachability.loop_frequency_radps,
         loop_damping=r.reachability.loop_damping,
         timing_margin_s=r.reachability.timing_margin_s,
         late_margin_s=r.reachability.late_margin_s,
+        abort_late_s=r.reachability.abort_late_s,
         rate_gain=d.rate_gain, rate_min_mps=d.rate_min_mps, rate_max_mps=d.rate_max_mps,
         overshoot_m=d.overshoot_m, thrust_per_mass_mps2=heli.thrust_max_n / heli.mass_kg,
         thrust_max_n=heli.thrust_max_n, gravity_mps2=heli.gravity_mps2,
@@ -309,7 +312,7 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
                     tau, height, rate_up, reference, params, work) and (
                     work.prediction[1] > params.abort_speed_mps
                     or _inclination_near(tau, 0.5 * params.timing_margin_s,
-                                         0.5 * params.timing_margin_s, params, work)
+                                         params.abort_late_s, params, work)
                     > params.inclination_abort_deg):
                 reason = 0
             if reason >= 0:
