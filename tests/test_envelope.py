@@ -248,8 +248,13 @@ def test_recovery_columns_are_used_where_the_rows_have_them():
                      "contact.relative_vertical_speed_mps": [0.2, 0.9, None],
                      "contact.position_error_m": [0.01, 0.01, None],
                      "recovery.wave_offs": [0, 2, 5],
-                     "recovery.time_to_land_s": [40.0, 100.0, None]})
+                     "recovery.time_to_land_s": [40.0, 100.0, None],
+                     "recovery.hover_thrust_margin": [0.2, 0.12, None],
+                     "recovery.hover_tilt_margin_deg": [9.0, 14.0, 3.5]})
     rows = cell_statistics(table, cells)[0].to_pylist()
+    assert rows[0]["min_hover_thrust_margin"] == 0.12
+    assert rows[0]["min_hover_tilt_margin_deg"] == 3.5
+    assert rows[0]["min_thrust_margin"] is None  # no whole-run margins in these rows
     assert rows[0]["wave_offs"] == 7 and rows[0]["wave_offs_per_run"] == 7 / 3
     assert rows[0]["median_time_to_land_s"] == 70.0
     assert rows[0]["safe_touchdowns"] == 2 and rows[0]["precise_landings"] == 1

@@ -236,6 +236,23 @@ def test_the_manager_lands_through_its_phases(ss3_landing):
     assert np.all(np.abs(gear - 2.0) < 0.5)
 
 
+def test_the_margins_along_the_hover_are_those_of_its_station_and_wait(ss3_landing):
+    """``recovery.hover_thrust_margin`` and ``hover_tilt_margin_deg``: the run's margins over
+    its station and wait phases alone (at least its whole run's, which has the approach)."""
+    r = ss3_landing
+    rec, cfg = r.metrics["recovery"], r.config
+    hover = np.isin(r.signals["recovery_phase"], (STATION, WAIT))
+    peak = r.signals["thrust_demand"][hover].max()
+    assert rec["hover_thrust_margin"] == pytest.approx(1.0 - peak / cfg.helicopter.thrust_max_n,
+                                                       rel=1e-12)
+    u = r.signals["u_applied"][hover]
+    tilt = np.degrees(np.arccos(np.min(u[:, 2] / np.linalg.norm(u, axis=1))))
+    assert rec["hover_tilt_margin_deg"] == pytest.approx(
+        cfg.controller.limits.max_tilt_deg - tilt, abs=1e-9)
+    assert rec["hover_thrust_margin"] >= r.metrics["thrust_margin"]
+    assert rec["hover_tilt_margin_deg"] >= r.metrics["tilt_margin_deg"]
+
+
 def test_a_descent_whose_touchdown_is_judged_too_hard_is_waved_off_and_tried_again():
     # an abort speed below the descent's own 0.15 m/s: every descent is given up
     r = simulate("SS3", overrides={**SHORT, "simulation.seed": 1, "recovery.max_wait_s": 30.0,

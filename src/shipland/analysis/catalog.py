@@ -193,6 +193,12 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
                                                     "last descent's start (reachability rule)"),
     OutputField("recovery.judged_speed_mps", "m/s", "its modelled speed into the deck"),
     OutputField("recovery.judged_inclination_deg", "deg", "its forecast deck inclination"),
+    OutputField("recovery.hover_thrust_margin", "1", "1 - peak thrust demand / limit over "
+                                                     "the station and wait phases (null: no "
+                                                     "hover)"),
+    OutputField("recovery.hover_tilt_margin_deg", "deg", "the tilt limit less the passed-on "
+                                                         "command's largest tilt over the "
+                                                         "station and wait phases"),
     OutputField("recovery.time_approach_s", "s", "time in the approach phase"),
     OutputField("recovery.time_station_s", "s", "time on station, settling"),
     OutputField("recovery.time_wait_s", "s", "time waiting for an opportunity"),

@@ -348,6 +348,7 @@ CELL_COLUMNS = {
     "precise_landings": "1", "precise_rate": "1", "precise_low": "1", "precise_high": "1",
     "landed": "1", "wave_offs": "1", "wave_offs_per_run": "1", "median_time_to_land_s": "s",
     "median_contact_time_s": "s", "min_thrust_margin": "1", "min_tilt_margin_deg": "deg",
+    "min_hover_thrust_margin": "1", "min_hover_tilt_margin_deg": "deg",
     "in_envelope": "", "status_counts": "",
 }
 
@@ -386,6 +387,8 @@ def cell_statistics(table: pa.Table, cells: Sequence[Cell], *, level: float = 0.
     contact_time = _column(table, "contact.time_s")
     thrust = _column(table, "thrust_margin")
     tilt = _column(table, "tilt_margin_deg")
+    hover_thrust = _column(table, "recovery.hover_thrust_margin")
+    hover_tilt = _column(table, "recovery.hover_tilt_margin_deg")
     has_recovery = bool(np.isfinite(wave_offs).any())  # a column of nulls: runs without it
     has_time = bool(np.isfinite(to_land).any()) or has_recovery
     rows = []
@@ -412,6 +415,8 @@ def cell_statistics(table: pa.Table, cells: Sequence[Cell], *, level: float = 0.
             "median_contact_time_s": _finite(contact_time[landed], np.median),
             "min_thrust_margin": _finite(thrust[mine], np.min),
             "min_tilt_margin_deg": _finite(tilt[mine], np.min),
+            "min_hover_thrust_margin": _finite(hover_thrust[mine], np.min),
+            "min_hover_tilt_margin_deg": _finite(hover_tilt[mine], np.min),
             "in_envelope": bool(safe_low is not None and safe_low > level),
             "status_counts": ", ".join(f"{s} {c}" for s, c in sorted(counts.items())),
         })

@@ -526,7 +526,9 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
     if prediction is not None:
         metrics["prediction"] = prediction.to_dict()
     if recovery_work is not None:
-        metrics["recovery"] = recovery_record(recovery_work, metrics["contact"], signals)
+        metrics["recovery"] = recovery_record(recovery_work, metrics["contact"], signals,
+                                                cfg.helicopter.thrust_max_n,
+                                                cfg.controller.limits.max_tilt_deg)
     if camera is not None:
         height = signals["ship_position"][:, 2] - signals["position"][:, 2]
         metrics["perception"] = {**camera.metrics(signals["time"], height),
@@ -639,12 +641,18 @@ class PauseServer:
         return True
 
 
-def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray]) -> dict:
+def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray],
+                    thrust_max_n: float | None = None,
+                    max_tilt_deg: float | None = None) -> dict:
     """``metrics.json``'s ``recovery`` record from the manager's work at the run's end: the
     wave-offs and their reasons, the descents, the times of its phases (s, from arrival at
-    tau = 0), the time to land (the touchdown's, from arrival; None without one) and the time
-    spent in each phase (s, from the logged phase)."""
-    from shipland.control.recovery_block import ABORT_REASONS, PHASE_NAMES, STATS
+    tau = 0), the time to land (the touchdown's, from arrival; None without one), the time
+    spent in each phase (s, from the logged phase), and the margins along the hover (station
+    and wait): ``hover_thrust_margin`` (``1 - peak demand / thrust_max_n``) and
+    ``hover_tilt_margin_deg`` (``max_tilt_deg`` less the largest tilt of the passed-on
+    command), None without a hover or a limit."""
+    from shipland.control.recovery_block import ABORT_REASONS, PHASE_NAMES, STATION, STATS, WAIT
+    from shipland.sim.metrics import command_tilt_deg
 
     stats = dict(zip(STATS, (float(v) for v in work.stats), strict=True))
     phase = signals["recovery_phase"]
@@ -652,6 +660,12 @@ def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray]) 
     time_in = {f"time_{PHASE_NAMES[p].replace('-', '_')}_s": float(np.count_nonzero(
         phase[:-1] == p) * step) for p in sorted(PHASE_NAMES) if p}
     wave_offs = int(stats["wave_offs"])
+    hover = (phase == STATION) | (phase == WAIT)
+    thrust_margin = tilt_margin = None
+    if hover.any() and thrust_max_n is not None:
+        thrust_margin = 1.0 - float(signals["thrust_demand"][hover].max()) / thrust_max_n
+    if hover.any() and max_tilt_deg is not None:
+        tilt_margin = max_tilt_deg - command_tilt_deg(signals["u_applied"][hover])
     return {
         "wave_offs": wave_offs,
         **{f"wave_offs_{reason}": int(v) for reason, v in zip(ABORT_REASONS, work.aborts,
@@ -666,5 +680,7 @@ def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray]) 
         "judged_touchdown_s": float(work.judged[0]),
         "judged_speed_mps": float(work.judged[1]),
         "judged_inclination_deg": float(work.judged[2]),
+        "hover_thrust_margin": thrust_margin,
+        "hover_tilt_margin_deg": tilt_margin,
         **time_in,
     }
