@@ -55,3 +55,17 @@ def test_rms_errors_are_numpys_bit_for_bit():
             want = np.sqrt(np.mean((np.zeros_like(truth) - truth)[start:] ** 2, axis=0))
             np.testing.assert_array_equal(_rmse_after(None, truth, time, after_s), want)
     assert _rmse_after(estimate, truth, time, 4.1) is None  # no row at or after 4.1 s
+
+
+def test_a_diverged_run_s_rows_give_inf_and_nan_without_a_warning():
+    import warnings
+
+    from shipland.sim.metrics import command_tilt_deg, row_norms
+
+    rows = np.array([[1e200, 1e200, 1e200], [0.0, 0.0, 9.81], [np.inf, 0.0, np.inf]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        norms = row_norms(rows)
+        tilt = command_tilt_deg(rows[1:])
+    assert np.isinf(norms[0]) and norms[1] == 9.81 and np.isinf(norms[2])
+    assert tilt == 0.0  # inf / inf is NaN and ignored: the finite row alone, straight up

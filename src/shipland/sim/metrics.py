@@ -172,9 +172,10 @@ def barrier_at_start(signals: dict[str, np.ndarray], fov_radius_m: float, barrie
 def row_norms(vectors: np.ndarray) -> np.ndarray:
     """Euclidean norm of each row of an ``(n, 3)`` array: ``np.linalg.norm(v, axis=1)`` bit for
     bit (the same sum, in the same order), column by column, which is several times faster on
-    the strided columns of the log."""
+    the strided columns of the log. A diverged run's huge rows give inf, without a warning."""
     x, y, z = vectors[:, 0], vectors[:, 1], vectors[:, 2]
-    return np.sqrt(x * x + y * y + z * z)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.sqrt(x * x + y * y + z * z)
 
 
 def command_tilt_deg(u_applied: np.ndarray) -> float:
@@ -182,7 +183,8 @@ def command_tilt_deg(u_applied: np.ndarray) -> float:
     from the vertical over the rows; NaN rows (none in a finished run) are ignored. The arccos
     falls with the cosine, so it is taken of the smallest cosine only."""
     norm = row_norms(u_applied)
-    cos = np.clip(u_applied[:, 2] / np.where(norm > 0.0, norm, np.nan), -1.0, 1.0)
+    with np.errstate(invalid="ignore"):  # inf / inf in a diverged run: NaN, ignored below
+        cos = np.clip(u_applied[:, 2] / np.where(norm > 0.0, norm, np.nan), -1.0, 1.0)
     finite = cos[np.isfinite(cos)]
     return float(np.degrees(np.arccos(finite.min()))) if finite.size else float("nan")
 
