@@ -157,3 +157,25 @@ def test_zero_depth_at_start_is_an_outcome_with_strict_json(workdir):
     assert metrics["status"] == "target_lost"
     assert "behind the camera" in metrics["message"] and "tau = 0.000 s" in metrics["message"]
     assert metrics["peak_thrust_demand_n"] is None
+
+
+def test_a_run_that_fails_joins_its_figure_warm_up_before_it_exits(monkeypatch, tmp_path):
+    """``shipland run`` draws matplotlib's first figure in a thread while it simulates; a run
+    that fails joins it before the error leaves (a daemon thread left in matplotlib's C++ code
+    at the interpreter's exit aborts the process instead of exiting with code 2)."""
+    import threading
+
+    import shipland.sim.simulate as simulate_module
+    from shipland.cli.main import main
+    from shipland.config import ConfigError
+
+    def failing(*args, **kwargs):
+        raise ConfigError("simulation: a failure for the test")
+
+    monkeypatch.setattr(simulate_module, "simulate", failing)
+    try:
+        code = main(["run", "A", "--t0", "95", "--out", str(tmp_path / "out")])
+    except SystemExit as exit_info:
+        code = exit_info.code
+    assert code == 2
+    assert not [t for t in threading.enumerate() if t.name == "shipland-warm-figures"]

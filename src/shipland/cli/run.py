@@ -130,9 +130,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         warming = threading.Thread(target=warm_up, name="shipland-warm-figures", daemon=True)
         warming.start()
-    result = simulate(cfg, keep_frames=cfg.camera.perception == "rendered" and not args.no_plots)
-    if warming is not None:
-        warming.join()
+    keep_frames = cfg.camera.perception == "rendered" and not args.no_plots
+    try:
+        result = simulate(cfg, keep_frames=keep_frames)
+    finally:  # joined on an error too: a daemon thread left in matplotlib's C++ code while the
+        # interpreter exits aborts the process (SIGABRT, "terminate called without an active
+        # exception") instead of its exit code 2
+        if warming is not None:
+            warming.join()
     result.save(out, timeseries_format=args.format)
     print_metrics_summary(result.metrics, cfg.helicopter.thrust_max_n)
     if not args.no_plots:
