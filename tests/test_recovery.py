@@ -253,10 +253,15 @@ def test_the_margins_along_the_hover_are_those_of_its_station_and_wait(ss3_landi
     assert rec["hover_tilt_margin_deg"] >= r.metrics["tilt_margin_deg"]
 
 
-def test_a_descent_whose_touchdown_is_judged_too_hard_is_waved_off_and_tried_again():
+@pytest.mark.parametrize("abort", [
     # an abort speed below the descent's own 0.15 m/s: every descent is given up
+    {"recovery.reachability.abort_speed_mps": 0.05},
+    # an abort margin of all but 0.01 deg of the 3 deg limit: every descent's deck is too steep
+    {"recovery.reachability.abort_inclination_margin_deg": 2.99},
+], ids=["too_hard", "deck_too_steep"])
+def test_a_descent_whose_predicted_touchdown_breaks_a_limit_is_waved_off_and_tried_again(abort):
     r = simulate("SS3", overrides={**SHORT, "simulation.seed": 1, "recovery.max_wait_s": 30.0,
-                                   "recovery.reachability.abort_speed_mps": 0.05})
+                                   **abort})
     assert r.status == "no_safe_window", r.message
     rec = r.metrics["recovery"]
     assert rec["wave_offs"] >= 1 and rec["wave_offs"] == rec["wave_offs_predicted_touchdown"]
@@ -265,16 +270,6 @@ def test_a_descent_whose_touchdown_is_judged_too_hard_is_waved_off_and_tried_aga
     after = phase[np.argmax(phase == WAVE_OFF):]
     assert STATION in after  # it climbed back to the hover height
     assert r.signals["time"][-1] >= 30.0
-
-
-def test_a_descent_whose_deck_is_forecast_near_its_inclination_limit_is_waved_off():
-    # an abort margin of all but 0.01 deg of the 3 deg limit: every descent's deck is too steep
-    r = simulate("SS3", overrides={**SHORT, "simulation.seed": 1, "recovery.max_wait_s": 30.0,
-                                   "recovery.reachability.abort_inclination_margin_deg": 2.99})
-    assert r.status == "no_safe_window", r.message
-    rec = r.metrics["recovery"]
-    assert rec["wave_offs"] >= 1 and rec["wave_offs"] == rec["wave_offs_predicted_touchdown"]
-    assert r.metrics["contact"] is None
 
 
 def test_a_wave_off_reads_the_forecast_inclination_until_abort_late_s_after_the_contact():
