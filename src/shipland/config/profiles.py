@@ -135,6 +135,15 @@ CAMERA_PRESETS: dict[tuple[str, str], dict[str, Any]] = {
                                 # start, A lost 14/200, its line of sight on the short side);
                                 # no effect with the circle
                                 "controller.attitude.yaw_command": "align_sensor",
+                                # the estimator learns faster (chi of (30); 20 in the
+                                # profile): at 30 Hz with 30 ms of latency the derotated,
+                                # late features let D_hat lag B's lateral disturbance near
+                                # the deck, and the gear drifted 5-6 cm off (B seed 2: 194/200
+                                # within the goals at chi 20, 197 at 25, 200 at 30 and 35,
+                                # 199 at 40, 182 at 45, 137 at 50, 63 at 60: keep well below
+                                # that edge); at every step A seed 0 and B seeds 2 and 3
+                                # stay 200/200, with the rectangle too (B seed 2)
+                                "controller.estimator.chi": 30.0,
                                 # the body-fixed camera lands better on the late frames as they
                                 # are (A at 50 ms: 1.7 cm at 11.6 s, against 2.5 m at 17.6 s
                                 # compensated; docs/results.md)
