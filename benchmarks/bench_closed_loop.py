@@ -8,8 +8,9 @@ cache), and the wall time until ``shipland run A --no-plots`` has printed its me
                                            [--against SRC_DIR]
 
 ``--against`` also measures the step times of another checkout's sources (its ``src``
-folder, e.g. a ``git worktree`` of an older commit) in the same run, alternating with these,
-so that a change is judged on one machine at one time.
+folder, e.g. a ``git worktree`` of an older commit) in the same run, interleaved with these
+chunk by chunk in several processes of each (:func:`_compare`), so that a change is judged on
+one machine at one time.
 
 Timings are medians over repeats; the machine's load is printed beside them.
 """
@@ -24,6 +25,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+import numpy as np
 
 SNIPPET = r"""
 import json, sys, time
@@ -139,24 +142,79 @@ def main() -> None:
         _compare(args.against, args.repeat)
 
 
-def _compare(src_dir: str, repeat: int, rounds: int = 3) -> None:
-    """Step times of these sources and of ``src_dir``, alternating, best of each."""
-    best: dict[str, dict[str, float]] = {"this": {}, "against": {}}
+WORKER = r"""
+import sys, time
+import numpy as np
+from shipland.config import load_scenario
+from shipland.sim.noise import step_noise
+from shipland.sim.simulate import initial_state
+from shipland.sim.wiring import build_loop
+
+profile, chunk = sys.argv[1], int(sys.argv[2])
+cfg = load_scenario("A", {"simulation.t0_s": 95.0, "simulation.duration_s": 20.0,
+                          "simulation.profile": profile})
+dt = cfg.simulation.dt_s
+noise = step_noise(0, "paper", 20001, 0.01, 0.01)
+loop = build_loop(cfg, 95.0, False)
+x0 = initial_state(cfg, loop, noise[0])
+log = np.empty((20002, loop.diagram.row_size))
+loop.integrate(loop.new_carry(x0), noise, dt, 2, log, 1)
+print("ready", flush=True)
+for line in sys.stdin:  # one chunk per line: warm the caches, then time the same steps
+    loop.integrate(loop.new_carry(x0), noise, dt, 300, log, 1)
+    t = time.perf_counter()
+    loop.integrate(loop.new_carry(x0), noise, dt, chunk, log, 1)
+    print((time.perf_counter() - t) / chunk, flush=True)
+"""
+
+
+def _compare(src_dir: str, repeat: int, copies: int = 2, chunk: int = 3000) -> None:
+    """Step times of these sources and of ``src_dir``, finely interleaved: ``copies`` long-lived
+    processes of each checkout and profile, each running chunks of ``chunk`` steps on request,
+    in a random order every round (``100 * repeat`` rounds). On a shared host the time of a
+    step varies by more than the difference of two checkouts from one second to the next, and
+    by about 6 % from one process to another of the same code (where its code and data land),
+    so the rounds alternate at the scale of milliseconds and each checkout runs in several
+    processes; the least and the 10th percentile of each are printed, with the spread of the
+    processes' least."""
+    import random
+
+    rng = random.Random(0)
     with tempfile.TemporaryDirectory() as cache_this, tempfile.TemporaryDirectory() as cache_that:
         envs = {"this": {"NUMBA_CACHE_DIR": cache_this},
                 "against": {"NUMBA_CACHE_DIR": cache_that, "PYTHONPATH": src_dir}}
-        for env in envs.values():  # compile both first
-            _measure(0.01, 1, env)
-            _measure(0.01, 1, env, "improved")
-        for _ in range(rounds):
-            for name, env in envs.items():
-                for profile in ("paper", "improved"):
-                    us = min(_measure(20.0, repeat, env, profile)["step_s"]) * 1e6
-                    best[name][profile] = min(best[name].get(profile, us), us)
-    print(f"against {src_dir} (alternating, best of {rounds} rounds)")
-    for profile in ("paper", "improved"):
-        this, that = best["this"][profile], best["against"][profile]
-        print(f"  {profile:<9} {this:7.2f} us/step against {that:7.2f} ({this / that - 1:+.1%})")
+        for profile in ("paper", "improved"):
+            workers = []
+            for name, extra in envs.items():
+                for _ in range(copies):
+                    proc = subprocess.Popen(
+                        [sys.executable, "-c", WORKER, profile, str(chunk)], text=True,
+                        stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                        env={**os.environ, **extra})
+                    if proc.stdout.readline().strip() != "ready":
+                        raise RuntimeError(f"{name}: the worker did not start")
+                    workers.append((name, proc, []))
+            for _ in range(100 * repeat):
+                rng.shuffle(workers)
+                for _, proc, times in workers:
+                    proc.stdin.write("go\n")
+                    proc.stdin.flush()
+                    times.append(float(proc.stdout.readline()) * 1e6)
+            summary = {}
+            for name, proc, times in workers:
+                proc.stdin.close()
+                proc.wait()
+                summary.setdefault(name, []).append(times)
+            this, that = (np.array(summary[k]) for k in ("this", "against"))
+            print(f"against {src_dir}, {profile} ({copies} processes each, "
+                  f"{100 * repeat} interleaved chunks of {chunk} steps)")
+            for label, t in (("this", this), ("against", that)):
+                mins = t.min(axis=1)
+                print(f"  {label:<8} least {t.min():6.2f} us/step, 10th percentile "
+                      f"{np.percentile(t, 10):6.2f}; processes' least {mins.min():.2f}-"
+                      f"{mins.max():.2f}")
+            print(f"  ratio of the 10th percentiles "
+                  f"{np.percentile(this, 10) / np.percentile(that, 10) - 1:+.1%}")
 
 
 if __name__ == "__main__":
