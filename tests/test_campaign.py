@@ -245,6 +245,41 @@ def test_killed_campaign_resumes_to_the_same_rows(reference, tmp_path):
     assert summary["rows"] == N and summary["timing"]["runs"] == N - written
 
 
+def test_terminated_campaign_stops_its_workers_and_keeps_its_rows(reference, tmp_path):
+    """SIGTERM to ``shipland campaign`` (a batch system's stop, ``kill``) stops it as Ctrl-C
+    does: its worker processes end with it instead of running on through their chunks, the
+    rows written are kept, the exit status is 143, and ``--resume`` finishes the same rows."""
+    import psutil
+
+    out = tmp_path / "terminated"
+    store = CampaignStore(out)
+    proc = subprocess.Popen(
+        _cli_command(out, "--workers", "2", "--chunk-size", "1", "--batch-size", "1"),
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    while not store.part_paths() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.005)
+    workers = parent.children(recursive=True)
+    assert proc.poll() is None and workers, proc.stderr.read().decode()[-500:]
+    proc.send_signal(signal.SIGTERM)
+    code = proc.wait(timeout=60)
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    for leftover in alive:  # do not leave them to the next test (they hold stderr), but fail
+        leftover.kill()
+    stderr = proc.stderr.read().decode()
+    assert code == 128 + signal.SIGTERM, stderr
+    assert stderr.strip().splitlines()[-1] == "shipland: terminated", stderr
+    assert not alive, f"{len(alive)} worker processes outlived the campaign"
+    written = len(store.done_indices())
+    assert 0 < written < N
+
+    result = subprocess.run(_cli_command(out, "--workers", "0", "--resume"),
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert_same_rows(reference.table, store.read_table())
+
+
 def test_resume_checks_the_manifest(reference, tmp_path):
     out = tmp_path / "copy"
     shutil.copytree(reference.out_dir, out)

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -102,7 +104,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``shipland`` command.
 
     Exit status: 0 done (a run that diverged, lost the target or found no window included),
-    2 bad input or a file-system or memory problem, 1 an internal fault, 130 interrupted.
+    2 bad input or a file-system or memory problem, 1 an internal fault, 130 interrupted,
+    143 terminated (SIGTERM: a campaign stops its workers and keeps its rows, as on Ctrl-C).
     """
     import matplotlib
 
@@ -115,6 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     args.argv = argv  # the command line, for the provenance of what it writes
+    previous_handler = _stop_on_sigterm()
     try:
         return int(args.func(args) or 0)
     except ConfigError as exc:
@@ -134,6 +138,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("shipland: interrupted", file=sys.stderr)
         return 130
+    except _Terminated:
+        print("shipland: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except Exception as exc:  # noqa: BLE001 - an internal fault: one line, the log for the rest
         if args.debug:
             raise
@@ -141,7 +148,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"; the traceback is in {log}" if log else ""
         error_line(f"internal error: {type(exc).__name__}: {exc}{where} (--debug prints it)")
         return EXIT_INTERNAL
+    finally:
+        if previous_handler is not None:
+            signal.signal(signal.SIGTERM, previous_handler)
     return EXIT_BAD_INPUT
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that a command stops as on Ctrl-C: a campaign
+    stops its worker processes and keeps the rows written so far."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise _Terminated
+
+
+def _stop_on_sigterm():
+    """Turn SIGTERM into :class:`_Terminated` for the command's duration (in the main thread
+    only); the handler it replaced, to restore, or None where none was set."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _raise_terminated)
 
 
 if __name__ == "__main__":
