@@ -44,7 +44,7 @@ PYTHON_ONLY = ("analysis", "campaign", "config", "report", "cli", "perception", 
                "metadata.py", "jsonio.py", "sim/simulate.py", "sim/result.py", "sim/metrics.py",
                "sim/timeseries.py", "streams.py", "ship/bem.py", "ship/hull.py",
                "prediction/forecaster.py", "prediction/model.py", "control/interface.py",
-               "sim/world.py", "envs")
+               "sim/world.py", "envs", "numerics/threads.py")
 
 
 def compiled_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:

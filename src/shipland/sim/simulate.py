@@ -18,6 +18,7 @@ from shipland.framework.runtime import (
     RUN_PAUSED,
 )
 from shipland.jit import compile_notice
+from shipland.numerics.threads import in_one_blas_thread
 from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
 from shipland.sim.result import RunStatus, SimResult
@@ -182,6 +183,7 @@ def warm_loop_in_background(cfg: ScenarioConfig) -> LoopCompile | None:
     return None if child is None else LoopCompile(child)
 
 
+@in_one_blas_thread  # the same bits in any process (shipland.numerics.threads)
 def simulate(
     scenario: str | Path | ScenarioConfig = "A",
     *,

@@ -48,6 +48,7 @@ from shipland.framework.runtime import (
 from shipland.jit import compile_notice
 from shipland.jsonio import finite_or_none
 from shipland.metadata import __version__, git_state
+from shipland.numerics.threads import in_one_blas_thread
 from shipland.sim.layout import SIGNAL_FIELDS, SIGNAL_SIZE, SIGNAL_SLICES
 from shipland.sim.noise import step_noise
 from shipland.sim.result import RunStatus, SimResult
@@ -110,6 +111,7 @@ class World:
 
     # ------------------------------------------------------------------------------ reset
 
+    @in_one_blas_thread  # the same bits in any process (shipland.numerics.threads)
     def reset(self, seed: int | None = None) -> Observation:
         """Start a run (with noise seed ``seed``, else the World's) at tau = 0 and return its
         first observation.
@@ -185,6 +187,7 @@ class World:
 
     # ------------------------------------------------------------------------------- step
 
+    @in_one_blas_thread
     def step(self, command: Any = None) -> Observation:
         """Hold ``command`` (with a controller of one's own: four numbers, checked) and run the
         world to the next sample time; returns the observation there (the last one once the
