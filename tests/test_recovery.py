@@ -12,12 +12,14 @@ import pytest
 
 from shipland.config import ConfigError, load_scenario
 from shipland.control.recovery import (
+    HEAVE,
     HEAVE_ACCELERATION,
     PITCH,
     ROLL,
     deck_inclination_max,
     energy_index_max,
     forecast_index,
+    inertial_hold,
     modelled_touchdown,
     thrust_envelope,
     window_passes_21,
@@ -92,6 +94,34 @@ def test_a_deck_rising_beyond_the_thrust_envelope_meets_the_gear_faster():
     modelled_touchdown(rising, *args, 0.3, 5.0, 4.0, 0.9, 0.5, 0.15, 0.6, 0.15, 12.0, out_held)
     assert out_free[1] == pytest.approx(0.15, abs=0.03)  # the envelope holds: as on a still deck
     assert out_held[1] > 1.0 and out_held[0] < out_free[0]  # 0.3 m/s^2 cannot follow 1.5
+
+
+def test_the_inertial_hold_is_the_hover_height_above_the_highest_forecast_deck():
+    """A deck heaving ``a sin(w t)`` (NED down) between -1.5 m and +1.5 m: the gear is held
+    2 m above its highest point (1.5 m up), so its height above the deck is
+    ``2 + 1.5 + heave`` and that height's rate the heave's rate; a forecast that does not reach
+    a crest holds above the highest deck it shows."""
+    a, w = 1.5, 2.0 * math.pi / 8.0
+    t = np.arange(150) * DT
+    fc = _forecast(heave_rate=a * w * np.cos(w * t))
+    fc[HEAVE] = a * np.sin(w * t)
+    out = np.full(2, np.nan)
+    assert inertial_hold(fc, 0.0, DT, 3.0, 2.0, out)
+    assert out[0] == pytest.approx(2.0 + a + a * math.sin(w * 3.0), rel=1e-12)
+    assert out[1] == pytest.approx(a * w * math.cos(w * 3.0), rel=1e-12)
+    # from 14.2 s the forecast shows the deck past its trough, sinking: the highest deck it
+    # shows is the one now, 1.48 m up, and the gear is held 2 m above it
+    tau = 14.2
+    top = -np.min(fc[HEAVE, forecast_index(tau, 0.0, DT):])
+    assert 1.4 < top < a and top == pytest.approx(-a * math.sin(w * tau), rel=1e-9)
+    assert inertial_hold(fc, 0.0, DT, tau, 2.0, out)
+    assert out[0] == pytest.approx(2.0, rel=1e-9)
+    # a deck that only sinks (heave >= 0) below its mean: 2 m above the mean
+    fc[HEAVE] = np.abs(fc[HEAVE])
+    assert inertial_hold(fc, 0.0, DT, 3.0, 2.0, out)
+    assert out[0] == pytest.approx(2.0 + abs(a * math.sin(w * 3.0)), rel=1e-12)
+    out[:] = -1.0
+    assert not inertial_hold(fc, 0.0, DT, 20.0, 2.0, out) and np.all(out == -1.0)
 
 
 def test_the_largest_forecast_inclination_over_a_stretch():
@@ -318,3 +348,41 @@ def test_each_rule_lands_in_a_light_sea(rule):
     r = simulate("SS3", overrides={**SHORT, "simulation.seed": 2, "recovery.rule": rule})
     assert r.status == "landed", r.message
     assert r.metrics["contact"]["relative_vertical_speed_mps"] <= 1.0
+
+
+def test_the_inertial_hold_stays_still_in_the_air_where_the_deck_hold_follows_the_deck():
+    """Station-keeping in SS6's sea (the deck heaving metres, 25 kn, the RMAX lift): the
+    deck-following hold rides the heave (its vertical speed that of the deck), the inertial hold
+    (``recovery.hold``) stays in the air above the deck's highest, moving only to climb over
+    the next crest its forecast shows."""
+    base = {**SHORT, "simulation.seed": 3, "recovery.rule": "hold", "recovery.max_wait_s": 40.0,
+            "helicopter.airframe": "rmax_lift", "disturbance.wind.over_deck_kn": 25.0}
+    ratio, least_gear = {}, {}
+    for hold in ("deck", "inertial"):
+        r = simulate("SS6", overrides={**base, "recovery.hold": hold})
+        assert r.status == "no_safe_window", (hold, r.message)
+        hover = np.isin(r.signals["recovery_phase"], (STATION, WAIT))
+        deck_rate = r.signals["ship_velocity"][hover, 2]
+        heli_rate = r.signals["velocity"][hover, 2]
+        assert np.sqrt(np.mean(deck_rate ** 2)) > 0.5  # a deck heaving at metres a second
+        ratio[hold] = np.sqrt(np.mean(heli_rate ** 2) / np.mean(deck_rate ** 2))
+        least_gear[hold] = np.min(r.signals["gear_height"][hover])
+    assert ratio["deck"] > 0.9 and ratio["inertial"] < 0.5, ratio
+    assert least_gear["inertial"] > 1.8, least_gear
+
+
+def test_a_run_s_bits_do_not_depend_on_the_blas_threads_of_its_process():
+    """A spectral sea's deck and the manager's forecasts are matrix products, which BLAS splits
+    over its threads: an SS5 landing computed with one thread (a campaign's worker) and with
+    two (``shipland run`` on a two-core machine) differed in the last bits before a run held
+    the pools at one thread (``shipland.numerics.threads``)."""
+    from threadpoolctl import threadpool_limits
+
+    over = {**SHORT, "recovery.max_wait_s": 20.0, "simulation.seed": 1,
+            "helicopter.airframe": "rmax_lift"}
+    runs = []
+    for threads in (1, 2):
+        with threadpool_limits(threads):
+            runs.append(simulate("SS5", overrides=over))
+    for name, values in runs[0].signals.items():
+        np.testing.assert_array_equal(values, runs[1].signals[name], err_msg=name)

@@ -1010,7 +1010,15 @@ class RecoveryConfig(_Model):
     horizon_s: span(0.0, 60.0, above=True) = Field(
         default=15.0, description="length of each forecast (s); at least every rule's window")
     hover_height_m: span(0.0, 50.0, above=True) = Field(
-        default=2.0, description="gear height above the deck of the station-keeping hover")
+        default=2.0, description="gear height above the deck of the station-keeping hover "
+                                 "(hold = inertial: above the highest deck of the forecast)")
+    hold: Literal["deck", "inertial"] = Field(
+        default="deck",
+        description="how the hover holds its height: deck, hover_height_m above the deck, "
+                    "following its heave; inertial, still in the air at hover_height_m above "
+                    "the highest deck the last forecast shows over horizon_s (the set-point "
+                    "moves with the forecast heave, so the rotor's thrust is not spent "
+                    "following the deck)")
     max_wait_s: span(0.0, 3000.0, above=True) = Field(
         default=600.0, description="time from arrival (tau = 0) after which no descent starts: "
                                    "the run ends as no_safe_window. The landing phase lasts "

@@ -141,6 +141,31 @@ def deck_inclination_max(fc: np.ndarray, fc_start: float, fc_dt: float, t_from: 
 
 
 @kernel
+def inertial_hold(fc: np.ndarray, fc_start: float, fc_dt: float, tau: float,
+                  hover_height_m: float, out: np.ndarray) -> bool:
+    """The hover that stays still in the air (``recovery.hold = "inertial"``): the gear
+    ``hover_height_m`` (m) above the highest deck of the forecast from ``tau`` (s) to its end,
+    the heave's zero being the deck's mean. Its gear height above the deck now and that
+    height's rate are
+
+        g = hover_height_m + max(0, max_j rise_j) - rise(tau),   g_dot = -rise_dot(tau)
+
+    (rise = -heave, up; the forecast's rows :data:`HEAVE` and :data:`HEAVE_RATE`), written to
+    ``out[0]`` (m) and ``out[1]`` (m/s, up). Returns False, writing nothing, where the forecast
+    does not cover ``tau``."""
+    heave = forecast_at(fc, HEAVE, tau, fc_start, fc_dt)
+    heave_rate = forecast_at(fc, HEAVE_RATE, tau, fc_start, fc_dt)
+    if not (math.isfinite(heave) and math.isfinite(heave_rate)):
+        return False
+    top = 0.0
+    for j in range(forecast_index(tau, fc_start, fc_dt), fc.shape[1]):
+        top = max(top, -fc[HEAVE, j])
+    out[0] = hover_height_m + top + heave
+    out[1] = heave_rate
+    return True
+
+
+@kernel
 def modelled_touchdown(fc: np.ndarray, fc_start: float, fc_dt: float, tau: float,
                        height_m: float, rate_up_mps: float, reference_m: float,
                        a_up_mps2: float, a_down_mps2: float, frequency_radps: float,

@@ -23,7 +23,9 @@ reads              (its updates) ``q_ctrl`` (the features the controller uses), 
                    ``thrust_demand`` (plant), ``h`` (visibility), ``wave_off`` (a rendered
                    camera's; none otherwise)
 writes             ``recovery_phase`` (1; logged), ``recovery_mode`` (1: 0 descend, 1 hold at
-                   the hover height; the set-point block reads it): held outputs
+                   the hover height; the set-point block reads it), ``hold_ref`` (3: the
+                   hold's gear height above the deck (m) and its rate (m/s, up) at the
+                   decision, and the decision's tau (s)): held outputs
 keeps              its phase, timers and counts, the low-passed D_hat, the last forecast
                    (discrete)
 ends a run         ``no_safe_window``, ``target_lost`` (its check, after the contact's)
@@ -41,6 +43,7 @@ from shipland.control.recovery import (
     deck_inclination_max,
     energy_index_max,
     forecast_index,
+    inertial_hold,
     modelled_touchdown,
     thrust_envelope,
     window_passes_21,
@@ -74,7 +77,8 @@ class RecoveryParams(NamedTuple):
     fc_dt_s: float  # prediction.sample_period_s
     fc_steps: int
     rule: int  # RULES
-    hover_height_m: float  # gear above the deck
+    hover_height_m: float  # gear above the deck (inertial hold: above the forecast's highest)
+    hold_inertial: bool  # recovery.hold == "inertial"
     desired_depth_m: float  # z*
     max_wait_s: float
     align_tolerance_m: float
@@ -120,6 +124,7 @@ class RecoveryParams(NamedTuple):
 class RecoveryWork(NamedTuple):
     recovery_phase: np.ndarray  # (1,) held, logged
     recovery_mode: np.ndarray  # (1,) held: MODE_DESCEND or MODE_HOLD
+    hold_ref: np.ndarray  # (3,) held: the hold's gear height (m), its rate (m/s up), tau (s)
     wave_off: np.ndarray  # (1,) default of the optional port (no rendered camera: 0)
     clock: np.ndarray  # (1,) tau of the last decision (s), -1 before the first
     settled_s: np.ndarray  # (1,) time on station so far
@@ -143,7 +148,8 @@ def recovery_params(cfg, context: RunContext) -> RecoveryParams:
     return RecoveryParams(
         rate_period_s=1.0 / r.rate_hz, forecast_period_s=r.forecast_interval_s,
         fc_dt_s=pc.sample_period_s, fc_steps=steps, rule=RULES[r.rule],
-        hover_height_m=r.hover_height_m, desired_depth_m=cfg.camera.desired_depth_m,
+        hover_height_m=r.hover_height_m, hold_inertial=r.hold == "inertial",
+        desired_depth_m=cfg.camera.desired_depth_m,
         max_wait_s=r.max_wait_s, align_tolerance_m=r.align_tolerance_m,
         height_tolerance_m=r.height_tolerance_m, settle_s=r.settle_s,
         retry_delay_s=r.retry_delay_s, commit_height_m=r.commit_height_m,
@@ -176,13 +182,15 @@ def recovery_params(cfg, context: RunContext) -> RecoveryParams:
 
 def recovery_work(params: RecoveryParams, out) -> RecoveryWork:
     work = RecoveryWork(
-        out("recovery_phase", 1), out("recovery_mode", 1), np.zeros(1), np.full(1, -1.0),
+        out("recovery_phase", 1), out("recovery_mode", 1), out("hold_ref", 3), np.zeros(1),
+        np.full(1, -1.0),
         np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(3),
         np.zeros(len(STATS)), np.zeros(len(ABORT_REASONS)), np.zeros((5, params.fc_steps)),
         np.full(1, np.nan), np.full(3, np.nan), np.full(3, np.nan))
     # held outputs: the block's own state from the start (the first decision is at tau = 0)
     work.recovery_phase[0] = APPROACH
     work.recovery_mode[0] = MODE_HOLD
+    work.hold_ref[0] = params.hover_height_m
     work.stats[STATS.index("first_station_s")] = np.nan
     work.stats[STATS.index("first_wait_s")] = np.nan
     work.stats[STATS.index("last_descent_s")] = np.nan
@@ -249,7 +257,7 @@ def recovery_forecast(pause, work) -> bool:
 def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off, params,
                     work) -> bool:
     """One decision of the manager (module docstring); True when the set-point's mode
-    changed."""
+    changed (or, with the inertial hold, its reference ``hold_ref``)."""
     last = work.clock[0]
     dt = 0.0 if last < 0.0 else tau - last
     work.clock[0] = tau
@@ -273,8 +281,17 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
         work.end_code[0] = RUN_TARGET_LOST
     phase = int(work.recovery_phase[0])
     mode_before = work.recovery_mode[0]
+    if params.hold_inertial and math.isfinite(work.fc_start[0]):
+        inertial_hold(work.fc, work.fc_start[0], params.fc_dt_s, tau, params.hover_height_m,
+                      work.hold_ref)
+    work.hold_ref[2] = tau
+    hold = work.hold_ref[0]  # the hold's gear height above the deck now
+    # on station: at the hover height, or with the inertial hold (whose height moves with the
+    # deck and steps with each new forecast crest) following the set-point that moves to it
+    steady_height = reference if params.hold_inertial else hold
     aligned = e_h < params.align_tolerance_m
-    at_height = abs(height - params.hover_height_m) < params.height_tolerance_m
+    at_height = abs(height - hold) < params.height_tolerance_m
+    steady = abs(height - steady_height) < params.height_tolerance_m
     if phase != DESCENT and tau >= params.max_wait_s:
         work.end_code[0] = RUN_NO_SAFE_WINDOW
     elif phase == APPROACH:
@@ -284,14 +301,14 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
             if not math.isfinite(work.stats[2]):
                 work.stats[2] = tau
     elif phase == STATION:
-        work.settled_s[0] = work.settled_s[0] + dt if aligned and at_height else 0.0
+        work.settled_s[0] = work.settled_s[0] + dt if aligned and steady else 0.0
         if work.settled_s[0] >= params.settle_s:
             phase = WAIT
             if not math.isfinite(work.stats[3]):
                 work.stats[3] = tau
     elif phase == WAIT:
         if (e_h > 2.0 * params.align_tolerance_m
-                or abs(height - params.hover_height_m) > 2.0 * params.height_tolerance_m):
+                or abs(height - steady_height) > 2.0 * params.height_tolerance_m):
             phase = STATION
             work.settled_s[0] = 0.0
         elif tau >= work.retry_at_s[0] and not lost and _rule_passes(
@@ -320,13 +337,14 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
                 work.stats[0] += 1.0
                 work.aborts[reason] += 1.0
     elif phase == WAVE_OFF:
-        if height >= params.hover_height_m - params.height_tolerance_m:
+        if height >= hold - params.height_tolerance_m:
             phase = STATION
             work.settled_s[0] = 0.0
             work.retry_at_s[0] = tau + params.retry_delay_s
     work.recovery_phase[0] = phase
     work.recovery_mode[0] = MODE_DESCEND if phase == DESCENT else MODE_HOLD
-    return work.recovery_mode[0] != mode_before
+    # an inertial hold's reference moves with every decision: the step is evaluated again
+    return work.recovery_mode[0] != mode_before or params.hold_inertial
 
 
 @inline_kernel
@@ -341,8 +359,9 @@ RECOVERY = Block(
     summary="the recovery manager: station-keeping, waiting for an opportunity, descent, "
             "wave-off and another try",
     make_params=recovery_params, make_work=recovery_work,
-    outputs=(Output("recovery_phase", 1, log="recovery_phase"), Output("recovery_mode", 1)),
-    held_outputs=("recovery_phase", "recovery_mode"),
+    outputs=(Output("recovery_phase", 1, log="recovery_phase"), Output("recovery_mode", 1),
+             Output("hold_ref", 3)),
+    held_outputs=("recovery_phase", "recovery_mode", "hold_ref"),
     updates=(Update(recovery_forecast, when="step_outputs", period_field="forecast_period_s",
                     reevaluate=True, pauses=True),
              Update(recovery_decide, when="step_outputs", period_field="rate_period_s",

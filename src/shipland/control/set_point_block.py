@@ -8,12 +8,15 @@ height ``z* + recovery.hover_height_m``: from above it comes down by the gated d
 faster than ``rate_gain`` times the height left; from below it climbs at
 ``recovery.climb_rate_mps``, no faster than ``rate_gain`` times the height left (a wave-off).
 Without the gated descent (the paper's profile) ``q_d`` steps to the hover height and, when
-the manager releases it, back to ``z*``.
+the manager releases it, back to ``z*``. With the inertial hold (``recovery.hold``) the hover
+height is the manager's ``hold_ref``, which moves with the forecast heave: the reference follows
+its rate and converges to it as above.
 
 =================  ==========================================================================
 reads              ``q_ctrl`` (the features the controller uses), ``wave_off`` (camera; none
                    without a rendered camera), ``recovery_mode`` (the recovery manager's held
-                   mode; none without it: descend)
+                   mode; none without it: descend), ``hold_ref`` (its inertial hold's gear
+                   height, rate and time; none without it)
 writes             ``q_d`` (3, m; logged), ``set_point_accel`` (1, m/s^2: the set-point's
                    vertical acceleration to feed forward; 0 without ``descent.feed_forward``)
 keeps              ``descent_ref`` (1, m; continuous)
@@ -50,6 +53,7 @@ class SetPointParams(NamedTuple):
     wave_off_climb_rate_mps: float  # rate of its set-point's climb (m/s)
     hover_ref_m: float  # q_d z of the recovery manager's hover: z* + recovery.hover_height_m
     hover_climb_rate_mps: float  # recovery.climb_rate_mps
+    hold_inertial: bool  # recovery.hold == "inertial": the hover height is hold_ref's
 
 
 class SetPointWork(NamedTuple):
@@ -57,6 +61,7 @@ class SetPointWork(NamedTuple):
     set_point_accel: np.ndarray  # (1,) m/s^2
     wave_off: np.ndarray  # (1,) no wave-off without a rendered camera
     recovery_mode: np.ndarray  # (1,) without the recovery manager: 0, descend
+    hold_ref: np.ndarray  # (3,) without the recovery manager: unused
 
 
 def set_point_params(cfg, context: RunContext) -> SetPointParams:
@@ -73,35 +78,54 @@ def set_point_params(cfg, context: RunContext) -> SetPointParams:
         wave_off_climb_rate_mps=cam.rendered.wave_off_climb_rate_mps,
         hover_ref_m=cam.desired_depth_m + cfg.recovery.hover_height_m,
         hover_climb_rate_mps=cfg.recovery.climb_rate_mps,
+        hold_inertial=cfg.recovery.enabled and cfg.recovery.hold == "inertial",
     )
 
 
 def set_point_work(params: SetPointParams, out) -> SetPointWork:
-    return SetPointWork(out("q_d", 3), out("set_point_accel", 1), np.zeros(1), np.zeros(1))
+    return SetPointWork(out("q_d", 3), out("set_point_accel", 1), np.zeros(1), np.zeros(1),
+                        np.zeros(3))
 
 
 @inline_kernel
-def set_point_output(x, xdot, q_ctrl, wave_off, recovery_mode, params, work) -> None:
+def _rate_to_hover(reference, hover_ref, q_ctrl, params) -> float:
+    """The rate (m/s) at which the reference ``q_d z`` moves to the hover's ``hover_ref`` (m):
+    it climbs at ``recovery.climb_rate_mps``, or comes down by the gated descent's rate, no
+    faster than ``rate_gain`` times the height left."""
+    left = hover_ref - reference
+    if left >= 0.0:  # climb to it
+        return min(params.hover_climb_rate_mps, params.rate_gain * left)
+    rate = descent_rate(  # come down to it by the gated descent
+        np.sqrt(q_ctrl[0] ** 2 + q_ctrl[1] ** 2), q_ctrl[2], reference,
+        params.desired_depth_m, params.gate_min_m, params.gate_slope,
+        params.rate_min_mps, params.rate_max_mps, params.rate_gain,
+        params.overshoot_m, params.commit_height_m)
+    return -min(rate, -params.rate_gain * left)
+
+
+@inline_kernel
+def set_point_output(tau, x, xdot, q_ctrl, wave_off, recovery_mode, hold_ref, params,
+                     work) -> None:
     """``q_d`` and the descent reference's rate (module docstring)."""
     q_d = work.q_d
     q_d[0] = params.q_d[0]
     q_d[1] = params.q_d[1]
     set_point_accel = 0.0
-    if recovery_mode[0] > 0.5 and not params.enabled and not wave_off[0] > 0.0:
+    if recovery_mode[0] > 0.5 and params.hold_inertial and not wave_off[0] > 0.0:
+        # the inertial hold: its reference moves at the hold's rate and converges to it
+        target = params.desired_depth_m + hold_ref[0] + hold_ref[1] * (tau - hold_ref[2])
+        if not params.enabled:
+            q_d[2] = target
+            xdot[0] = 0.0
+        else:
+            q_d[2] = x[0]
+            xdot[0] = hold_ref[1] + _rate_to_hover(x[0], target, q_ctrl, params)
+    elif recovery_mode[0] > 0.5 and not params.enabled and not wave_off[0] > 0.0:
         q_d[2] = params.hover_ref_m  # the hover without a descent reference: a step to it
         xdot[0] = 0.0
     elif recovery_mode[0] > 0.5 and not wave_off[0] > 0.0:  # hold the hover height
         q_d[2] = x[0]
-        left = params.hover_ref_m - x[0]
-        if left >= 0.0:  # climb to it
-            xdot[0] = min(params.hover_climb_rate_mps, params.rate_gain * left)
-        else:  # come down to it by the gated descent
-            rate = descent_rate(
-                np.sqrt(q_ctrl[0] ** 2 + q_ctrl[1] ** 2), q_ctrl[2], x[0],
-                params.desired_depth_m, params.gate_min_m, params.gate_slope,
-                params.rate_min_mps, params.rate_max_mps, params.rate_gain,
-                params.overshoot_m, params.commit_height_m)
-            xdot[0] = -min(rate, -params.rate_gain * left)
+        xdot[0] = _rate_to_hover(x[0], params.hover_ref_m, q_ctrl, params)
     elif wave_off[0] > 0.0 and params.enabled:  # the target is lost: climb at a rate
         q_d[2] = x[0]
         xdot[0] = (params.wave_off_climb_rate_mps if x[0] < params.wave_off_height_m else 0.0)
@@ -131,4 +155,4 @@ SET_POINT = Block(
     summary="the feature set-point q_d: fixed, or the gated descent of its height",
     make_params=set_point_params, make_work=set_point_work, state=DESCENT_STATE,
     outputs=(Output("q_d", 3, log="q_d"), Output("set_point_accel", 1)),
-    output=set_point_output, optional=("wave_off", "recovery_mode"))
+    output=set_point_output, optional=("wave_off", "recovery_mode", "hold_ref"))
