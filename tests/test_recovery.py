@@ -386,3 +386,25 @@ def test_a_run_s_bits_do_not_depend_on_the_blas_threads_of_its_process():
             runs.append(simulate("SS5", overrides=over))
     for name, values in runs[0].signals.items():
         np.testing.assert_array_equal(values, runs[1].signals[name], err_msg=name)
+
+
+def test_an_inertial_hold_closer_than_its_hover_height_climbs_from_the_deck():
+    """A wave-off 1 m above a deck rising at 2.5 m/s: the inertial hold's own reference (still
+    in the air) would let the deck come up at 1.5 m/s; below the hover height it climbs from
+    the deck as the deck hold does, at ``rate_gain`` times the height left (0.5 m/s)."""
+    from shipland.control.set_point_block import set_point_output, set_point_params, set_point_work
+    from shipland.framework.block import RunContext
+
+    cfg = load_scenario("SS6", {"simulation.profile": "improved", "recovery.hold": "inertial"})
+    params = set_point_params(cfg, RunContext(0.0, 1e-3, 60.0, True))
+    assert params.hold_inertial and params.enabled
+    work = set_point_work(params, lambda name, size: np.zeros(size))
+    z_star = cfg.camera.desired_depth_m
+    q_ctrl = np.array([0.0, 0.0, z_star + 1.0])
+    xdot = np.zeros(1)
+    for gear_m, expected in ((1.0, 0.5), (2.5, -2.5 + 0.5 * 0.5)):
+        # the hold 3 m above the deck now, the deck rising at 2.5 m/s
+        hold_ref = np.array([3.0, -2.5, 0.0])
+        set_point_output(0.0, np.array([z_star + gear_m]), xdot, q_ctrl, np.zeros(1), np.ones(1),
+                         hold_ref, params, work)
+        assert xdot[0] == pytest.approx(expected, rel=1e-12), gear_m

@@ -10,7 +10,8 @@ faster than ``rate_gain`` times the height left; from below it climbs at
 Without the gated descent (the paper's profile) ``q_d`` steps to the hover height and, when
 the manager releases it, back to ``z*``. With the inertial hold (``recovery.hold``) the hover
 height is the manager's ``hold_ref``, which moves with the forecast heave: the reference follows
-its rate and converges to it as above.
+its rate and converges to it as above; closer to the deck than the hover height (a wave-off),
+it climbs from the deck at least as the deck hold does.
 
 =================  ==========================================================================
 reads              ``q_ctrl`` (the features the controller uses), ``wave_off`` (camera; none
@@ -120,6 +121,9 @@ def set_point_output(tau, x, xdot, q_ctrl, wave_off, recovery_mode, hold_ref, pa
         else:
             q_d[2] = x[0]
             xdot[0] = hold_ref[1] + _rate_to_hover(x[0], target, q_ctrl, params)
+            if x[0] < params.hover_ref_m:  # closer than the hover height (a wave-off): it
+                # climbs from the deck at least as the deck hold does, never towards it
+                xdot[0] = max(xdot[0], _rate_to_hover(x[0], params.hover_ref_m, q_ctrl, params))
     elif recovery_mode[0] > 0.5 and not params.enabled and not wave_off[0] > 0.0:
         q_d[2] = params.hover_ref_m  # the hover without a descent reference: a step to it
         xdot[0] = 0.0
