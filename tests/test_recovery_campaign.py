@@ -64,3 +64,22 @@ def test_a_reduced_campaign_meets_the_goals(scenario, tmp_path):
         assert rec["landed_in_time"] >= RUNS - allowed, rec
     if precise_counts and rec["landed"]:
         assert rec["precise"]["count"] >= math.ceil(0.95 * rec["landed"]), rec
+
+
+#: The inertial hold (``recovery.hold``) in the seas where the deck hold meets the deck hard: SS5
+#: and SS6's sea, each in 25 kn, the strongest wind the RMAX lift holds with a 10 % thrust
+#: margin (docs/results.md, "SS6: where the hover meets the deck"); SS6 is judged against the
+#: unsafe-touchdown goal and the precise share, its landings reported.
+INERTIAL = {**RMAX, "recovery.hold": "inertial", "disturbance.wind.over_deck_kn": 25.0}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("scenario", "of_200"), [("SS5", 190), ("SS6", None)])
+def test_the_inertial_hold_meets_the_goals_where_the_airframe_holds_the_wind(scenario, of_200,
+                                                                              tmp_path):
+    rec = _campaign(scenario, RUNS, tmp_path / scenario, INERTIAL).summary["recovery"]
+    assert rec["unsafe_touchdown"] == 0, rec
+    if of_200 is not None:
+        assert rec["landed_in_time"] >= RUNS - math.floor(RUNS * (200 - of_200) / 200), rec
+    if rec["landed"]:
+        assert rec["precise"]["count"] >= math.ceil(0.95 * rec["landed"]), rec
