@@ -24,8 +24,8 @@ reads              (its updates) ``q_ctrl`` (the features the controller uses), 
                    camera's; none otherwise)
 writes             ``recovery_phase`` (1; logged), ``recovery_mode`` (1: 0 descend, 1 hold at
                    the hover height; the set-point block reads it), ``hold_ref`` (3: the
-                   hold's gear height above the deck (m) and its rate (m/s, up) at the
-                   decision, and the decision's tau (s)): held outputs
+                   hold's gear height above the deck (m) and its rate (m/s, up) at the last
+                   decision that computed them, and its tau (s)): held outputs
 keeps              its phase, timers and counts, the low-passed D_hat, the last forecast
                    (discrete)
 ends a run         ``no_safe_window``, ``target_lost`` (its check, after the contact's)
@@ -281,10 +281,10 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
         work.end_code[0] = RUN_TARGET_LOST
     phase = int(work.recovery_phase[0])
     mode_before = work.recovery_mode[0]
-    if params.hold_inertial and math.isfinite(work.fc_start[0]):
-        inertial_hold(work.fc, work.fc_start[0], params.fc_dt_s, tau, params.hover_height_m,
-                      work.hold_ref)
-    work.hold_ref[2] = tau
+    if params.hold_inertial and math.isfinite(work.fc_start[0]) and inertial_hold(
+            work.fc, work.fc_start[0], params.fc_dt_s, tau, params.hover_height_m,
+            work.hold_ref):
+        work.hold_ref[2] = tau  # the time of the height and rate just written
     hold = work.hold_ref[0]  # the hold's gear height above the deck now
     # on station: at the hover height, or with the inertial hold (whose height moves with the
     # deck and steps with each new forecast crest) following the set-point that moves to it
