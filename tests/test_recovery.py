@@ -24,7 +24,14 @@ from shipland.control.recovery import (
     thrust_envelope,
     window_passes_21,
 )
-from shipland.control.recovery_block import APPROACH, DESCENT, STATION, WAIT, WAVE_OFF
+from shipland.control.recovery_block import (
+    APPROACH,
+    DESCENT,
+    STATION,
+    WAIT,
+    WAVE_OFF,
+    hover_ceiling_m,
+)
 from shipland.prediction.model import linear_predictor, response_autocovariance
 from shipland.sim.metrics import touchdown_verdict
 from shipland.sim.simulate import simulate
@@ -106,7 +113,7 @@ def test_the_inertial_hold_is_the_hover_height_above_the_highest_forecast_deck()
     fc = _forecast(heave_rate=a * w * np.cos(w * t))
     fc[HEAVE] = a * np.sin(w * t)
     out = np.full(2, np.nan)
-    assert inertial_hold(fc, 0.0, DT, 3.0, 2.0, out)
+    assert inertial_hold(fc, 0.0, DT, 3.0, 2.0, np.inf, out)
     assert out[0] == pytest.approx(2.0 + a + a * math.sin(w * 3.0), rel=1e-12)
     assert out[1] == pytest.approx(a * w * math.cos(w * 3.0), rel=1e-12)
     # from 14.2 s the forecast shows the deck past its trough, sinking: the highest deck it
@@ -114,14 +121,37 @@ def test_the_inertial_hold_is_the_hover_height_above_the_highest_forecast_deck()
     tau = 14.2
     top = -np.min(fc[HEAVE, forecast_index(tau, 0.0, DT):])
     assert 1.4 < top < a and top == pytest.approx(-a * math.sin(w * tau), rel=1e-9)
-    assert inertial_hold(fc, 0.0, DT, tau, 2.0, out)
+    assert inertial_hold(fc, 0.0, DT, tau, 2.0, np.inf, out)
     assert out[0] == pytest.approx(2.0, rel=1e-9)
     # a deck that only sinks (heave >= 0) below its mean: 2 m above the mean
     fc[HEAVE] = np.abs(fc[HEAVE])
-    assert inertial_hold(fc, 0.0, DT, 3.0, 2.0, out)
+    assert inertial_hold(fc, 0.0, DT, 3.0, 2.0, np.inf, out)
     assert out[0] == pytest.approx(2.0 + abs(a * math.sin(w * 3.0)), rel=1e-12)
     out[:] = -1.0
-    assert not inertial_hold(fc, 0.0, DT, 20.0, 2.0, out) and np.all(out == -1.0)
+    assert not inertial_hold(fc, 0.0, DT, 20.0, 2.0, np.inf, out) and np.all(out == -1.0)
+    # a ceiling of 4 m above the deck: the trough (heave +1.5 at 2 s, 5 m below the hold) is
+    # followed down at 4 m and a still height, the crest side (2.7 m) is held in the air
+    fc[HEAVE] = a * np.sin(w * t)
+    assert inertial_hold(fc, 0.0, DT, 2.0, 2.0, 4.0, out) and list(out) == [4.0, 0.0]
+    assert inertial_hold(fc, 0.0, DT, 6.0, 2.0, 4.0, out)
+    assert out[0] == pytest.approx(2.0 + a + a * math.sin(w * 6.0), rel=1e-12) and out[0] < 4.0
+    assert out[1] == pytest.approx(a * w * math.cos(w * 6.0), rel=1e-12)
+
+
+def test_the_inertial_hold_keeps_a_rendered_camera_s_marker_within_its_range():
+    """By default the ceiling is where the 0.2 m marker's side is three times the detector's
+    least (8 px) at the rendered lens's 457 px: 457 * 0.2 / 24 m of depth, less z*; none with
+    the ideal camera; ``recovery.max_hover_height_m`` where it is given."""
+    ideal = load_scenario("SS5", overrides={"recovery.hold": "inertial"})
+    assert hover_ceiling_m(ideal) == math.inf
+    rendered = load_scenario("SS5", overrides={"recovery.hold": "inertial",
+                                               "camera.perception": "rendered",
+                                               "camera.frame_rate_hz": 30.0})
+    focal_px = 320.0 / math.tan(math.radians(35.0))
+    assert hover_ceiling_m(rendered) == pytest.approx(focal_px * 0.2 / 24.0 - 0.1, rel=1e-12)
+    assert 3.7 < hover_ceiling_m(rendered) < 3.8
+    given = load_scenario("SS5", overrides={"recovery.max_hover_height_m": 5.5})
+    assert hover_ceiling_m(given) == 5.5
 
 
 def test_the_largest_forecast_inclination_over_a_stretch():
@@ -354,12 +384,15 @@ def test_the_inertial_hold_stays_still_in_the_air_where_the_deck_hold_follows_th
     """Station-keeping in SS6's sea (the deck heaving metres, 25 kn, the RMAX lift): the
     deck-following hold rides the heave (its vertical speed that of the deck), the inertial hold
     (``recovery.hold``) stays in the air above the deck's highest, moving only to climb over
-    the next crest its forecast shows."""
+    the next crest its forecast shows; under a ceiling (``recovery.max_hover_height_m``) it
+    follows a deep trough down instead of rising metres above it."""
     base = {**SHORT, "simulation.seed": 3, "recovery.rule": "hold", "recovery.max_wait_s": 40.0,
             "helicopter.airframe": "rmax_lift", "disturbance.wind.over_deck_kn": 25.0}
-    ratio, least_gear = {}, {}
-    for hold in ("deck", "inertial"):
-        r = simulate("SS6", overrides={**base, "recovery.hold": hold})
+    holds = {"deck": {"recovery.hold": "deck"}, "inertial": {"recovery.hold": "inertial"},
+             "ceiling": {"recovery.hold": "inertial", "recovery.max_hover_height_m": 4.0}}
+    ratio, least_gear, most_gear = {}, {}, {}
+    for hold, over in holds.items():
+        r = simulate("SS6", overrides={**base, **over})
         assert r.status == "no_safe_window", (hold, r.message)
         hover = np.isin(r.signals["recovery_phase"], (STATION, WAIT))
         deck_rate = r.signals["ship_velocity"][hover, 2]
@@ -367,8 +400,11 @@ def test_the_inertial_hold_stays_still_in_the_air_where_the_deck_hold_follows_th
         assert np.sqrt(np.mean(deck_rate ** 2)) > 0.5  # a deck heaving at metres a second
         ratio[hold] = np.sqrt(np.mean(heli_rate ** 2) / np.mean(deck_rate ** 2))
         least_gear[hold] = np.min(r.signals["gear_height"][hover])
+        most_gear[hold] = np.max(r.signals["gear_height"][hover])
     assert ratio["deck"] > 0.9 and ratio["inertial"] < 0.5, ratio
-    assert least_gear["inertial"] > 1.8, least_gear
+    assert least_gear["inertial"] > 1.8 and least_gear["ceiling"] > 1.8, least_gear
+    assert most_gear["inertial"] > 6.0 and most_gear["ceiling"] < 4.0 + 0.5, most_gear
+    assert ratio["inertial"] < ratio["ceiling"] < ratio["deck"], ratio
 
 
 def test_a_run_s_bits_do_not_depend_on_the_blas_threads_of_its_process():

@@ -1019,6 +1019,14 @@ class RecoveryConfig(_Model):
                     "the highest deck the last forecast shows over horizon_s (the set-point "
                     "moves with the forecast heave, so the rotor's thrust is not spent "
                     "following the deck)")
+    max_hover_height_m: Annotated[float | None, Field(gt=0.0, le=100.0)] = Field(
+        default=None,
+        description="the highest gear height above the deck of the inertial hold: over a "
+                    "deep trough it follows the deck down to it, so that the marker stays "
+                    "within the camera's range (null: no limit with the ideal camera; with "
+                    "camera.perception = rendered, the height at which the marker's side is "
+                    "three times the least the detector finds: 3.7 m for the 0.2 m marker at "
+                    "457 px)")
     max_wait_s: span(0.0, 3000.0, above=True) = Field(
         default=600.0, description="time from arrival (tau = 0) after which no descent starts: "
                                    "the run ends as no_safe_window. The landing phase lasts "

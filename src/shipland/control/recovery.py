@@ -35,6 +35,7 @@ import math
 import numpy as np
 
 from shipland.jit import kernel
+from shipland.vision.camera import DETECTOR_MIN_SIDE_PX
 
 #: Rows of a deck forecast: roll, pitch (rad), heave (m, NED down), heave rate (m/s, down) and
 #: heave acceleration (m/s^2, down) of the deck.
@@ -140,19 +141,42 @@ def deck_inclination_max(fc: np.ndarray, fc_start: float, fc_dt: float, t_from: 
     return worst
 
 
+#: The inertial hold's default ceiling with a rendered camera keeps the marker's side in the
+#: image at least this many times the least the detector finds
+#: (:data:`shipland.vision.camera.DETECTOR_MIN_SIDE_PX`).
+CEILING_SIDE_FACTOR = 3.0
+
+
+def hover_ceiling_m(cfg) -> float:
+    """The highest gear height (m) above the deck of the inertial hold:
+    ``recovery.max_hover_height_m``, or by default none with the ideal camera and, with the
+    rendered one, the height at which the marker's side in the image is
+    :data:`CEILING_SIDE_FACTOR` times the detector's least (never below the hover height)."""
+    r, cam = cfg.recovery, cfg.camera
+    if r.max_hover_height_m is not None:
+        return float(r.max_hover_height_m)
+    if cam.perception != "rendered":
+        return math.inf
+    side_px = CEILING_SIDE_FACTOR * DETECTOR_MIN_SIDE_PX
+    depth_m = cam.rendered_focal_length_px() * 2.0 * cfg.target.half_side_m / side_px
+    return max(depth_m - cam.desired_depth_m, r.hover_height_m)
+
+
 @kernel
 def inertial_hold(fc: np.ndarray, fc_start: float, fc_dt: float, tau: float,
-                  hover_height_m: float, out: np.ndarray) -> bool:
+                  hover_height_m: float, ceiling_m: float, out: np.ndarray) -> bool:
     """The hover that stays still in the air (``recovery.hold = "inertial"``): the gear
     ``hover_height_m`` (m) above the highest deck of the forecast from ``tau`` (s) to its end,
-    the heave's zero being the deck's mean. Its gear height above the deck now and that
+    the heave's zero being the deck's mean, and never more than ``ceiling_m`` (m) above the
+    deck now (``recovery.max_hover_height_m``). Its gear height above the deck now and that
     height's rate are
 
         g = hover_height_m + max(0, max_j rise_j) - rise(tau),   g_dot = -rise_dot(tau)
 
-    (rise = -heave, up; the forecast's rows :data:`HEAVE` and :data:`HEAVE_RATE`), written to
-    ``out[0]`` (m) and ``out[1]`` (m/s, up). Returns False, writing nothing, where the forecast
-    does not cover ``tau``."""
+    (rise = -heave, up; the forecast's rows :data:`HEAVE` and :data:`HEAVE_RATE`), or
+    ``g = ceiling_m``, ``g_dot = 0`` where that is lower: over a deep trough the hover follows
+    the deck down to the ceiling. Written to ``out[0]`` (m) and ``out[1]`` (m/s, up). Returns
+    False, writing nothing, where the forecast does not cover ``tau``."""
     heave = forecast_at(fc, HEAVE, tau, fc_start, fc_dt)
     heave_rate = forecast_at(fc, HEAVE_RATE, tau, fc_start, fc_dt)
     if not (math.isfinite(heave) and math.isfinite(heave_rate)):
@@ -160,8 +184,13 @@ def inertial_hold(fc: np.ndarray, fc_start: float, fc_dt: float, tau: float,
     top = 0.0
     for j in range(forecast_index(tau, fc_start, fc_dt), fc.shape[1]):
         top = max(top, -fc[HEAVE, j])
-    out[0] = hover_height_m + top + heave
-    out[1] = heave_rate
+    height = hover_height_m + top + heave
+    if height > ceiling_m:
+        out[0] = ceiling_m
+        out[1] = 0.0
+    else:
+        out[0] = height
+        out[1] = heave_rate
     return True
 
 

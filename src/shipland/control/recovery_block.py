@@ -43,6 +43,7 @@ from shipland.control.recovery import (
     deck_inclination_max,
     energy_index_max,
     forecast_index,
+    hover_ceiling_m,
     inertial_hold,
     modelled_touchdown,
     thrust_envelope,
@@ -79,6 +80,7 @@ class RecoveryParams(NamedTuple):
     rule: int  # RULES
     hover_height_m: float  # gear above the deck (inertial hold: above the forecast's highest)
     hold_inertial: bool  # recovery.hold == "inertial"
+    hover_ceiling_m: float  # the inertial hold's highest gear height above the deck
     desired_depth_m: float  # z*
     max_wait_s: float
     align_tolerance_m: float
@@ -149,7 +151,7 @@ def recovery_params(cfg, context: RunContext) -> RecoveryParams:
         rate_period_s=1.0 / r.rate_hz, forecast_period_s=r.forecast_interval_s,
         fc_dt_s=pc.sample_period_s, fc_steps=steps, rule=RULES[r.rule],
         hover_height_m=r.hover_height_m, hold_inertial=r.hold == "inertial",
-        desired_depth_m=cfg.camera.desired_depth_m,
+        hover_ceiling_m=hover_ceiling_m(cfg), desired_depth_m=cfg.camera.desired_depth_m,
         max_wait_s=r.max_wait_s, align_tolerance_m=r.align_tolerance_m,
         height_tolerance_m=r.height_tolerance_m, settle_s=r.settle_s,
         retry_delay_s=r.retry_delay_s, commit_height_m=r.commit_height_m,
@@ -283,7 +285,7 @@ def recovery_decide(tau, q_ctrl, q_d, v_a_hat, d_hat, thrust_demand, h, wave_off
     mode_before = work.recovery_mode[0]
     if params.hold_inertial and math.isfinite(work.fc_start[0]) and inertial_hold(
             work.fc, work.fc_start[0], params.fc_dt_s, tau, params.hover_height_m,
-            work.hold_ref):
+            params.hover_ceiling_m, work.hold_ref):
         work.hold_ref[2] = tau  # the time of the height and rate just written
     hold = work.hold_ref[0]  # the hold's gear height above the deck now
     # on station: at the hover height, or with the inertial hold (whose height moves with the

@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from shipland.control.descent import DESCENT_STATE, descent_acceleration, descent_rate
+from shipland.control.recovery import hover_ceiling_m
 from shipland.framework.block import Block, Output, RunContext
 from shipland.jit import inline_kernel
 
@@ -55,6 +56,7 @@ class SetPointParams(NamedTuple):
     hover_ref_m: float  # q_d z of the recovery manager's hover: z* + recovery.hover_height_m
     hover_climb_rate_mps: float  # recovery.climb_rate_mps
     hold_inertial: bool  # recovery.hold == "inertial": the hover height is hold_ref's
+    hold_ceiling_ref_m: float  # q_d z of its highest: z* + the hold's ceiling (inf: none)
 
 
 class SetPointWork(NamedTuple):
@@ -80,6 +82,7 @@ def set_point_params(cfg, context: RunContext) -> SetPointParams:
         hover_ref_m=cam.desired_depth_m + cfg.recovery.hover_height_m,
         hover_climb_rate_mps=cfg.recovery.climb_rate_mps,
         hold_inertial=cfg.recovery.enabled and cfg.recovery.hold == "inertial",
+        hold_ceiling_ref_m=cam.desired_depth_m + hover_ceiling_m(cfg),
     )
 
 
@@ -115,12 +118,16 @@ def set_point_output(tau, x, xdot, q_ctrl, wave_off, recovery_mode, hold_ref, pa
     if recovery_mode[0] > 0.5 and params.hold_inertial and not wave_off[0] > 0.0:
         # the inertial hold: its reference moves at the hold's rate and converges to it
         target = params.desired_depth_m + hold_ref[0] + hold_ref[1] * (tau - hold_ref[2])
+        hold_rate = hold_ref[1]
+        if target > params.hold_ceiling_ref_m:  # extrapolated past its ceiling: held there
+            target = params.hold_ceiling_ref_m
+            hold_rate = 0.0
         if not params.enabled:
             q_d[2] = target
             xdot[0] = 0.0
         else:
             q_d[2] = x[0]
-            xdot[0] = hold_ref[1] + _rate_to_hover(x[0], target, q_ctrl, params)
+            xdot[0] = hold_rate + _rate_to_hover(x[0], target, q_ctrl, params)
             if x[0] < params.hover_ref_m:  # closer than the hover height (a wave-off): it
                 # climbs from the deck at least as the deck hold does, never towards it
                 xdot[0] = max(xdot[0], _rate_to_hover(x[0], params.hover_ref_m, q_ctrl, params))

@@ -61,6 +61,7 @@ import numpy as np
 
 from shipland.perception.render import DICTIONARY, TARGET_FROM_ARUCO, MarkerBoard
 from shipland.perception.sensor import SensorModel, import_cv2
+from shipland.vision.camera import DETECTOR_MIN_SIDE_PX
 
 #: White level estimate used to mask the nested marker: a high quantile of its surroundings.
 _MASK_QUANTILE = 0.9
@@ -297,7 +298,7 @@ class MarkerDetector:
     """
 
     def __init__(self, sensor: SensorModel, board: MarkerBoard, *, edge_margin_px: float = 2.0,
-                 min_side_px: float = 8.0, min_nested_side_px: float = 40.0,
+                 min_side_px: float = DETECTOR_MIN_SIDE_PX, min_nested_side_px: float = 40.0,
                  max_jump_px: float = 40.0,
                  max_jump_fraction: float = 0.25, max_edge_rms_px: float = 0.5,
                  max_edge_width_modules: float = 0.4,

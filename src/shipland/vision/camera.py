@@ -30,6 +30,10 @@ CAMERA_FRAME_SIZE = 21
 FRAME_WAVE_OFF = 11
 FRAME_BLIND = 12
 FRAME_PIXELS = 13
+#: The least side (px) of a marker the rendered camera's detector finds
+#: (:class:`shipland.perception.detect.MarkerDetector`): the camera's range, with the marker's
+#: size and the lens's focal length.
+DETECTOR_MIN_SIDE_PX = 8.0
 
 
 @kernel
