@@ -133,3 +133,42 @@ def test_with_compensation_a_late_camera_lands_close_to_one_without_latency(late
     # that (A: 6.5 and 18 cm)
     assert _lateral_rms_cm(late) < _lateral_rms_cm(ideal) + 2.5
     assert _lateral_rms_cm(uncompensated) > 1.8 * _lateral_rms_cm(late)
+
+
+def test_the_dead_reckoning_runs_on_d_hat_low_passed_over_the_frames_seen():
+    """``camera.rendered.blind_disturbance_time_constant_s``: at each step with a detection the
+    kept ``D_hat`` moves by ``dt / T`` of its distance to ``D_hat`` (of the frames' time where
+    the latency is compensated): a constant ``D`` is reached as ``1 - (1 - dt/T)^n``; a blind
+    step keeps it; without the option the loop's observer is the one that keeps the last."""
+    from shipland.control.observer_block import (
+        OBSERVER,
+        OBSERVER_LOW_PASS,
+        keep_seen_disturbance,
+        observer_block,
+        observer_params,
+        observer_work,
+    )
+
+    over = {"camera.perception": "rendered", "camera.frame_rate_hz": 30.0,
+            "camera.rendered.blind_disturbance_time_constant_s": 0.5}
+    cfg = load_scenario("A", over)
+    assert observer_block(cfg) is OBSERVER_LOW_PASS
+    assert observer_block(load_scenario("A", {**over, "camera.rendered."
+                                              "blind_disturbance_time_constant_s": 0.0})) \
+        is OBSERVER
+    assert observer_block(load_scenario("A")) is OBSERVER
+    params = observer_params(cfg, RunContext(0.0, 1e-3, 10.0, False))
+    assert params.seen_gain == pytest.approx(1e-3 / 0.5, rel=1e-15)
+    work = observer_work(params, lambda name, size: np.zeros(size))
+    d_hat, d_delayed = np.array([1.0, -2.0, 3.0]), np.array([9.0, 9.0, 9.0])
+    seen, blind = np.zeros(1), np.ones(1)
+    for _ in range(500):
+        keep_seen_disturbance(d_hat, seen, d_delayed, params, work)
+    np.testing.assert_allclose(work.d_seen, d_hat * (1.0 - (1.0 - 2e-3) ** 500), rtol=1e-12)
+    kept = work.d_seen.copy()
+    keep_seen_disturbance(-d_hat, blind, d_delayed, params, work)
+    np.testing.assert_array_equal(work.d_seen, kept)
+    delayed = params._replace(compensate_latency=True)
+    keep_seen_disturbance(d_hat, seen, d_delayed, delayed, work)
+    np.testing.assert_allclose(work.d_seen, kept + 2e-3 * (d_delayed - kept), rtol=1e-15)
+

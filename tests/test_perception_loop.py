@@ -118,18 +118,20 @@ def test_a_half_second_blackout_mid_descent_is_reacquired(scenario, t0):
     assert result.status == "landed"
 
 
-@pytest.mark.parametrize("scenario, t0", [("A", 95.0), ("B", 130.0)])
-def test_a_long_blackout_waves_off_climbs_on_dead_reckoning_and_reacquires(scenario, t0):
+@pytest.mark.parametrize("scenario, t0, low_pass_s", [("A", 95.0, 0.0), ("B", 130.0, 0.0),
+                                                     ("A", 95.0, 1.0)])
+def test_a_long_blackout_waves_off_climbs_on_dead_reckoning_and_reacquires(scenario, t0,
+                                                                           low_pass_s):
     """2 s without the target: the wave-off starts 1 s after the last detection, the set-point
     climbs, the loop dead-reckons on the observer meanwhile (the helicopter stays over the deck
     instead of drifting with the disturbance), the target is found again when the camera sees
     again, the features hand over from the estimate to the detection, the wave-off ends and the
-    helicopter lands."""
+    helicopter lands; so it does with the dead reckoning on a low-pass of ``D_hat``."""
     pytest.importorskip("cv2")
-    result = simulate(scenario, overrides={**IN_VIEW, "simulation.t0_s": t0,
-                                           "camera.perception": "rendered",
-                                           "camera.rendered.blackout": [3.0, 5.0],
-                                           "simulation.duration_s": 20.0})
+    result = simulate(scenario, overrides={
+        **IN_VIEW, "simulation.t0_s": t0, "camera.perception": "rendered",
+        "camera.rendered.blackout": [3.0, 5.0], "simulation.duration_s": 20.0,
+        "camera.rendered.blind_disturbance_time_constant_s": low_pass_s})
     m = result.metrics["perception"]
     log = result.perception
     assert m["wave_offs"] == 1

@@ -207,6 +207,11 @@ class RenderedCameraConfig(_Model):
                                   "moved start puts the target's corners (px; null: "
                                   "edge_margin_px, on the border the detector accepts: a deck "
                                   "that moves in the first frames can carry the marker out)")
+    blind_disturbance_time_constant_s: Annotated[float, Field(ge=0.0, le=60.0)] = Field(
+        default=0.0, description="while blind, the dead reckoning runs on D_hat low-passed over "
+                                 "the frames with a detection at this time constant (s; 0: "
+                                 "D_hat as it was at the last detection, which the noise of the "
+                                 "frames just before a loss can leave at its bound)")
     reacquire_blend_after_s: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
         default=0.2, description="a loss at least this long is handed over (reacquire_blend_s); "
                                  "after a shorter one, over which the dead reckoning drifts by "

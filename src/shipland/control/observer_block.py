@@ -6,7 +6,9 @@ Its output depends on its state and the features alone, so that a camera's laten
 compensated from it (:mod:`shipland.control.latency_block`) before the controller reads the
 features. With the latency compensated, its model runs on the frames' time (the inputs of one
 latency ago, from the latency block); while a rendered camera has no detection (``blind``), on
-``D_hat`` as it was when the target was last seen.
+``D_hat`` as it was when the target was last seen, or on its low-pass over the frames seen
+(``camera.rendered.blind_disturbance_time_constant_s``): the noise of the frames just before a
+loss can leave the last ``D_hat`` at the estimator's bound.
 
 =================  ==========================================================================
 reads              output: ``q_ctrl`` (or ``q_meas``); rates: ``u_applied``, ``thrust``,
@@ -15,7 +17,8 @@ reads              output: ``q_ctrl`` (or ``q_meas``); rates: ``u_applied``, ``t
 writes             ``v_a_hat`` (3, m/s; logged unless a latency compensation supersedes it),
                    ``q_tilde`` (3, m), ``u_observer`` (3, m/s^2: the model's input)
 keeps              ``q_hat``, ``v_o``, ``q_f_hat`` (3 each; continuous); ``d_seen`` (3,
-                   m/s^2: ``D_hat`` when the target was last seen)
+                   m/s^2: ``D_hat`` when the target was last seen, or its low-pass over the
+                   frames with a detection, updated at each step's outputs)
 =================  ==========================================================================
 """
 
@@ -32,7 +35,7 @@ from shipland.control.observer import (
     observer_rates_into,
     velocity_estimate_into,
 )
-from shipland.framework.block import Block, Output, RunContext
+from shipland.framework.block import Block, Output, RunContext, Update
 from shipland.framework.runtime import steps_of
 from shipland.jit import inline_kernel
 from shipland.numerics.arrays import put
@@ -51,6 +54,7 @@ class ObserverParams(NamedTuple):
     mass_kg: float
     gravity_mps2: float
     sampled: bool  # a sampled camera: D_hat kept for blind frames
+    seen_gain: float  # dt / its time constant: D_hat low-passed for blind frames (0: the last)
     compensate_latency: bool  # the model runs on the frames' time
 
 
@@ -78,6 +82,15 @@ def models_feature_filter(cfg) -> bool:
             and obs.filtered_features)
 
 
+def _seen_gain(cfg, dt_s: float) -> float:
+    """The step's share (1) of the low-pass of ``D_hat`` kept for blind frames: ``dt`` over
+    ``camera.rendered.blind_disturbance_time_constant_s``, at most 1; 0 without it."""
+    time_constant_s = cfg.camera.rendered.blind_disturbance_time_constant_s
+    if cfg.camera.perception != "rendered" or time_constant_s <= 0.0:
+        return 0.0
+    return min(1.0, dt_s / time_constant_s)
+
+
 def observer_params(cfg, context: RunContext) -> ObserverParams:
     obs = cfg.controller.observer
     tau_s = cfg.camera.feature_filter_time_constant_s
@@ -94,6 +107,7 @@ def observer_params(cfg, context: RunContext) -> ObserverParams:
         mass_kg=cfg.helicopter.mass_kg,
         gravity_mps2=cfg.helicopter.gravity_mps2,
         sampled=cfg.camera.frame_rate_hz is not None,
+        seen_gain=_seen_gain(cfg, context.dt_s),
         compensate_latency=compensates_latency(cfg),
     )
 
@@ -138,7 +152,7 @@ def observer_rates(x, xdot, q_ctrl, u_applied, thrust, r_measured, d_hat, blind,
         u_model, d_model = u_delayed, d_delayed
     if blind[0] > 0.0:  # dead reckoning: D_hat as it was when the target was last seen (the
         d_model = work.d_seen  # estimator, fed the observer's own features, has nothing to learn)
-    elif params.sampled:
+    elif params.sampled and params.seen_gain == 0.0:  # (else low-passed by keep_seen_disturbance)
         put(work.d_seen, 0, d_model)
     if params.models_feature_filter:
         filtered_observer_rates_into(
@@ -152,12 +166,39 @@ def observer_rates(x, xdot, q_ctrl, u_applied, thrust, r_measured, d_hat, blind,
             xdot[6 + i] = 0.0
 
 
-OBSERVER = Block(
-    name="observer", variant="(65) or filter-aware",
-    summary="velocity observer (65): V_a_hat from the features alone",
-    make_params=observer_params, make_work=observer_work, state=OBSERVER_STATE,
-    state_outputs={"q_hat": "q_hat"},
-    outputs=(Output("v_a_hat", 3, log="v_a_hat"), Output("q_tilde", 3),
-             Output("u_observer", 3)),
-    output=observer_output, rates=observer_rates,
-    optional=("blind", "u_delayed", "d_delayed"), discrete=("d_seen",))
+@inline_kernel
+def keep_seen_disturbance(d_hat, blind, d_delayed, params, work) -> None:
+    """``d_seen`` (m/s^2), the low-pass of the model's ``D_hat`` (of the frames' time where the
+    latency is compensated) over the steps whose frame has a detection, for the dead reckoning
+    of blind ones (``camera.rendered.blind_disturbance_time_constant_s``)."""
+    if blind[0] > 0.0:
+        return
+    d_model = d_delayed if params.compensate_latency else d_hat
+    for i in range(3):
+        work.d_seen[i] += params.seen_gain * (d_model[i] - work.d_seen[i])
+
+
+def _observer(low_pass: bool) -> Block:
+    return Block(
+        name="observer",
+        variant="(65) or filter-aware" + (", D_hat low-passed for blind frames" if low_pass
+                                          else ""),
+        summary="velocity observer (65): V_a_hat from the features alone",
+        make_params=observer_params, make_work=observer_work, state=OBSERVER_STATE,
+        state_outputs={"q_hat": "q_hat"},
+        outputs=(Output("v_a_hat", 3, log="v_a_hat"), Output("q_tilde", 3),
+                 Output("u_observer", 3)),
+        output=observer_output, rates=observer_rates,
+        updates=(Update(keep_seen_disturbance, when="step_outputs"),) if low_pass else (),
+        optional=("blind", "u_delayed", "d_delayed"), discrete=("d_seen",))
+
+
+OBSERVER = _observer(False)
+#: The observer whose dead reckoning runs on a low-pass of D_hat (``observer_block(cfg)``).
+OBSERVER_LOW_PASS = _observer(True)
+
+
+def observer_block(cfg) -> Block:
+    """The observer of a validated scenario: with ``D_hat`` low-passed for blind frames where
+    ``camera.rendered.blind_disturbance_time_constant_s`` asks for it."""
+    return OBSERVER_LOW_PASS if _seen_gain(cfg, cfg.simulation.dt_s) > 0.0 else OBSERVER

@@ -36,7 +36,7 @@ from shipland.control.attitude_block import ATTITUDE
 from shipland.control.feature_filter_block import FEATURE_FILTER
 from shipland.control.latency_block import LATENCY
 from shipland.control.observation import OBS, THRUST_TORQUE
-from shipland.control.observer_block import OBSERVER, compensates_latency
+from shipland.control.observer_block import compensates_latency, observer_block
 from shipland.control.set_point_block import SET_POINT
 from shipland.control.translational_block import translational_block
 from shipland.control.visibility_block import visibility_block
@@ -68,7 +68,7 @@ def start_from_features(x: np.ndarray, at, q0: np.ndarray, cfg) -> None:
 def builtin_controller_blocks(cfg) -> tuple[Block, ...]:
     """The blocks of the built-in controller of a validated scenario, in the loop's order (the
     loop of :mod:`shipland.sim.wiring` and the reference controllers use these)."""
-    blocks = [FEATURE_FILTER, OBSERVER]
+    blocks = [FEATURE_FILTER, observer_block(cfg)]
     if compensates_latency(cfg):
         blocks.append(LATENCY)
     return (*blocks, SET_POINT, translational_block(cfg), visibility_block(cfg), ATTITUDE)
