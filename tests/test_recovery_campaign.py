@@ -43,6 +43,9 @@ def test_a_short_campaign_summarises_the_manager_s_outcomes(tmp_path):
             + rec["target_lost"] + rec["other"]) == 2
     assert rec["landed_first_try"] + sum(rec["landed_after_wave_offs"].values()) == rec["landed"]
     assert rec["unsafe_touchdown"] == 0
+    # every landing of SS3's sea is held on the deck by the gear's friction alone
+    assert rec["secured"]["of_landed"] == rec["landed"] == rec["secured"]["count"]
+    assert rec["secured"]["hold_down_needed_n"]["max"] == 0.0
 
 
 #: SS6's 35 kn is beyond what the RMAX lift holds with a 10 % margin (25 kn, docs/results.md,
@@ -83,3 +86,22 @@ def test_the_inertial_hold_meets_the_goals_where_the_airframe_holds_the_wind(sce
         assert rec["landed_in_time"] >= RUNS - math.floor(RUNS * (200 - of_200) / 200), rec
     if rec["landed"]:
         assert rec["precise"]["count"] >= math.ceil(0.95 * rec["landed"]), rec
+
+
+#: The rendered gimbal camera of the goals: 640 x 480 at 30 Hz with 30 ms of latency, the moved
+#: start 60 px inside the image (docs/results.md, "With the rendered camera").
+RENDERED = {"camera.perception": "rendered", "camera.frame_rate_hz": 30.0,
+            "camera.latency_s": 0.03, "camera.rendered.start_margin_px": 60.0}
+
+
+@pytest.mark.slow
+def test_the_inertial_hold_meets_the_goals_on_the_rendered_image(tmp_path):
+    """SS5 in 25 kn with the RMAX lift on what the rendered camera sees: the inertial hold under
+    its ceiling (the marker kept within the detector's range) lands without an unsafe
+    touchdown, in time and precisely."""
+    pytest.importorskip("cv2")
+    rec = _campaign("SS5", RUNS, tmp_path / "SS5", {**INERTIAL, **RENDERED}).summary["recovery"]
+    assert rec["unsafe_touchdown"] == 0, rec
+    assert rec["landed_in_time"] >= RUNS - math.floor(RUNS * (200 - 190) / 200), rec
+    assert rec["precise"]["count"] >= math.ceil(0.95 * rec["landed"]), rec
+

@@ -123,7 +123,21 @@ def recovery_outcomes(table: pa.Table) -> dict[str, Any] | None:
         "time_to_land_s": statistics(np.where(landed, to_land, np.nan)),
         "relative_vertical_speed_mps": statistics(speed),
         "wave_offs": statistics(wave_offs),
+        "secured": _secured(table, landed),
     }
+
+
+def _secured(table: pa.Table, landed: np.ndarray) -> dict[str, Any] | None:
+    """Of the landings, those the deck held over the securing window (``securing.held``), and
+    the largest hold-down force they needed; None in tables made before it was judged."""
+    if "securing.held" not in table.column_names:
+        return None
+    held = np.array([v is True for v in table.column("securing.held").to_pylist()])
+    needed = column(table, "securing.hold_down_needed_n")
+    n_landed = int(landed.sum())
+    return {"count": int(np.sum(held & landed)), "of_landed": n_landed,
+            "fraction": _fraction(int(np.sum(held & landed)), n_landed),
+            "hold_down_needed_n": statistics(np.where(landed, needed, np.nan))}
 
 
 def thrust_margin_summary(table: pa.Table, near: float = 0.05) -> dict[str, Any]:

@@ -122,7 +122,18 @@ def _recovery_lines(rec: dict | None, fmt) -> list[str]:
         f", max {fmt(to_land['max'], ' s', 1)}; relative vertical speed p50 "
         f"{fmt(speed['p50'], ' m/s', 2)}, p95 {fmt(speed['p95'], ' m/s', 2)}, max "
         f"{fmt(speed['max'], ' m/s', 2)}",
-    ]
+    ] + _secured_lines(rec.get("secured"), fmt)
+
+
+def _secured_lines(secured: dict | None, fmt) -> list[str]:
+    """The landings the deck held over the securing window (``summary.json``'s
+    ``recovery.secured``)."""
+    if not secured:
+        return []
+    needed = secured["hold_down_needed_n"]
+    return [f"  secured         {secured['count']} of {secured['of_landed']} landings held on the "
+            f"deck; hold-down needed p50 {fmt(needed['p50'], ' N', 1)}, max "
+            f"{fmt(needed['max'], ' N', 1)}"]
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:

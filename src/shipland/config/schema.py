@@ -986,6 +986,32 @@ class ReachabilityRuleConfig(_Model):
         default=12.0, description="the forecast window the modelled contact must fall in (s)")
 
 
+class SecuringConfig(_Model):
+    """After a landing with the recovery manager: the helicopter on the moving deck for
+    ``window_s``, the rotor at flat pitch, held by friction or by a deck lock
+    (``shipland.dynamics.securing``: quasi-static loads, no airwake). Judged, not flown: the
+    run still ends at contact; ``metrics.json`` gets ``securing``."""
+
+    deck_lock: bool = Field(
+        default=False, description="a deck lock (a harpoon in a grid) holds the helicopter "
+                                   "once its gear is on the deck, with up to lock_force_n")
+    window_s: span(0.0, 600.0, above=True) = Field(
+        default=10.0, description="time on the deck after contact over which the loads are "
+                                  "judged (s)")
+    friction: span(0.0, 5.0, above=True) = Field(
+        default=0.5, description="friction coefficient of the gear on the deck (a modelling "
+                                 "value for skids on non-skid deck paint)")
+    cg_height_m: span(0.0, 10.0, above=True) = Field(
+        default=0.3, description="height of the centre of mass above the deck on the gear")
+    gear_half_track_m: span(0.0, 10.0, above=True) = Field(
+        default=0.2, description="from the centre of mass to the gear's edge it tips about")
+    lock_force_n: span(0.0, 1e6, above=True) = Field(
+        default=200.0, description="the most the deck lock pulls the helicopter into the "
+                                   "deck (N; about 3 times the weight of the 7.4 kg airframe)")
+    sample_rate_hz: span(0.0, 1e4, above=True) = Field(
+        default=100.0, description="samples a second of the deck's motion over the window")
+
+
 class RecoveryConfig(_Model):
     """The recovery manager (``shipland.control.recovery_block``): approach, station-keeping at a
     hover height over the landing spot, waiting for an opportunity its rule finds in the deck's
@@ -1077,6 +1103,7 @@ class RecoveryConfig(_Model):
                                  "the thrust envelope (the deck's acceleration averages out)")
     quiescent: QuiescentRuleConfig = QuiescentRuleConfig()
     reachability: ReachabilityRuleConfig = ReachabilityRuleConfig()
+    securing: SecuringConfig = SecuringConfig()
 
 
 class ScenarioConfig(_Model):

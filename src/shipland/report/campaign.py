@@ -205,7 +205,8 @@ def worst_table(folder: Path, table: pa.Table, numbers: Mapping[str, np.ndarray]
 def recovery_html(rec: Mapping[str, Any] | None) -> str:
     """The recovery manager's outcomes of ``summary.json`` as a table ("" without them):
     landed on the first try and after N wave-offs, no safe window, unsafe touchdown, lost
-    target, the landings within the precise goals and the time from arrival to touchdown."""
+    target, the landings within the precise goals, the time from arrival to touchdown and the
+    landings the deck held (with the hold-down force they needed)."""
     if not rec:
         return ""
     rows: list[list[Any]] = [["landed on the first try", rec["landed_first_try"]]]
@@ -228,6 +229,14 @@ def recovery_html(rec: Mapping[str, Any] | None) -> str:
              ["time from arrival to touchdown, p50 / p95 / max",
               f"{fmt(to_land['p50'], 's')} / {fmt(to_land['p95'], 's')} / "
               f"{fmt(to_land['max'], 's')}"]]
+    secured = rec.get("secured")
+    if secured:
+        needed = secured["hold_down_needed_n"]
+        rows += [["landings the deck held (securing)", f"{secured['count']} of "
+                  f"{secured['of_landed']}"],
+                 ["hold-down force needed, p50 / p95 / max",
+                  f"{fmt(needed['p50'], 'N')} / {fmt(needed['p95'], 'N')} / "
+                  f"{fmt(needed['max'], 'N')}"]]
     return html.table(["outcome", "runs"], rows, css="counts")
 
 

@@ -532,6 +532,8 @@ def finish_run(cfg: ScenarioConfig, t0_s: float, t0_source: str, prediction, log
         metrics["recovery"] = recovery_record(recovery_work, metrics["contact"], signals,
                                                 cfg.helicopter.thrust_max_n,
                                                 cfg.controller.limits.max_tilt_deg)
+        if status == RunStatus.LANDED:
+            metrics["securing"] = securing_after(cfg, t0_s, metrics["contact"]["time_s"])
     if camera is not None:
         height = signals["ship_position"][:, 2] - signals["position"][:, 2]
         metrics["perception"] = {**camera.metrics(signals["time"], height),
@@ -642,6 +644,26 @@ class PauseServer:
         else:
             return False
         return True
+
+
+def securing_after(cfg: ScenarioConfig, t0_s: float, contact_tau_s: float) -> dict:
+    """The ``securing`` record of a landing at ``contact_tau_s`` (s of the landing phase that
+    starts at ``t0_s``): the loads on the deck over ``recovery.securing.window_s``
+    (:mod:`shipland.dynamics.securing`)."""
+    from shipland.dynamics.securing import on_deck_loads, securing_record
+    from shipland.ship.deck import spot_motion
+    from shipland.ship.motion import deck_rotation_into
+
+    securing = cfg.recovery.securing
+    samples = max(2, int(math.ceil(securing.window_s * securing.sample_rate_hz)) + 1)
+    tau = contact_tau_s + np.linspace(0.0, securing.window_s, samples)
+    acceleration, euler = spot_motion(cfg, t0_s, tau)
+    rotation = np.empty((samples, 3, 3))
+    for j in range(samples):
+        deck_rotation_into(euler[j, 0], euler[j, 1], euler[j, 2], rotation[j])
+    loads = on_deck_loads(acceleration, rotation, cfg.helicopter.mass_kg,
+                          cfg.helicopter.gravity_mps2)
+    return securing_record(loads, securing)
 
 
 def recovery_record(work, contact: dict | None, signals: dict[str, np.ndarray],
