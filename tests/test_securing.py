@@ -90,6 +90,10 @@ def test_a_landing_with_the_manager_records_its_securing():
     assert 0.85 * MASS * G < rec["least_normal_force_n"] < MASS * G
     assert 0.0 < rec["friction_needed"] < math.tan(math.radians(3.0))
     assert rec["hold_down_needed_n"] == 0.0 and rec["held"] is True
+    from shipland.analysis.catalog import METRIC_FIELDS
+
+    listed = {f.key.split(".", 1)[1] for f in METRIC_FIELDS if f.key.startswith("securing.")}
+    assert listed == set(rec)  # every key documented (docs/file-formats.md), none more
     a = simulate("A", overrides={"simulation.profile": "improved"})  # no manager: no record
     assert "securing" not in a.metrics
     cfg = load_scenario("SS3", {"recovery.securing.deck_lock": True})

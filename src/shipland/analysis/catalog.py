@@ -204,6 +204,22 @@ METRIC_FIELDS: tuple[OutputField, ...] = (
     OutputField("recovery.time_wait_s", "s", "time waiting for an opportunity"),
     OutputField("recovery.time_descent_s", "s", "time descending"),
     OutputField("recovery.time_wave_off_s", "s", "time climbing back in wave-offs"),
+    _record("securing", "the time on the deck after a landing with the recovery manager "
+                        "(recovery.securing; absent otherwise)"),
+    OutputField("securing.window_s", "s", "time after contact over which the loads are judged"),
+    _flag("securing.deck_lock", "a deck lock holds the helicopter (recovery.securing.deck_lock)"),
+    OutputField("securing.least_normal_force_n", "N", "least force of the deck along its "
+                                                      "normal (<= 0: lifts off)"),
+    _flag("securing.lifts_off", "the deck's normal force reaches zero"),
+    OutputField("securing.friction_needed", "1", "largest ratio of the force across the deck "
+                                                 "to the force along its normal"),
+    OutputField("securing.tipping_ratio", "1", "largest ratio of the tipping moment to the "
+                                               "righting moment about the gear's edge"),
+    OutputField("securing.hold_down_needed_n", "N", "least pull into the deck that keeps the "
+                                                    "helicopter from lifting off, sliding and "
+                                                    "tipping"),
+    _flag("securing.held", "the deck holds it: no pull needed, or with a lock within "
+                           "its force"),
     _record("perception", "the rendered camera's record (camera.perception = rendered; absent "
                           "with the ideal camera)"),
     _count("perception.frames", "frames captured"),
