@@ -57,6 +57,7 @@ def test_report_html_has_the_phase_curve_and_table(landing, tmp_path):
     landing.save(tmp_path)
     page = run_report(tmp_path)
     assert 'id="plot-phase"' in page and 'id="recovery"' in page
+    assert "after contact: held by the gear's friction" in page  # its securing on the deck
     for name in ("approach", "station", "wait", "descent"):
         assert f"<td>{name}</td>" in page
     data = json.loads(page.split('id="shipland-data">')[1].split("</script>")[0])
@@ -92,9 +93,16 @@ def _campaign_table() -> pa.Table:
         ("unsafe_touchdown", 0, 20.0, 1.6, 0.2),
         ("target_lost", 1, None, None, None),
     ]
-    return rows_to_table([{"status": s, "recovery.wave_offs": w, "recovery.time_to_land_s": t,
-                           "contact.relative_vertical_speed_mps": v,
-                           "contact.position_error_m": e} for s, w, t, v, e in rows])
+    # securing: of the landings, the first three held by friction, the fourth not (a pull of
+    # 12 N needed), the fifth held by a lock; no record without a landing
+    secure = [(True, 0.0), (True, 0.0), (True, 0.0), (False, 12.0), (True, 40.0)]
+    table = rows_to_table([{"status": s, "recovery.wave_offs": w, "recovery.time_to_land_s": t,
+                            "contact.relative_vertical_speed_mps": v,
+                            "contact.position_error_m": e,
+                            "securing.held": secure[i][0] if i < 5 else None,
+                            "securing.hold_down_needed_n": secure[i][1] if i < 5 else None}
+                           for i, (s, w, t, v, e) in enumerate(rows)])
+    return table
 
 
 def test_the_campaign_outcomes_count_each_way_a_recovery_ends():
@@ -107,6 +115,8 @@ def test_the_campaign_outcomes_count_each_way_a_recovery_ends():
             out["other"]) == (1, 1, 1, 0)
     assert out["precise"]["count"] == 4 and out["precise"]["of_landed"] == 5
     assert out["time_to_land_s"]["max"] == pytest.approx(640.0)
+    assert out["secured"]["count"] == 4 and out["secured"]["of_landed"] == 5
+    assert out["secured"]["hold_down_needed_n"]["max"] == pytest.approx(40.0)
     assert recovery_outcomes(rows_to_table([{"status": "landed"}])) is None
 
 
@@ -118,8 +128,10 @@ def test_the_campaign_report_and_the_printed_summary_show_the_outcomes():
     for text in ("landed on the first try", "landed after 1 wave-off", "landed after 2 wave-offs",
                  "no safe window", "unsafe touchdown", "target lost"):
         assert f"<td>{text}</td>" in page
+    assert "<td>landings the deck held (securing)</td>" in page and "4 of 5" in page
     lines = "\n".join(_recovery_lines(json.loads(json.dumps(out)), _fmt))
     assert "first try 2" in lines and "1: 2, 2: 1" in lines and "unsafe touchdown 1" in lines
+    assert "secured         4 of 5 landings" in lines
 
 
 def _fmt(value, unit="", digits=3):

@@ -169,7 +169,8 @@ def subtitle(metrics: Mapping[str, Any], config: Mapping[str, Any]) -> str:
 
 def phases_html(signals: Mapping[str, np.ndarray], metrics: Mapping[str, Any]) -> str:
     """The recovery manager's phases of a run as a table (each stretch's phase, start, end and
-    length, s) under its outcome, wave-offs and time to land; "" without the manager."""
+    length, s) under its outcome, wave-offs, time to land and, after a landing, its securing on
+    the deck; "" without the manager."""
     from shipland.analysis.phases import phase_stretches
     from shipland.control.recovery_block import PHASE_NAMES
 
@@ -183,6 +184,19 @@ def phases_html(signals: Mapping[str, np.ndarray], metrics: Mapping[str, Any]) -
     line = (f"<p>{html.escape(metrics.get('status', ''))}: {rec.get('wave_offs', 0)} wave-offs"
             f", {rec.get('descents', 0)} descents, time from arrival to touchdown "
             f"{'n/a' if to_land is None else f'{to_land:.1f} s'}.</p>")
+    secure = metrics.get("securing")
+    if secure:  # the time on the deck after the landing (shipland.dynamics.securing)
+        how = ("held by the deck lock" if secure["deck_lock"] else "held by the gear's friction")
+        if not secure["held"]:
+            how = "not held"
+        def num(key, digits):
+            value = secure.get(key)
+            return "n/a" if value is None else f"{value:.{digits}f}"
+
+        line += (f"<p>On the deck for {secure['window_s']:g} s after contact: {how} (least "
+                 f"normal force {num('least_normal_force_n', 1)} N, friction needed "
+                 f"{num('friction_needed', 3)}, hold-down needed "
+                 f"{num('hold_down_needed_n', 1)} N).</p>")
     rows = [[PHASE_NAMES.get(p, str(p)), round(a, 2), round(b, 2), round(b - a, 2)]
             for a, b, p in stretches]
     return line + html.table(["phase", "from (s)", "to (s)", "for (s)"], rows, css="counts")
