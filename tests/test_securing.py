@@ -100,20 +100,19 @@ def test_a_landing_with_the_manager_records_its_securing():
     assert cfg.recovery.securing.deck_lock
 
 
-@pytest.mark.parametrize("scenario", ["A", "SS3"])
-def test_the_spot_s_motion_after_contact_is_the_loop_s_deck(scenario):
-    """``spot_motion`` evaluates the deck where the loop no longer runs: at the loop's own times
-    it gives the acceleration and attitude the ship block logged (Section V's sinusoids
-    exactly; a spectral deck to rounding, the loop's grid points falling on the logged
-    times)."""
-    from shipland.ship.deck import spot_motion
+def test_the_deck_after_contact_is_the_loop_s_deck():
+    """The securing evaluates the deck where the loop no longer runs
+    (``shipland.ship.deck.scenario_motion`` at ``t0 + tau``): at the loop's own times it is the
+    acceleration and attitude the ship block logged, to rounding (the loop's grid points fall
+    on the logged times)."""
+    from shipland.ship.deck import scenario_motion
 
-    result = simulate(scenario, overrides={"simulation.duration_s": 2.0,
-                                           "recovery.enabled": False})
+    result = simulate("SS3", overrides={"simulation.duration_s": 2.0,
+                                        "recovery.enabled": False})
     t = result.time[::50]
-    acceleration, euler = spot_motion(result.config, result.metrics["t0_s"], t)
+    deck = scenario_motion(result.config, result.metrics["t0_s"] + t)
     logged_a = result.signals["ship_acceleration"][::50]
     logged_e = result.signals["ship_euler"][::50]
     assert np.max(np.abs(logged_a)) > 0.1 and np.max(np.abs(logged_e[:, :2])) > 5e-3
-    np.testing.assert_allclose(acceleration, logged_a, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(euler, logged_e, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(deck.acceleration_mps2, logged_a, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(deck.euler_rad, logged_e, rtol=0, atol=1e-9)

@@ -26,12 +26,7 @@ import math
 import numpy as np
 
 from shipland.jit import kernel
-from shipland.ship.motion import (
-    ship_attitude,
-    ship_roll_pitch,
-    ship_translation,
-    sinusoid_tables,
-)
+from shipland.ship.motion import ship_roll_pitch
 from shipland.ship.rao_table import builtin_rao_table, load_rao_table
 from shipland.ship.recorded import load_deck_record
 from shipland.ship.sea import (
@@ -106,28 +101,6 @@ def scenario_roll_pitch(scenario, t_abs: np.ndarray) -> tuple[np.ndarray, np.nda
         motion = scenario_motion(scenario, np.asarray(t_abs, dtype=np.float64))
         return motion.euler_rad[:, 0].copy(), motion.euler_rad[:, 1].copy()
     return ship_roll_pitch(scenario.ship, t_abs)
-
-
-def spot_motion(scenario, t0_s: float, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The landing spot's acceleration (n, 3; NED, m/s^2) and the deck's roll, pitch and yaw
-    (n, 3; rad) at landing-phase times ``tau_s`` (s) of a run whose landing phase starts at
-    ``t0_s`` (s), for any ship: a spectral or recorded deck evaluated at ``t0 + tau``, Section
-    V's sinusoids as the loop's ship block computes them."""
-    tau = np.asarray(tau_s, dtype=np.float64)
-    if scenario.ship.model in ("spectral", "recorded"):
-        motion = scenario_motion(scenario, t0_s + tau)
-        return motion.acceleration_mps2.copy(), motion.euler_rad.copy()
-    amps, freqs, phases = sinusoid_tables(scenario.ship)
-    drift = np.asarray(scenario.ship.drift_mps, dtype=np.float64)
-    bearing = scenario.ship.yaw == "bearing"
-    translation = np.empty(9)
-    acceleration, euler = np.empty((tau.size, 3)), np.empty((tau.size, 3))
-    for j, t in enumerate(tau):
-        ship_translation(float(t), drift, amps, freqs, phases, translation)
-        acceleration[j] = translation[6:9]
-        euler[j] = ship_attitude(t0_s + float(t), translation[0], translation[1], bearing,
-                                 amps, freqs, phases)
-    return acceleration, euler
 
 
 def deck_grid(scenario, t0_s: float, duration_s: float) -> tuple[np.ndarray, float]:

@@ -651,17 +651,18 @@ def securing_after(cfg: ScenarioConfig, t0_s: float, contact_tau_s: float) -> di
     starts at ``t0_s``): the loads on the deck over ``recovery.securing.window_s``
     (:mod:`shipland.dynamics.securing`)."""
     from shipland.dynamics.securing import on_deck_loads, securing_record
-    from shipland.ship.deck import spot_motion
+    from shipland.ship.deck import scenario_motion
     from shipland.ship.motion import deck_rotation_into
 
     securing = cfg.recovery.securing
     samples = max(2, int(math.ceil(securing.window_s * securing.sample_rate_hz)) + 1)
-    tau = contact_tau_s + np.linspace(0.0, securing.window_s, samples)
-    acceleration, euler = spot_motion(cfg, t0_s, tau)
+    # the manager's ship is spectral or recorded (its validation): evaluated where the loop ends
+    deck = scenario_motion(cfg, t0_s + contact_tau_s + np.linspace(0.0, securing.window_s,
+                                                                     samples))
     rotation = np.empty((samples, 3, 3))
-    for j in range(samples):
-        deck_rotation_into(euler[j, 0], euler[j, 1], euler[j, 2], rotation[j])
-    loads = on_deck_loads(acceleration, rotation, cfg.helicopter.mass_kg,
+    for j, (roll, pitch, yaw) in enumerate(deck.euler_rad):
+        deck_rotation_into(roll, pitch, yaw, rotation[j])
+    loads = on_deck_loads(deck.acceleration_mps2, rotation, cfg.helicopter.mass_kg,
                           cfg.helicopter.gravity_mps2)
     return securing_record(loads, securing)
 
