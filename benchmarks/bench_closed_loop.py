@@ -5,7 +5,8 @@ Also: the cost of the first call in a fresh process (compile or load from numba'
 cache), and the wall time until ``shipland run A --no-plots`` has printed its metrics.
 
     python benchmarks/bench_closed_loop.py [--repeat 5] [--uncompiled-seconds 0.2]
-                                           [--against SRC_DIR]
+                                           [--against SRC_DIR [--copies K]
+                                            [--only-against]]
 
 ``--against`` also measures the step times of another checkout's sources (its ``src``
 folder, e.g. a ``git worktree`` of an older commit) in the same run, interleaved with these
@@ -105,7 +106,16 @@ def main() -> None:
                     help="simulated seconds for the uncompiled run (it is slow)")
     ap.add_argument("--against", default=None, metavar="SRC_DIR",
                     help="another checkout's src folder, measured in the same run")
+    ap.add_argument("--copies", type=int, default=2,
+                    help="with --against: long-lived processes of each checkout and profile")
+    ap.add_argument("--only-against", action="store_true",
+                    help="with --against: only the interleaved comparison")
     args = ap.parse_args()
+    if args.only_against:
+        if not args.against:
+            ap.error("--only-against: give --against SRC_DIR")
+        _compare(args.against, args.repeat, args.copies)
+        return
     load = os.getloadavg()[0]
 
     with tempfile.TemporaryDirectory() as cache:
@@ -139,7 +149,7 @@ def main() -> None:
     print(f"  imports to first steps, warm cache  {warm['first_call_s']:6.2f} s (load)")
     print(f"  `shipland run A --no-plots` wall time, warm: {cli_s:.2f} s")
     if args.against:
-        _compare(args.against, args.repeat)
+        _compare(args.against, args.repeat, args.copies)
 
 
 WORKER = r"""
@@ -148,22 +158,38 @@ import numpy as np
 from shipland.config import load_scenario
 from shipland.sim.noise import step_noise
 from shipland.sim.simulate import initial_state
-from shipland.sim.wiring import build_loop
 
 profile, chunk = sys.argv[1], int(sys.argv[2])
 cfg = load_scenario("A", {"simulation.t0_s": 95.0, "simulation.duration_s": 20.0,
                           "simulation.profile": profile})
 dt = cfg.simulation.dt_s
 noise = step_noise(0, "paper", 20001, 0.01, 0.01)
-loop = build_loop(cfg, 95.0, False)
-x0 = initial_state(cfg, loop, noise[0])
-log = np.empty((20002, loop.diagram.row_size))
-loop.integrate(loop.new_carry(x0), noise, dt, 2, log, 1)
+try:  # the loop as a diagram of blocks
+    from shipland.sim.wiring import build_loop
+
+    loop = build_loop(cfg, 95.0, False)
+    x0 = initial_state(cfg, loop, noise[0])
+    log = np.empty((20002, loop.diagram.row_size))
+
+    def run(steps):
+        loop.integrate(loop.new_carry(x0), noise, dt, steps, log, 1)
+except ImportError:  # a checkout of before the diagram
+    from shipland.sim.integrator import integrate
+    from shipland.sim.layout import SIGNAL_SIZE
+    from shipland.sim.params import build_params
+
+    params = build_params(cfg, 95.0)
+    x0 = initial_state(cfg, params, noise[0])
+    log = np.empty((20002, SIGNAL_SIZE))
+
+    def run(steps):
+        integrate(x0, noise, params, dt, steps, False, log, 1)
+run(2)
 print("ready", flush=True)
 for line in sys.stdin:  # one chunk per line: warm the caches, then time the same steps
-    loop.integrate(loop.new_carry(x0), noise, dt, 300, log, 1)
+    run(300)
     t = time.perf_counter()
-    loop.integrate(loop.new_carry(x0), noise, dt, chunk, log, 1)
+    run(chunk)
     print((time.perf_counter() - t) / chunk, flush=True)
 """
 
