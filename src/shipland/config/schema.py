@@ -661,6 +661,24 @@ class EstimatorConfig(_Model):
         default=False,
         description="Phi takes tanh(zeta / scale): inputs inside [-1, 1], the Chebyshev domain",
     )
+    full_rate_height_m: span(0.01, 1000.0, above=True) | None = Field(
+        default=None,
+        description="the update law (30) at the rate chi up to this feature height (m), and "
+                    "above it at chi (full_rate_height_m / height)^2: a camera's features are "
+                    "noisier the higher it is (for the rendered marker the height's error grows "
+                    "with its square), and at chi the estimator learns that noise (null: chi at "
+                    "every height, as (30))")
+    height_time_constant_s: span(0.0, 100.0, above=True) = Field(
+        default=0.5,
+        description="with full_rate_height_m: the time constant (s) of the low-pass of the "
+                    "feature height that sets the rate")
+
+    @model_validator(mode="after")
+    def _rate_with_freeze_rule(self) -> EstimatorConfig:
+        if self.full_rate_height_m is not None and self.freeze_rule:
+            raise ValueError("full_rate_height_m: not with freeze_rule "
+                             "(the literal rule of (30) holds rows of W_hat at chi)")
+        return self
 
 
 

@@ -10,6 +10,15 @@ left side is ``W_hat`` itself. Without velocity it is realised by two matrix sta
     W_hat = (chi / k_gamma) (M + zeta2_dot Phi^T) - sigma chi N
     M_dot = (l1 zeta2 + l2 zeta2_dot + alpha^2 delta1) Phi^T - zeta2_dot Phi_dot^T
     N_dot = W_hat,          M(0) = N(0) = 0.
+
+With a rate that varies in time (``controller.estimator.full_rate_height_m``: ``chi(t)``, set by
+the feature height), ``W_hat_dot = chi(t) (s1 Phi^T - sigma W_hat)`` is realised the same way,
+with ``A = (M + zeta2_dot Phi^T) / k_gamma`` (so that ``A_dot = s1 Phi^T``) and a state ``P``
+in place of ``sigma chi N``::
+
+    W_hat = chi A - P,      P_dot = chi_dot A + sigma chi W_hat,      P(0) = 0,
+
+since ``d(chi A)/dt = chi_dot A + chi A_dot``; with ``chi`` constant ``P = sigma chi N``.
 """
 
 from __future__ import annotations
@@ -23,6 +32,14 @@ from shipland.jit import compiled, inline_kernel, kernel
 ESTIMATOR_STATE = (
     Field("w_m", 57, "1", "weight-law integral M (30), 3x19 row-major"),
     Field("w_n", 57, "s", "weight-law integral N (30), 3x19 row-major"),
+)
+
+#: State of the weight law (30) with a rate set by the feature height: ``P`` in place of ``N``
+#: and the low-passed height that sets the rate (:func:`height_scaled_rate`).
+ESTIMATOR_STATE_HEIGHT_RATE = (
+    Field("w_m", 57, "1", "weight-law integral M (30), 3x19 row-major"),
+    Field("w_p", 57, "1", "weight-law state P of (30) at a varying rate, 3x19 row-major"),
+    Field("rate_height", 1, "m", "feature height low-passed for the rate of (30)"),
 )
 
 N_BASIS = 19
@@ -75,6 +92,29 @@ def weight_estimate_into(m_int, n_int, zeta2_dot, phi, chi, k_gamma, sigma, w) -
         for j in range(N_BASIS):
             w[r, j] = (c * (m_int[r * N_BASIS + j] + zeta2_dot[r] * phi[j])
                        - sigma * chi * n_int[r * N_BASIS + j])
+
+
+@kernel
+def height_scaled_rate(chi: float, height_m: float, full_rate_height_m: float
+                       ) -> tuple[float, float]:
+    """The rate of (30) at the (low-passed) feature height ``height_m``: ``chi`` up to
+    ``full_rate_height_m``, ``chi (full_rate_height_m / height_m)^2`` above it; and its
+    derivative with respect to the height (1/(s m))."""
+    if height_m <= full_rate_height_m:
+        return chi, 0.0
+    ratio = full_rate_height_m / height_m
+    return chi * ratio * ratio, -2.0 * chi * ratio * ratio / height_m
+
+
+@inline_kernel
+def varying_rate_weight_estimate_into(m_int, p_int, zeta2_dot, phi, chi, k_gamma, a,
+                                      w) -> None:
+    """``A = (M + zeta2_dot Phi^T) / k_gamma`` into ``a`` and ``W_hat = chi A - P`` into ``w``
+    (3, 19), from ``M`` and ``P`` as the state holds them: flat, (57,) row-major."""
+    for r in range(3):
+        for j in range(N_BASIS):
+            a[r, j] = (m_int[r * N_BASIS + j] + zeta2_dot[r] * phi[j]) / k_gamma
+            w[r, j] = chi * a[r, j] - p_int[r * N_BASIS + j]
 
 
 @inline_kernel  # once per evaluation of the closed loop: a call cost about half its time

@@ -51,7 +51,8 @@ from shipland.jit import inline_kernel
 def start_from_features(x: np.ndarray, at, q0: np.ndarray, cfg) -> None:
     """The built-in controller's initial state in ``x`` (``at``: a state field's slice) from
     the first measured features ``q0`` (docs/paper-corrections.md §3 and §6-§8): the filtered
-    features and the observer at ``q(0)``, ``zeta1(0) = q(0) - q_d`` (the gated descent's
+    features and the observer at ``q(0)`` (and the height that sets the rate of (30), where it
+    has one), ``zeta1(0) = q(0) - q_d`` (the gated descent's
     height set-point at the initial height), and the command filter at a unit quaternion until
     a first evaluation gives its ``Q_c(0)``."""
     x[at("feature_filtered")] = q0
@@ -62,6 +63,8 @@ def start_from_features(x: np.ndarray, at, q0: np.ndarray, cfg) -> None:
     x[at("zeta1")] = q0 - q_d0
     x[at("q_hat")] = q0
     x[at("q_f_hat")] = q0
+    if cfg.controller.estimator.full_rate_height_m is not None:  # the rate of (30) from q(0)
+        x[at("rate_height")] = q0[2]
     x[at("filter_x1")] = (1.0, 0.0, 0.0, 0.0)
 
 

@@ -6,7 +6,10 @@ weight-law integrals (30).
 With the literal freeze rule of (30) (``controller.estimator.freeze_rule``), a row of ``W_hat``
 is held while ``|(W_hat Phi)_i| >= Theta_i``: a discrete update after each step's evaluation
 (:func:`freeze_update`) freezes and releases rows, with offsets that keep ``W_hat`` continuous,
-and the step is evaluated again when a row changed.
+and the step is evaluated again when a row changed. With ``controller.estimator.full_rate_height_m``
+the rate of (30) is ``chi`` up to that feature height and ``chi (full_rate_height_m / h)^2``
+above it, ``h`` the feature height low-passed over ``height_time_constant_s``: ``W_hat = chi A -
+P`` (:mod:`shipland.control.chebyshev`).
 
 =================  ==========================================================================
 reads              output: ``q_ctrl``, ``q_d``, ``set_point_accel``; rates: ``u_applied``
@@ -15,7 +18,8 @@ writes             ``delta1``, ``zeta2_dot``, ``d_hat``, ``d_hat_raw``, ``u_nomi
                    logged), ``frozen_rows`` (1; logged)
 keeps              ``zeta1``, ``zeta1_dot``, ``zeta2``, ``rho`` (3 each), ``w_m``, ``w_n``
                    (57 each, 3 x 19 row-major; continuous); freeze rule: the frozen rows, their
-                   held values and the release offsets (discrete)
+                   held values and the release offsets (discrete); with the rate set by the
+                   height, ``w_p`` (57) in place of ``w_n`` and ``rate_height`` (1, m)
 =================  ==========================================================================
 """
 
@@ -27,12 +31,15 @@ import numpy as np
 
 from shipland.control.chebyshev import (
     ESTIMATOR_STATE,
+    ESTIMATOR_STATE_HEIGHT_RATE,
     N_BASIS,
     chebyshev_basis_into,
     chebyshev_basis_rate_into,
     disturbance_estimate_into,
+    height_scaled_rate,
     release_offsets,
     update_freeze,
+    varying_rate_weight_estimate_into,
     weight_estimate_into,
     weight_integral_rate_into,
 )
@@ -74,6 +81,8 @@ class EstimatorParams(NamedTuple):
     zeta1_scale_m: float
     zeta2_scale_m: float
     bounded_inputs: bool
+    full_rate_height_m: float  # the rate of (30) scaled above this feature height (inf: chi)
+    height_time_constant_s: float  # of the height's low-pass that sets that rate
 
 
 class TranslationalParams(NamedTuple):
@@ -112,9 +121,20 @@ def translational_params(cfg, context: RunContext) -> TranslationalParams:
         estimator=EstimatorParams(
             chi=e.chi, sigma=e.sigma, theta_d=np.asarray(e.theta_d, dtype=np.float64).copy(),
             freeze_rule=e.freeze_rule, zeta1_scale_m=e.zeta1_scale_m,
-            zeta2_scale_m=e.zeta2_scale_m, bounded_inputs=e.bounded_inputs),
+            zeta2_scale_m=e.zeta2_scale_m, bounded_inputs=e.bounded_inputs,
+            full_rate_height_m=(np.inf if e.full_rate_height_m is None
+                                else e.full_rate_height_m),
+            height_time_constant_s=e.height_time_constant_s),
         gravity_mps2=cfg.helicopter.gravity_mps2,
     )
+
+
+#: The work of the estimator whose rate the feature height sets: the fields of
+#: :class:`TranslationalWork`, then ``a_int`` (3, 19: ``A = (M + zeta2_dot Phi^T) / k_gamma``)
+#: and ``rate`` (3: ``chi(t)`` (1/s), its rate (1/s^2), the height's rate (m/s)).
+HeightRateWork = NamedTuple("HeightRateWork", [
+    *((name, np.ndarray) for name in TranslationalWork._fields),
+    ("a_int", np.ndarray), ("rate", np.ndarray)])
 
 
 def translational_work(params: TranslationalParams, out) -> TranslationalWork:
@@ -126,22 +146,25 @@ def translational_work(params: TranslationalParams, out) -> TranslationalWork:
         np.zeros((3, N_BASIS)))
 
 
-# the block's state: zeta1, zeta1_dot, zeta2, rho (3 each), then w_m, w_n (57 each)
+def height_rate_work(params: TranslationalParams, out) -> HeightRateWork:
+    return HeightRateWork(*translational_work(params, out), np.zeros((3, N_BASIS)), np.zeros(3))
+
+
+# the block's state: zeta1, zeta1_dot, zeta2, rho (3 each), then w_m, w_n (57 each); with the
+# rate set by the height, w_m, w_p (57 each) and the low-passed height (1)
 _M0 = 12
 _N0 = _M0 + 3 * N_BASIS
+_H0 = _N0 + 3 * N_BASIS
 
 
 @inline_kernel
-def translational_output(x, q_ctrl, q_d, set_point_accel, params, work) -> None:
-    """(22)-(33): ``U`` of (28) into ``work.u_nominal`` (m/s^2), with ``D_hat`` (29) and the
-    freeze rule's rows held."""
+def _basis_into(x, q_ctrl, q_d, params, work) -> None:
+    """(22), (24) and (32)-(33): ``delta1``, ``zeta2_dot``, the basis ``Phi`` and its rate."""
     t, e = params.translational, params.estimator
     zeta1 = x[0:3]
     zeta1_dot = x[3:6]
     zeta2 = x[6:9]
     rho = x[9:12]
-    w_m = x[_M0:_N0]  # (3, 19) row-major, flat: a reshape costs a call
-    w_n = x[_N0:_N0 + 3 * N_BASIS]
     error_variable_into(q_ctrl, q_d, zeta1, zeta2, work.delta1)
     zeta2_rate_into(rho, work.delta1, t.k_gamma, work.zeta2_dot)
     for i in range(3):  # Chebyshev inputs, scaled to order one (1 m: unscaled, as the paper)
@@ -157,8 +180,14 @@ def translational_output(x, q_ctrl, q_d, set_point_accel, params, work) -> None:
     chebyshev_basis_into(work.zeta1_n, work.zeta2_n, work.phi)
     chebyshev_basis_rate_into(work.zeta1_n, work.zeta1_dot_n, work.zeta2_n, work.zeta2_dot_n,
                               work.dphi)
-    weight_estimate_into(w_m, w_n, work.zeta2_dot, work.phi, e.chi, t.k_gamma, e.sigma,
-                         work.w_hat)
+
+
+@inline_kernel
+def _command_into(x, set_point_accel, params, work) -> None:
+    """From ``W_hat`` (the freeze rule's rows held): ``D_hat`` (29) and ``U`` of (28)."""
+    t, e = params.translational, params.estimator
+    zeta1 = x[0:3]
+    zeta1_dot = x[3:6]
     frozen = work.frozen
     if e.freeze_rule:
         for r in range(3):
@@ -174,8 +203,38 @@ def translational_output(x, q_ctrl, q_d, set_point_accel, params, work) -> None:
 
 
 @inline_kernel
-def translational_rates(x, xdot, u_applied, params, work) -> None:
-    """Derivatives of the auxiliary systems (23)-(24) and of the weight-law integrals (30)."""
+def translational_output(x, q_ctrl, q_d, set_point_accel, params, work) -> None:
+    """(22)-(33): ``U`` of (28) into ``work.u_nominal`` (m/s^2), with ``D_hat`` (29) and the
+    freeze rule's rows held."""
+    _basis_into(x, q_ctrl, q_d, params, work)
+    w_m = x[_M0:_N0]  # (3, 19) row-major, flat: a reshape costs a call
+    w_n = x[_N0:_N0 + 3 * N_BASIS]
+    weight_estimate_into(w_m, w_n, work.zeta2_dot, work.phi, params.estimator.chi,
+                         params.translational.k_gamma, params.estimator.sigma, work.w_hat)
+    _command_into(x, set_point_accel, params, work)
+
+
+@inline_kernel
+def height_rate_output(x, q_ctrl, q_d, set_point_accel, params, work) -> None:
+    """(22)-(33) with the rate of (30) set by the low-passed feature height
+    (:func:`~shipland.control.chebyshev.height_scaled_rate`): ``W_hat = chi A - P``."""
+    _basis_into(x, q_ctrl, q_d, params, work)
+    e = params.estimator
+    height = x[_H0]
+    chi, dchi_dheight = height_scaled_rate(e.chi, height, e.full_rate_height_m)
+    height_rate = (q_ctrl[2] - height) / e.height_time_constant_s
+    work.rate[0] = chi
+    work.rate[1] = dchi_dheight * height_rate
+    work.rate[2] = height_rate
+    varying_rate_weight_estimate_into(x[_M0:_N0], x[_N0:_N0 + 3 * N_BASIS], work.zeta2_dot,
+                                      work.phi, chi, params.translational.k_gamma,
+                                      work.a_int, work.w_hat)
+    _command_into(x, set_point_accel, params, work)
+
+
+@inline_kernel
+def _auxiliary_rates_into(x, xdot, u_applied, params, work) -> None:
+    """Rates of the auxiliary systems (23)-(24) and of ``M`` of (30)."""
     t = params.translational
     zeta1_dot = x[3:6]
     zeta2 = x[6:9]
@@ -188,10 +247,16 @@ def translational_rates(x, xdot, u_applied, params, work) -> None:
     put(xdot, 6, work.zeta2_dot)
     rho_rate_into(work.delta1, zeta2, work.zeta2_dot, t.alpha, t.k_gamma, t.l1, t.l2,
                   xdot[9:12])
+    weight_integral_rate_into(zeta2, work.zeta2_dot, work.delta1, work.phi, work.dphi, t.alpha,
+                              t.l1, t.l2, xdot[_M0:_N0])
+
+
+@inline_kernel
+def translational_rates(x, xdot, u_applied, params, work) -> None:
+    """Derivatives of the auxiliary systems (23)-(24) and of the weight-law integrals (30)."""
+    _auxiliary_rates_into(x, xdot, u_applied, params, work)
     m_dot = xdot[_M0:_N0]  # (3, 19) row-major, flat
     n_dot = xdot[_N0:_N0 + 3 * N_BASIS]
-    weight_integral_rate_into(zeta2, work.zeta2_dot, work.delta1, work.phi, work.dphi, t.alpha,
-                              t.l1, t.l2, m_dot)
     frozen = work.frozen
     for r in range(3):
         for j in range(N_BASIS):
@@ -200,6 +265,20 @@ def translational_rates(x, xdot, u_applied, params, work) -> None:
                 n_dot[r * N_BASIS + j] = 0.0
             else:
                 n_dot[r * N_BASIS + j] = work.w_hat[r, j]
+
+
+@inline_kernel
+def height_rate_rates(x, xdot, u_applied, params, work) -> None:
+    """Derivatives of (23)-(24), of ``M`` and ``P`` of (30) at its varying rate
+    (``P_dot = chi_dot A + sigma chi W_hat``) and of the low-passed height."""
+    _auxiliary_rates_into(x, xdot, u_applied, params, work)
+    p_dot = xdot[_N0:_N0 + 3 * N_BASIS]
+    chi, chi_dot = work.rate[0], work.rate[1]
+    sigma = params.estimator.sigma
+    for r in range(3):
+        for j in range(N_BASIS):
+            p_dot[r * N_BASIS + j] = chi_dot * work.a_int[r, j] + sigma * chi * work.w_hat[r, j]
+    xdot[_H0] = work.rate[2]
 
 
 @inline_kernel
@@ -239,5 +318,19 @@ TRANSLATIONAL_FREEZE = Block(
     discrete=("frozen", "w_hold", "w_offset"))
 
 
+TRANSLATIONAL_HEIGHT_RATE = Block(
+    name="translational", variant="output saturation, the rate of (30) set by the height",
+    summary="(22)-(33) with the estimator's rate chi scaled down above "
+            "controller.estimator.full_rate_height_m",
+    make_params=translational_params, make_work=height_rate_work,
+    state=TRANSLATIONAL_STATE + ESTIMATOR_STATE_HEIGHT_RATE, state_outputs={},
+    outputs=_OUTPUTS, output=height_rate_output, rates=height_rate_rates)
+
+
 def translational_block(cfg) -> Block:
-    return TRANSLATIONAL_FREEZE if cfg.controller.estimator.freeze_rule else TRANSLATIONAL
+    """The translational block of a validated scenario: with the literal freeze rule, or the
+    rate of (30) set by the feature height (``controller.estimator.full_rate_height_m``)."""
+    e = cfg.controller.estimator
+    if e.freeze_rule:
+        return TRANSLATIONAL_FREEZE
+    return TRANSLATIONAL if e.full_rate_height_m is None else TRANSLATIONAL_HEIGHT_RATE
