@@ -320,6 +320,58 @@ def test_resume_with_more_runs_grows_the_campaign_to_the_same_rows(reference, tm
     assert again.summary["timing"]["runs"] == 0
 
 
+def _config_without(config: dict, dotted: str) -> dict:
+    """``config`` without the field ``dotted`` (as a campaign begun before it existed)."""
+    out = json.loads(json.dumps(config))
+    node = out
+    *parents, last = dotted.split(".")
+    for part in parents:
+        node = node[part]
+    del node[last]
+    return out
+
+
+def test_resume_of_a_campaign_begun_before_a_field_was_added(reference, tmp_path, capsys):
+    """A campaign whose stored configuration lacks fields added since resumes when their
+    defaults are what the run asks for (they keep what it computed), and the folder's
+    manifest then holds the configuration as read now; a value other than the default, or a
+    field this shipland does not know, is another campaign."""
+    added = ("controller.estimator.full_rate_height_m",
+             "controller.estimator.height_time_constant_s")
+    old = tmp_path / "old"
+    shutil.copytree(reference.out_dir, old)
+    manifest = json.loads((old / "campaign.json").read_text())
+    config = manifest["config"]
+    for dotted in added:
+        config = _config_without(config, dotted)
+    from shipland.campaign.store import config_digest
+
+    unknown = json.loads(json.dumps(config))
+    unknown["controller"]["estimator"]["a_field_since_removed"] = 1.0
+    (old / "campaign.json").write_text(json.dumps(
+        {**manifest, "config": config, "config_sha256": config_digest(config)}))
+    other = tmp_path / "other"
+    shutil.copytree(old, other)
+    with pytest.raises(CampaignError, match="configuration"):  # not the new field's default
+        _campaign(other, workers=0, resume=True,
+                  overrides={**FAST, "controller.estimator.full_rate_height_m": 2.0})
+    removed = tmp_path / "removed"
+    shutil.copytree(old, removed)
+    (removed / "campaign.json").write_text(json.dumps(
+        {**manifest, "config": unknown, "config_sha256": config_digest(unknown)}))
+    with pytest.raises(CampaignError, match="configuration"):
+        _campaign(removed, workers=0, resume=True)
+    capsys.readouterr()
+    again = _campaign(old, workers=0, resume=True)  # nothing left to run
+    assert again.summary["timing"]["runs"] == 0
+    assert f"configuration field(s) were added ({', '.join(added)})" in capsys.readouterr().err
+    assert_same_rows(reference.table, again.table)
+    assert json.loads((old / "campaign.json").read_text())["config_sha256"] == \
+        manifest["config_sha256"]
+    assert json.loads((other / "campaign.json").read_text())["config_sha256"] != \
+        manifest["config_sha256"]  # a refused resume leaves the folder as it was
+
+
 def test_folder_with_manifest_but_no_rows_is_reused(tmp_path):
     base = load_scenario("A", FAST)
     manifest = build_manifest("A", base, FAST, [], MASTER, N, True)

@@ -438,7 +438,9 @@ def run_campaign(
         and lines of ``sessions.jsonl`` are moved into ``out_dir/damaged/`` first (one line on
         stderr each), and the runs of those parts run again. With more ``runs`` than the
         folder's campaign (more a cell over ``cells``) and all else the same, the campaign
-        grows by the new runs.
+        grows by the new runs. A campaign begun before fields were added to the configuration
+        is the same campaign when those fields hold their defaults (one line on stderr names
+        them).
     retry_failed : bool
         With ``resume``, also run again the runs whose row has status ``failed``; the new row
         supersedes the old one (the table keeps the latest row of each index).

@@ -181,6 +181,43 @@ def _difference(stored: dict[str, Any], wanted: dict[str, Any]) -> str | None:
     return None
 
 
+def _added_fields(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted names of the fields of ``new`` that ``old`` lacks (nested dictionaries)."""
+    if not (isinstance(old, dict) and isinstance(new, dict)):
+        return []
+    added = []
+    for key, value in new.items():
+        name = f"{prefix}{key}"
+        if key not in old:
+            added.append(name)
+        else:
+            added += _added_fields(old[key], value, f"{name}.")
+    return added
+
+
+def _upgraded(stored: dict[str, Any], wanted: dict[str, Any]) -> dict[str, Any] | None:
+    """The stored manifest with its configuration as this shipland reads it, where that is
+    ``wanted``'s: a campaign begun before fields were added to the configuration, which it
+    lacks, is the same campaign when the fields' defaults are the values ``wanted`` has (a new
+    field's default keeps what was computed before). None otherwise, or when this shipland
+    does not read the stored configuration (a field since removed or renamed)."""
+    from pydantic import ValidationError
+
+    from shipland.config.schema import ScenarioConfig
+
+    config = stored.get("config")
+    if not isinstance(config, dict):
+        return None
+    try:
+        read = ScenarioConfig.model_validate(config).model_dump(mode="json")
+    except (ValidationError, ValueError, TypeError):
+        return None
+    if config_digest(read) != wanted.get("config_sha256"):
+        return None
+    return {**stored, "config": read, "config_sha256": wanted["config_sha256"],
+            "fields_added": _added_fields(config, read)}
+
+
 def _grown(stored: dict[str, Any], wanted: dict[str, Any]) -> dict[str, Any] | None:
     """The stored manifest with ``wanted``'s larger number of runs (runs per cell for a grid)
     where ``wanted`` is ``stored`` with more runs and all else the same (:func:`_difference`
@@ -296,6 +333,13 @@ class CampaignStore:
             raise CampaignError(f"{self.root} already holds a campaign ({MANIFEST_NAME}); "
                                 "pass --resume to finish it, or choose another --out")
         grown = None
+        added: list[str] = []
+        if (stored is not None and resume
+                and stored.get("config_sha256") != manifest.get("config_sha256")):
+            upgraded = _upgraded(stored, manifest)
+            if upgraded is not None:
+                added = upgraded.pop("fields_added")
+                stored = upgraded
         if stored is not None:
             grown = _grown(stored, manifest)
             why = None if grown is not None else _difference(stored, manifest)
@@ -306,8 +350,14 @@ class CampaignStore:
         for folder in (self.root, self.runs_dir):  # a write cut short (the lock is held)
             for leftover in folder.glob(".*.tmp"):
                 leftover.unlink()
+        if added:
+            _report(f"--resume: {self.root} began before {len(added)} configuration field(s) "
+                    f"were added ({', '.join(added)}); their defaults keep what it computed, so "
+                    "it is this campaign")
         if stored is None:
             write_json(self.manifest_path, manifest)
+        elif added and grown is None:
+            write_json(self.manifest_path, stored)
         elif grown is not None:
             if grown.get("cells"):
                 what = (f"{stored['cells']['runs_per_cell']} to "
