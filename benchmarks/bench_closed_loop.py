@@ -29,21 +29,10 @@ import time
 
 import numpy as np
 
-SNIPPET = r"""
-import json, sys, time
-import numpy as np
-from shipland.config import load_scenario
-from shipland.sim.noise import step_noise
-from shipland.sim.simulate import initial_state, simulate
-
-start = time.perf_counter()
-duration, repeat, profile = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-over = {"simulation.t0_s": 95.0, "simulation.duration_s": duration,
-        "simulation.profile": profile}
-cfg = load_scenario("A", over)
-dt = cfg.simulation.dt_s
-n = int(round(duration / dt))
-noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
+#: Builds ``run(steps)``, Scenario A's loop from its start for ``steps`` steps, from ``cfg``,
+#: ``dt``, ``noise`` and ``n`` (the most steps), for this checkout or one of before the loop was
+#: a diagram (``--against``), and runs it once (the compile, or the load from the cache).
+RUN_LOOP = r"""
 try:  # the loop as a diagram of blocks
     from shipland.sim.wiring import build_loop
 
@@ -65,7 +54,24 @@ except ImportError:  # a checkout of before (--against)
     def run(steps):
         integrate(x0, noise, params, dt, steps, False, log, 1)
 run(2)
-first_call = time.perf_counter() - start  # from the imports to the first steps
+"""
+
+SNIPPET = r"""
+import json, sys, time
+import numpy as np
+from shipland.config import load_scenario
+from shipland.sim.noise import step_noise
+from shipland.sim.simulate import initial_state, simulate
+
+start = time.perf_counter()
+duration, repeat, profile = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+over = {"simulation.t0_s": 95.0, "simulation.duration_s": duration,
+        "simulation.profile": profile}
+cfg = load_scenario("A", over)
+dt = cfg.simulation.dt_s
+n = int(round(duration / dt))
+noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
+""" + RUN_LOOP + r"""first_call = time.perf_counter() - start  # from the imports to the first steps
 steps = []
 for _ in range(repeat):
     t = time.perf_counter()
@@ -163,29 +169,9 @@ profile, chunk = sys.argv[1], int(sys.argv[2])
 cfg = load_scenario("A", {"simulation.t0_s": 95.0, "simulation.duration_s": 20.0,
                           "simulation.profile": profile})
 dt = cfg.simulation.dt_s
-noise = step_noise(0, "paper", 20001, 0.01, 0.01)
-try:  # the loop as a diagram of blocks
-    from shipland.sim.wiring import build_loop
-
-    loop = build_loop(cfg, 95.0, False)
-    x0 = initial_state(cfg, loop, noise[0])
-    log = np.empty((20002, loop.diagram.row_size))
-
-    def run(steps):
-        loop.integrate(loop.new_carry(x0), noise, dt, steps, log, 1)
-except ImportError:  # a checkout of before the diagram
-    from shipland.sim.integrator import integrate
-    from shipland.sim.layout import SIGNAL_SIZE
-    from shipland.sim.params import build_params
-
-    params = build_params(cfg, 95.0)
-    x0 = initial_state(cfg, params, noise[0])
-    log = np.empty((20002, SIGNAL_SIZE))
-
-    def run(steps):
-        integrate(x0, noise, params, dt, steps, False, log, 1)
-run(2)
-print("ready", flush=True)
+n = 20000
+noise = step_noise(0, "paper", n + 1, 0.01, 0.01)
+""" + RUN_LOOP + r"""print("ready", flush=True)
 for line in sys.stdin:  # one chunk per line: warm the caches, then time the same steps
     run(300)
     t = time.perf_counter()

@@ -38,7 +38,7 @@ def _a_of(t: float) -> np.ndarray:
 def _a_dot(t: float) -> np.ndarray:
     rows = np.arange(3)[:, None]
     cols = np.arange(N_BASIS)[None, :]
-    return 0.7 * (1 + rows) * np.cos(0.7 * t * (1 + rows) + 0.1 * cols) + 0.05 * cols + 0 * rows
+    return 0.7 * (1 + rows) * np.cos(0.7 * t * (1 + rows) + 0.1 * cols) + 0.05 * cols
 
 
 def _height(t: float) -> float:
